@@ -153,8 +153,8 @@ def check_numbers(nums: list[dict], summary: dict) -> int:
 # The files and the JSON
 # --------------------------------------------------------------------------------------------
 
-def test_build_is_quick_and_quiet(built):
-    assert built["elapsed"] < 120, f"report took {built['elapsed']:.1f} s"
+def test_build_is_quiet(built):
+    # its speed (<= 2 minutes) is measured in benchmarks/report_bench.py, not here: machines are noisy
     assert built["stdout"] == "", "progress lines must only go to a terminal"
 
 
