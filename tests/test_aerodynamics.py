@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from flapmech.aerodynamics.blade_element import strip_loads, wing_loads
+from flapmech.aerodynamics.blade_element import angle_of_attack, strip_loads, wing_loads
 from flapmech.aerodynamics.coefficients import MODEL_IDS, normal_force_coefficient, sectional_coefficients
 from flapmech.aerodynamics.momentum import (figure_of_merit, ideal_hover_power_W, induced_velocity_m_s,
                                             lift_for_power_N)
@@ -13,6 +13,22 @@ from flapmech.aerodynamics.sectional import max_lift_angle, optimal_angle_of_att
 from flapmech.design import Wing
 from flapmech.errors import InputError
 from flapmech.wing.geometry import strips
+
+
+def test_angle_of_attack_is_atan2_to_the_last_bits():
+    # the kernel's own arctan (Cephes reduction and rational form) against the C library's,
+    # over 13 decades of |V_n| / |V_t| and on the edges (zero speeds, equal components)
+    rng = np.random.default_rng(7)
+    u = np.abs(rng.standard_normal(20000)) * 10.0 ** rng.uniform(-6, 6, 20000)
+    w = np.abs(rng.standard_normal(20000)) * 10.0 ** rng.uniform(-6, 6, 20000)
+    edges = [(0.0, 0.0), (0.0, 1.0), (1.0, 0.0), (1.0, 1.0), (0.66, 1.0), (1.0, 0.66), (1e-300, 1.0), (3.0, 1e-300)]
+    u = np.concatenate([u, [e[0] for e in edges]])
+    w = np.concatenate([w, [e[1] for e in edges]])
+    got = np.array([angle_of_attack(a, b) for a, b in zip(u, w)])
+    ref = np.arctan2(u, w)
+    assert np.all((got >= 0) & (got <= math.pi / 2))
+    assert np.max(np.abs(got - ref) / np.maximum(ref, 1e-300)) < 5e-16
+    assert angle_of_attack(0.0, 0.0) == 0.0
 
 
 def test_coefficient_models_at_published_points():

@@ -15,8 +15,8 @@ import math
 import numpy as np
 from numba import njit
 
-from flapmech.dynamics.model import (PSI_STAR, drive_angle, lock_region, lock_transition, mass_matrix, rhs,
-                                     wing_jacobian)
+from flapmech.dynamics.model import (AERO_ON, PSI_STAR, drive_angle, lock_region, lock_transition, mass_matrix, rhs,
+                                     wing_jacobian_into)
 from flapmech.dynamics.springs import lock_state
 
 _C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
@@ -114,9 +114,8 @@ def _region_dense(t, y, h, K, th, s, p, r, c, dr, tmp):
 
 
 @njit(cache=True)
-def _find_crossing(t, y, h, K, s, p, r, c, dr, g0):
+def _find_crossing(t, y, h, K, s, p, r, c, dr, g0, tmp):
     """theta in [0, 1] where the step first leaves region ``s``, or -1 if it stays inside."""
-    tmp = np.empty(y.shape[0])
     prev_th = 0.0
     prev_g = g0
     sliding = s == 2 or s == -2
@@ -155,16 +154,48 @@ def _find_crossing(t, y, h, K, s, p, r, c, dr, g0):
 
 
 @njit(cache=True)
-def _propagate_var(t, y, h, Ys, s, p, r, c, dr, Phi):
+def _kink_fraction(y, ynew, h, K):
+    """theta in (0, 1) where psi or theta_dot first changes sign over the step, or -1.
+
+    Located on the step's dense output (Illinois false position); the step is then retaken to
+    end just past it.
+    """
+    best = 2.0
+    for k in (1, 2):
+        if (y[k] > 0.0) == (ynew[k] > 0.0) or y[k] == 0.0:
+            continue
+        a, fa, b, fb = 0.0, y[k], 1.0, ynew[k]
+        side = 0
+        for _ in range(60):
+            x = (a * fb - b * fa) / (fb - fa)
+            fx = _dense1(y, h, K, x, k)
+            if (fx > 0.0) == (fa > 0.0):
+                a, fa = x, fx
+                if side == 1:
+                    fb *= 0.5
+                side = 1
+            else:
+                b, fb = x, fx
+                if side == -1:
+                    fa *= 0.5
+                side = -1
+            if b - a < 1e-9:
+                break
+        if b < best:
+            best = b
+    if best > 0.999 or best < 1e-6:
+        return -1.0
+    return best
+
+
+@njit(cache=True)
+def _propagate_var(t, y, h, Ys, s, p, r, c, dr, Phi, KP, J, Pi, qa):
     """Carry the monodromy ``Phi`` (4x4) through the accepted step (t, y) -> t + h.
 
     The variational equations Phi' = J(t, y(t)) Phi are integrated with the same Runge-Kutta
     stages as the state (internal differentiation), so Phi is the derivative of the computed
-    step map itself.
+    step map itself. ``KP`` (6x4x4), ``J``, ``Pi`` (4x4) and ``qa`` (2x3) are scratch.
     """
-    KP = np.empty((6, 4, 4))
-    J = np.empty((4, 4))
-    Pi = np.empty((4, 4))
     for i in range(6):
         for a in range(4):
             for b in range(4):
@@ -174,7 +205,7 @@ def _propagate_var(t, y, h, Ys, s, p, r, c, dr, Phi):
                 Pi[a, b] = Phi[a, b] + h * acc
         yi = y if i == 0 else Ys[i]
         phi, _ = drive_angle(t + _C[i] * h, p)
-        wing_jacobian(phi, yi, p, r, c, dr, s, J)
+        wing_jacobian_into(phi, yi, p, r, c, dr, s, J, qa)
         for a in range(4):
             for b in range(4):
                 acc = 0.0
@@ -235,7 +266,7 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
 
     Returns
     -------
-    (y1, s1, status, n_steps, n_rejected, n_events, n_written, h_last)
+    (y1, s1, status, n_steps, n_rejected, n_events, n_written, n_fev)
     """
     n = y0.shape[0]
     psi_star = p[PSI_STAR]
@@ -244,6 +275,13 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
     K = np.empty((7, n))
     Ys = np.empty((7, n))
     y_minus = np.empty(n)
+    tmp = np.empty(n)
+    KP = np.empty((6, 4, 4))
+    Jv = np.empty((4, 4))
+    Pi = np.empty((4, 4))
+    qa = np.empty((2, 3))
+    h_mem = np.zeros(5)  # last step accepted in each lock state s (index s + 2)
+    kinks = p[AERO_ON] != 0.0
     s = s0
     t = t0
     rhs(t, y, p, r, c, dr, s, K[0])
@@ -259,6 +297,7 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
     n_steps = 0
     n_rej = 0
     n_ev = 0
+    n_fev = 1
     status = STATUS_OK
     zero_len = 0
     while t1 - t > 1e-14 * max(1.0, abs(t1)):
@@ -270,7 +309,16 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
         if h < 1e-14 * max(1.0, abs(t)):
             status = STATUS_STEP_TOO_SMALL
             break
+        n_fev += 6
         err = _step(t, y, h, p, r, c, dr, s, K, ynew, atol, rtol, Ys)
+        if kinks and err > 0.1 and math.isfinite(err):
+            # the blade-element field has a kink where V_t = r theta_dot sin(psi) changes sign
+            # (alpha = atan(|V_n|/|V_t|)): a step across it loses its order. End it there.
+            th_k = _kink_fraction(y, ynew, h, K)
+            if th_k > 0.0:
+                h *= th_k
+                n_fev += 6
+                err = _step(t, y, h, p, r, c, dr, s, K, ynew, atol, rtol, Ys)
         if not math.isfinite(err):
             h *= 0.2
             n_rej += 1
@@ -284,7 +332,7 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
             continue
         h_next = h * min(10.0, max(0.2, 0.9 * err ** -0.2 if err > 0 else 10.0))
         # --- did the step leave the lock region? ---
-        th_e = _find_crossing(t, y, h, K, s, p, r, c, dr, lock_region(drive_angle(t, p)[0], y, s, p, r, c, dr))
+        th_e = _find_crossing(t, y, h, K, s, p, r, c, dr, lock_region(drive_angle(t, p)[0], y, s, p, r, c, dr), tmp)
         if th_e >= 0.0:
             h_e = th_e * h
             if h_e <= 1e-13 * max(1.0, abs(t)):
@@ -304,19 +352,32 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
                 n_ev += 1
                 rhs(t, y, p, r, c, dr, s, K[0])
                 continue
+            n_fev += 6
             err = _step(t, y, h_e, p, r, c, dr, s, K, ynew, atol, rtol, Ys)
-            # Newton on the step length, so the switch happens on the boundary itself and not
-            # where the (less accurate) dense output put it
+            # The switch must happen on the boundary psi = +-psi* itself, not where the (less
+            # accurate) dense output put it: the step ends dt = -(psi - psi*)/psi_dot later.
+            # A tiny dt is taken by one Euler step on the field already evaluated at the end
+            # (K[6], error O(dt^2)); a larger one by Newton on the step length.
             bnd = psi_star if ynew[1] > 0.0 else -psi_star
-            for _ in range(4 if (s != 2 and s != -2) else 0):
-                res = ynew[1] - bnd
-                if abs(res) <= 4e-16 * psi_star or ynew[3] == 0.0 or not math.isfinite(err):
-                    break
-                h_try = h_e - res / ynew[3]
-                if h_try <= 0.0 or h_try > 1.5 * h_e:
-                    break
-                h_e = h_try
-                err = _step(t, y, h_e, p, r, c, dr, s, K, ynew, atol, rtol, Ys)
+            dt = 0.0
+            if s != 2 and s != -2:
+                for _ in range(4):
+                    res = ynew[1] - bnd
+                    if abs(res) <= 4e-16 * psi_star or ynew[3] == 0.0 or not math.isfinite(err):
+                        break
+                    dt = -res / ynew[3]
+                    if abs(dt) <= 1e-4 * h_e:
+                        for k in range(n):
+                            ynew[k] += dt * K[6, k]
+                        ynew[1] = bnd
+                        break
+                    dt = 0.0
+                    h_try = h_e - res / ynew[3]
+                    if h_try <= 0.0 or h_try > 1.5 * h_e:
+                        break
+                    h_e = h_try
+                    n_fev += 6
+                    err = _step(t, y, h_e, p, r, c, dr, s, K, ynew, atol, rtol, Ys)
             if err > 1.0 or not math.isfinite(err):
                 h = 0.5 * h_e
                 n_rej += 1
@@ -328,8 +389,8 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
                 S_out[i_out] = s
                 i_out += 1
             if with_var:
-                _propagate_var(t, y, h_e, Ys, s, p, r, c, dr, Phi)
-            t = t_end
+                _propagate_var(t, y, h_e, Ys, s, p, r, c, dr, Phi, KP, Jv, Pi, qa)
+            t = t_end + dt
             y[:] = ynew
             y_minus[:] = y
             s_old = s
@@ -343,7 +404,10 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
             n_steps += 1
             zero_len = 0
             rhs(t, y, p, r, c, dr, s, K[0])
-            h = min(max(h_e, 0.25 * h), h_max)  # the lock changes the time scale: restart cautiously
+            # The lock changes the time scale: restart with the step last accepted in the new
+            # state (the bounces off the stop repeat, each a little shorter), else cautiously.
+            h = h_mem[s + 2] if h_mem[s + 2] > 0.0 else max(h_e, 0.25 * h)
+            h = min(h, h_max)
             continue
         zero_len = 0
         t_end = t + h
@@ -352,14 +416,15 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
             S_out[i_out] = s
             i_out += 1
         if with_var:
-            _propagate_var(t, y, h, Ys, s, p, r, c, dr, Phi)
+            _propagate_var(t, y, h, Ys, s, p, r, c, dr, Phi, KP, Jv, Pi, qa)
         t = t_end
         y[:] = ynew
         K[0, :] = K[6, :]
         n_steps += 1
+        h_mem[s + 2] = h
         h = min(h_next, h_max)
     while i_out < n_out and t_out[i_out] <= t1 * (1 + 1e-14) and status == STATUS_OK:
         Y_out[i_out, :] = y
         S_out[i_out] = s
         i_out += 1
-    return y, s, status, n_steps, n_rej, n_ev, i_out, h
+    return y, s, status, n_steps, n_rej, n_ev, i_out, n_fev

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from flapmech.aerodynamics.blade_element import wing_loads, wing_loads_jacobian
+from flapmech.aerodynamics.blade_element import wing_loads, wing_loads_jacobian_sc, wing_loads_sc
 from flapmech.aerodynamics.coefficients import model_id
 from flapmech.design import Design
 from flapmech.dynamics.springs import (
@@ -59,17 +59,25 @@ def drive_angle(t, p):
 @njit(cache=True)
 def mass_matrix(psi, p):
     """Entries (M11, M12, M22) of the inertia matrix, Eq. (18) (kg m^2)."""
-    s = math.sin(psi)
-    c = math.cos(psi)
-    return p[JX] * s * s + p[JZ] * c * c + p[JH], p[JYZ] * c, p[JY]
+    return _mass_matrix(math.sin(psi), math.cos(psi), p)
+
+
+@njit(cache=True, inline="always")
+def _mass_matrix(sp, cp, p):
+    return p[JX] * sp * sp + p[JZ] * cp * cp + p[JH], p[JYZ] * cp, p[JY]
 
 
 @njit(cache=True)
 def velocity_terms(psi, theta_d, psi_d, p):
     """Centrifugal and Coriolis terms (C1, C2) of Eq. (19) as derived (N m)."""
-    s2 = math.sin(2.0 * psi)
+    return _velocity_terms(math.sin(psi), math.cos(psi), theta_d, psi_d, p)
+
+
+@njit(cache=True, inline="always")
+def _velocity_terms(sp, cp, theta_d, psi_d, p):
+    s2 = 2.0 * sp * cp  # sin(2 psi)
     dj = p[JX] - p[JZ]
-    c1 = s2 * dj * theta_d * psi_d - p[JYZ] * math.sin(psi) * psi_d * psi_d
+    c1 = s2 * dj * theta_d * psi_d - p[JYZ] * sp * psi_d * psi_d
     c2 = -0.5 * s2 * dj * theta_d * theta_d  # Eq. (19) prints +1/2
     return c1, c2
 
@@ -77,8 +85,13 @@ def velocity_terms(psi, theta_d, psi_d, p):
 @njit(cache=True)
 def potential_terms(phi, theta, psi, p, s):
     """Potential terms (G1, G2) = dV/dq of Eq. (20) as derived, lever at ``phi``, lock state ``s`` (N m)."""
+    return _potential_terms(phi, theta, psi, math.sin(psi), p, s)
+
+
+@njit(cache=True, inline="always")
+def _potential_terms(phi, theta, psi, sp, p, s):
     g1 = -flap_spring_torque(phi - theta, p[KF1], p[KF2])  # Eq. (20) prints +
-    g2 = (p[MGZ] * math.sin(psi) + rotation_spring_torque(psi, p[KR1], p[KR2])
+    g2 = (p[MGZ] * sp + rotation_spring_torque(psi, p[KR1], p[KR2])
           + lock_torque(psi, p[KR3], p[PSI_STAR], int(p[LAW]), s))
     return g1, g2
 
@@ -97,15 +110,17 @@ def wing_rhs(phi, phi_d, y, p, r, c, dr, s, dy):
     psi = y[1]
     th_d = y[2]
     ps_d = y[3]
-    m11, m12, m22 = mass_matrix(psi, p)
-    c1, c2 = velocity_terms(psi, th_d, ps_d, p)
-    g1, g2 = potential_terms(phi, theta, psi, p, s)
+    sp = math.sin(psi)
+    cp = math.cos(psi)
+    m11, m12, m22 = _mass_matrix(sp, cp, p)
+    c1, c2 = _velocity_terms(sp, cp, th_d, ps_d, p)
+    g1, g2 = _potential_terms(phi, theta, psi, sp, p, s)
     tau_f = -g1  # the flapping spring's torque on the holder
     qa_th = 0.0
     qa_ps = 0.0
     lift = 0.0
     if p[AERO_ON] != 0.0:
-        qa_th, qa_ps, lift, _ = wing_loads(r, c, dr, psi, th_d, ps_d, p[RHO], int(p[AERO]))
+        qa_th, qa_ps, lift, _ = wing_loads_sc(r, c, dr, cp, sp, th_d, ps_d, p[RHO], int(p[AERO]))
     f1 = tau_f + qa_th - c1
     dy[0] = th_d
     if s == 2 or s == -2:
@@ -132,6 +147,13 @@ def wing_jacobian(phi, y, p, r, c, dr, s, J):
     The exact derivative of the same equations (variational equations of the steady-state
     solver); ``tests/test_steady.py`` checks it against finite differences.
     """
+    qa = np.empty((2, 3))
+    wing_jacobian_into(phi, y, p, r, c, dr, s, J, qa)
+
+
+@njit(cache=True)
+def wing_jacobian_into(phi, y, p, r, c, dr, s, J, qa):
+    """:func:`wing_jacobian` with the aero-derivative scratch ``qa`` (2x3) given (no allocation)."""
     theta = y[0]
     psi = y[1]
     th_d = y[2]
@@ -142,21 +164,23 @@ def wing_jacobian(phi, y, p, r, c, dr, s, J):
     J[0, 2] = 1.0
     delta = phi - theta
     dtau_dth = -(p[KF1] + 3.0 * p[KF2] * delta * delta)
-    m11, m12, m22 = mass_matrix(psi, p)
-    c1, c2 = velocity_terms(psi, th_d, ps_d, p)
-    g1, g2 = potential_terms(phi, theta, psi, p, s)
-    qa = np.zeros((2, 3))
+    sp_ = math.sin(psi)
+    cp_ = math.cos(psi)
+    m11, m12, m22 = _mass_matrix(sp_, cp_, p)
+    c1, c2 = _velocity_terms(sp_, cp_, th_d, ps_d, p)
+    g1, g2 = _potential_terms(phi, theta, psi, sp_, p, s)
     qa_th = 0.0
     qa_ps = 0.0
     if p[AERO_ON] != 0.0:
-        qa_th, qa_ps, _, _ = wing_loads(r, c, dr, psi, th_d, ps_d, p[RHO], int(p[AERO]))
-        wing_loads_jacobian(r, c, dr, psi, th_d, ps_d, p[RHO], int(p[AERO]), qa)
+        qa_th, qa_ps = wing_loads_jacobian_sc(r, c, dr, cp_, sp_, th_d, ps_d, p[RHO], int(p[AERO]), qa)
+    else:
+        for i in range(2):
+            for k in range(3):
+                qa[i, k] = 0.0
     f1 = -g1 + qa_th - c1
-    s2 = math.sin(2.0 * psi)
-    co2 = math.cos(2.0 * psi)
+    s2 = 2.0 * sp_ * cp_
+    co2 = cp_ * cp_ - sp_ * sp_
     dj = p[JX] - p[JZ]
-    sp_ = math.sin(psi)
-    cp_ = math.cos(psi)
     # d f1 / d(theta, psi, theta_d, psi_d)
     df1 = (dtau_dth,
            qa[0, 0] - (2.0 * co2 * dj * th_d * ps_d - p[JYZ] * cp_ * ps_d * ps_d),
@@ -296,6 +320,19 @@ def instantaneous_outputs(t, y, p, r, c, dr, out):
     out[3] = tau_f * phi_d
     out[4] = -(qa_th * y[2] + qa_ps * y[3])
     out[5] = phi
+
+
+@njit(cache=True)
+def outputs_along(t, Y, p, r, c, dr, out):
+    """:func:`instantaneous_outputs` at every row of a history ``Y`` (n x N_STATE) -> ``out`` (n x 6).
+
+    Rows that are not finite (an integration that stopped early) give NaN.
+    """
+    for i in range(t.shape[0]):
+        if math.isfinite(Y[i, 0]):
+            instantaneous_outputs(t[i], Y[i], p, r, c, dr, out[i])
+        else:
+            out[i, :] = np.nan
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ import numpy as np
 
 from flapmech.design import Design
 from flapmech.dynamics.integrator import STATUS_OK, integrate
-from flapmech.dynamics.model import N_STATE, OMEGA, PSI_STAR, Oscillator, instantaneous_outputs
+from flapmech.dynamics.model import N_STATE, OMEGA, PSI_STAR, Oscillator, outputs_along
 from flapmech.errors import InputError, check_range
 
 _STATUS_TEXT = {0: "ok", 1: "maximum number of steps reached", 2: "step size underflow",
@@ -31,6 +31,7 @@ class Trajectory:
     event_times: np.ndarray
     event_states: np.ndarray
     monodromy: np.ndarray | None = None  # d y_end / d y0 of the mechanical states, when asked for
+    n_fev: int = 0  # right-hand-side evaluations (not counting the lock tests on the dense output)
 
     @property
     def ok(self) -> bool:
@@ -72,12 +73,12 @@ def run(osc: Oscillator, y0, t0: float, t1: float, t_out=None, *, s0: int | None
     # the running integrals are tiny in SI; give them an absolute floor relative to their size
     atol_v[4:] = atol * 1e-6
     Phi = np.eye(4)
-    y_end, s_end, status, n_steps, n_rej, n_ev, _, _ = integrate(
+    y_end, s_end, status, n_steps, n_rej, n_ev, _, n_fev = integrate(
         p, r, c, dr, y, int(s0), float(t0), float(t1), float(rtol), atol_v, period / 200.0, float(h_max),
         t_out, Y, S, ev_t, ev_s, int(max_steps), float(capture), bool(monodromy), Phi)
     n_ev = min(n_ev, max_events)
     return Trajectory(t_out, Y, S, y_end, int(s_end), int(status), int(n_steps), int(n_rej),
-                      ev_t[:n_ev].copy(), ev_s[:n_ev].copy(), Phi if monodromy else None)
+                      ev_t[:n_ev].copy(), ev_s[:n_ev].copy(), Phi if monodromy else None, int(n_fev))
 
 
 @dataclass(frozen=True)
@@ -216,12 +217,7 @@ def simulate(design: Design, frequency_hz: float | None = None, cycles: float = 
     tr = run(osc, y_init, 0.0, t1, t, rtol=rtol)
     Y = tr.y
     out = np.zeros((n, 6))
-    p, r, c, dr = osc.kernel_args
-    for i in range(n):
-        if np.isfinite(Y[i, 0]):
-            instantaneous_outputs(t[i], Y[i], p, r, c, dr, out[i])
-        else:
-            out[i] = np.nan
+    outputs_along(t, Y, *osc.kernel_args, out)
 
     def cycle_means(k):  # means over the k-th period counted back from the end (k = 1: last)
         t_hi = t1 - (k - 1) * period

@@ -17,12 +17,12 @@ the whole period instead (for orbits that break the symmetry).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from flapmech.design import Design
-from flapmech.dynamics.model import OMEGA, PSI_STAR, Oscillator, instantaneous_outputs
+from flapmech.dynamics.model import OMEGA, PSI_STAR, Oscillator, outputs_along
 from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import check_range
@@ -32,7 +32,8 @@ from flapmech.errors import check_range
 class Shooting:
     """Settings of the shooting solver (an immutable strategy object).
 
-    rtol : integration tolerance of the converged orbit.
+    rtol : integration tolerance of the converged orbit (1e-7 gives cycle means to about 1e-8).
+    coarse_rtol : integration tolerance of the Newton iterations far from the orbit.
     tol : Newton tolerance on the scaled periodicity residual (rad, and rad/s divided by omega).
     max_iter : Newton iterations at most.
     transient_cycles : drive periods integrated from the initial guess before Newton starts.
@@ -40,13 +41,13 @@ class Shooting:
     samples : output samples per period of the returned time histories.
     """
 
-    rtol: float = 1e-8
+    rtol: float = 1e-7
     tol: float = 1e-6
     max_iter: int = 25
     transient_cycles: float = 0.0
     symmetric: bool = True
     samples: int = 256
-    coarse_rtol: float = 1e-7  # integration tolerance of the first Newton iterations
+    coarse_rtol: float = 1e-5
 
 
 @dataclass(frozen=True)
@@ -86,6 +87,8 @@ class SteadyState:
     section_time_s: float = 0.0
     section_state: np.ndarray = field(default_factory=lambda: np.zeros(4))
     model: dict = field(default_factory=dict, repr=False)
+    rhs_evaluations: int = 0  # right-hand sides the solve evaluated (Newton, transient): its cost
+    symmetric_orbit: bool = True  # found as a mirror-symmetric orbit (half-period shooting)
 
     def summary(self) -> dict:
         """Scalars, as ``flapmech steady --json`` prints them."""
@@ -96,7 +99,7 @@ class SteadyState:
             mean_loss_power_W=self.mean_loss_power_W, peak_drive_torque_Nm=self.peak_drive_torque_Nm,
             phase_lag_deg=self.phase_lag_deg, converged=self.converged, stable=self.stable,
             floquet_max_abs=self.floquet_max_abs, residual=self.residual, iterations=self.iterations,
-            message=self.message, model=self.model)
+            message=self.message, symmetric_orbit=self.symmetric_orbit, model=self.model)
 
     def to_xarray(self):
         import xarray as xr
@@ -169,7 +172,8 @@ def harmonic_guess(osc: Oscillator):
 
 
 def _section(osc, y_start, t_start, cycles, rtol):
-    """Integrate a transient and return a section (t0, y0, s0) in the last period where the wing is free."""
+    """Integrate a transient; return a section (t0, y0, s0) in its last period where the wing is free,
+    and the right-hand sides it took."""
     w = osc.params[OMEGA]
     T = 2 * math.pi / w
     n = 128
@@ -183,11 +187,11 @@ def _section(osc, y_start, t_start, cycles, rtol):
     if ok.size == 0:
         free = np.where(S == 0)[0]
         if free.size == 0:
-            return t_last[0], Y[0, :4].copy(), int(S[0])
+            return (t_last[0], Y[0, :4].copy(), int(S[0])), tr.n_fev
         k = free[0]
     else:
         k = ok[0]
-    return t_last[k], Y[k, :4].copy(), int(S[k])
+    return (t_last[k], Y[k, :4].copy(), int(S[k])), tr.n_fev
 
 
 def steady_state(design: Design, frequency_hz: float | None = None, *, method: Shooting = Shooting(),
@@ -208,14 +212,26 @@ def steady_state(design: Design, frequency_hz: float | None = None, *, method: S
         A prepared kernel model (physics switched off for analytic checks).
 
     Without ``initial``, Newton starts from a one-harmonic estimate (:func:`harmonic_guess`);
-    if that does not converge, it starts again after a three-period transient from it.
+    if that does not converge, it starts again after a three-period transient from it, and if
+    the half-period (mirror-symmetric) shooting still fails -- the orbit may have broken the
+    symmetry, which the lock and the capture at the stop allow -- it shoots over the whole
+    period from a longer transient.
     """
     out = _solve(design, frequency_hz, method, initial, oscillator)
-    if not out.converged and initial is None and method.transient_cycles < 3:
-        from dataclasses import replace
-
-        out = _solve(design, frequency_hz, replace(method, transient_cycles=3.0), None, oscillator)
-    return out
+    if out.converged or initial is not None:
+        return out
+    n_fev = out.rhs_evaluations
+    retries = []
+    if method.transient_cycles < 3:
+        retries.append(replace(method, transient_cycles=3.0))
+    if method.symmetric:
+        retries.append(replace(method, transient_cycles=max(method.transient_cycles, 10.0), symmetric=False))
+    for m in retries:
+        out = _solve(design, frequency_hz, m, None, oscillator)
+        n_fev += out.rhs_evaluations
+        if out.converged:
+            break
+    return replace(out, rhs_evaluations=n_fev)
 
 
 def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
@@ -228,37 +244,52 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     sign = -1.0 if method.symmetric else 1.0
     D = _scale(w)
     msg = "converged"
+    n_transient = 0
     if initial is None:
         t_g, y_g = harmonic_guess(osc)
         if method.transient_cycles > 0:
             sec = _section(osc, y_g, t_g, method.transient_cycles, 1e-6)
             if sec is None:
                 return _failed(osc, f, "the transient integration failed")
-            t0, x, s0 = sec
+            (t0, x, s0), n_transient = sec
         else:
             t0, x, s0 = t_g, y_g, 0
     else:
         t0, x = float(initial[0]), np.asarray(initial[1], float).copy()
         s0 = int(lock_state(x[1], osc.params[PSI_STAR]))
     res_hist = []
+    n_fev = n_transient
     converged = False
-    rtol = method.coarse_rtol
+    fine = method.rtol
+    rtol = max(method.coarse_rtol, fine)
     it = 0
     tr = None
+    Phi = None  # monodromy of the latest iterate that carried one
+    with_var = True
     n_span = int(method.samples) // 2 if method.symmetric else int(method.samples)
     for it in range(1, method.max_iter + 1):
         t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
-        tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=True)
+        tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=with_var)
+        n_fev += tr.n_fev
         if not tr.ok:
             msg = f"integration failed: {tr.message}"
             break
         F = tr.y_end[:4] - sign * x
         res = float(np.max(np.abs(D * F)))
         res_hist.append(res)
-        if res <= method.tol and rtol <= method.rtol * 1.0001:
+        if res <= method.tol and rtol <= fine * 1.0001:
             converged = True
+            if with_var:
+                Phi = tr.monodromy
             break
-        Jm = tr.monodromy - sign * np.eye(4)
+        if len(res_hist) > 8 and res > 0.5 * min(res_hist[:-5]):
+            msg = f"Newton stalled at residual {res:.2e} (no fixed point of the shooting map nearby)"
+            break
+        if not with_var:  # predicted to converge but did not: this iterate needs its own monodromy
+            tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=True)
+            n_fev += tr.n_fev
+        Phi = tr.monodromy
+        Jm = Phi - sign * np.eye(4)
         try:
             dx = -np.linalg.solve(Jm, F)
         except np.linalg.LinAlgError:
@@ -267,24 +298,32 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         if step > 0.5:  # keep Newton in the neighbourhood where the lock sequence holds
             dx *= 0.5 / step
         x = x + dx
-        # tighten the integration as the residual falls, so late iterations are accurate
-        if res < 3e-3:  # Newton is in its quadratic range: the next iterate needs the final accuracy
-            rtol = method.rtol
         s0 = int(lock_state(x[1], osc.params[PSI_STAR])) if s0 in (-1, 0, 1) else s0
+        # Tighten the integration once Newton is in its quadratic range. Past the last accurate
+        # step the next iterate is predicted (r_next ~ C r^2, C from the last two residuals) to
+        # meet the tolerance: it is then integrated without variational equations, and its
+        # Floquet multipliers are those of this iterate's monodromy (within |dx| of the orbit).
+        coarse = rtol > fine * 1.0001
+        if res < 0.1:
+            rtol = fine
+        with_var = True
+        if not coarse and len(res_hist) >= 2 and step < 0.5 and res < 1e-3:
+            C = res / max(res_hist[-2], 1e-300) ** 2
+            with_var = C * res * res > 0.1 * method.tol
     else:
         msg = f"no convergence in {method.max_iter} Newton iterations (residual {res_hist[-1]:.2e})"
     if tr is None or not tr.ok:
         return _failed(osc, f, msg)
     if not converged and msg == "converged":
         msg = f"residual {res_hist[-1]:.2e} above tolerance {method.tol:.1e}"
-    return _finish(osc, f, t0, x, tr, method, converged, res_hist[-1], it, msg)
+    out = _finish(osc, f, t0, x, tr, Phi, method, converged, res_hist[-1], it, msg)
+    return replace(out, rhs_evaluations=n_fev, symmetric_orbit=bool(method.symmetric))
 
 
-def _finish(osc, f, t0, x, tr, method, converged, res, it, msg):
-    """The result from the converged iterate's own trajectory ``tr`` (started at x)."""
+def _finish(osc, f, t0, x, tr, Phi, method, converged, res, it, msg):
+    """The result from the converged iterate's own trajectory ``tr`` (started at x), monodromy ``Phi``."""
     T = 1.0 / f
     n_span = tr.t.size - 1
-    Phi = tr.monodromy
     Y = tr.y
     if method.symmetric:
         # the second half period is the first with the sign of the mechanical states flipped
@@ -297,9 +336,7 @@ def _finish(osc, f, t0, x, tr, method, converged, res, it, msg):
         t = tr.t
     means = (Y[-1, 4:] - Y[0, 4:]) / T
     out = np.zeros((t.size, 6))
-    p, r, c, dr = osc.kernel_args
-    for i in range(t.size):
-        instantaneous_outputs(t[i], Y[i], p, r, c, dr, out[i])
+    outputs_along(t, np.ascontiguousarray(Y), *osc.kernel_args, out)
     mu = np.linalg.eigvals(Phi @ Phi if method.symmetric else Phi)
     mu_max = float(np.max(np.abs(mu)))
     theta = Y[:, 0]

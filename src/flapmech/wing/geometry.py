@@ -16,6 +16,7 @@ spar (d = 0) and the trailing edge d = c(y).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -105,6 +106,10 @@ class MassProperties:
         return dict(self.__dict__)
 
 
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(4)  # exact to degree 7 on [-1, 1]
+_GL_X, _GL_W = 0.5 * (_GL_X + 1.0), 0.5 * _GL_W   # ... mapped to [0, 1]
+
+
 def _membrane_moments(wing: Wing):
     """Integrals over the membrane per unit areal density: area, int d, int y, int d^2, int y^2, int y d."""
     R, r0 = wing.span_m, wing.root_offset_m
@@ -116,8 +121,8 @@ def _membrane_moments(wing: Wing):
             g = lambda t: fun(math.sin(t), float(chord_at(wing, math.sin(t)))) * math.cos(t)  # noqa: E731
             val, _ = integrate.quad(g, 0.0, math.pi / 2, epsabs=0, epsrel=1e-13, limit=200)
         else:
-            g = lambda e: fun(e, float(chord_at(wing, e)))  # noqa: E731
-            val, _ = integrate.quad(g, 0.0, 1.0, epsabs=0, epsrel=1e-13, limit=200)
+            # chord linear in eta: every integrand is a cubic, exact with Gauss-Legendre nodes
+            val = float(np.sum(_GL_W * fun(_GL_X, chord_at(wing, _GL_X))))
         return val * R
 
     y = lambda e: r0 + e * R  # noqa: E731
@@ -130,6 +135,7 @@ def _membrane_moments(wing: Wing):
     return area, Id, Iy, Idd, Iyy, Iyd
 
 
+@functools.lru_cache(maxsize=256)  # a Wing is frozen: every solve of one design reuses its quadratures
 def mass_properties(wing: Wing) -> MassProperties:
     """Mass, centre of mass and inertias of ``wing`` about the base B (Eq. 13).
 

@@ -1,0 +1,48 @@
+"""The shooting solver's own strategy: its fast default schedule, and orbits that break the symmetry."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import flapmech
+from flapmech.steady import Shooting, steady_state
+
+DATA = Path(__file__).parent / "data"
+
+
+def test_fast_default_schedule_matches_a_tight_solve(design):
+    # default: coarse iterations at rtol 1e-5, the last ones at 1e-7, the final one without
+    # variational equations (its Floquet multipliers come from the iterate before it)
+    fast = steady_state(design)
+    tight = steady_state(design, method=Shooting(rtol=1e-11, coarse_rtol=1e-11, tol=1e-10))
+    assert fast.converged and tight.converged and fast.symmetric_orbit
+    assert fast.rhs_evaluations > 0
+    assert fast.mean_lift_N == pytest.approx(tight.mean_lift_N, rel=1e-6)
+    assert fast.mean_input_power_W == pytest.approx(tight.mean_input_power_W, rel=1e-6)
+    assert fast.flap_amplitude_deg == pytest.approx(tight.flap_amplitude_deg, rel=1e-6)
+    mu_f = np.sort(np.abs(fast.floquet_multipliers))
+    mu_t = np.sort(np.abs(tight.floquet_multipliers))
+    assert np.allclose(mu_f, mu_t, atol=1e-3)
+
+
+def test_an_orbit_that_breaks_the_mirror_symmetry_is_found_over_the_whole_period():
+    # A peak-efficiency design met by the optimizer: at 14.283 Hz its stable orbit is not odd
+    # under the half-period shift (the symmetric shooting has no fixed point nearby). A long
+    # transient from rest settles on it; steady_state must find the same orbit.
+    design = flapmech.load_design(DATA / "asymmetric-orbit-design.toml")
+    f = 14.283
+    ss = steady_state(design, f)
+    assert ss.converged and ss.stable, ss.message
+    n = ss.theta_rad.size - 1
+    half = n // 2
+    sym = np.max(np.abs(ss.theta_rad[half:half + n // 4] + ss.theta_rad[: n // 4]))
+    assert sym > 1e-3, "the orbit found is the symmetric one"
+    sim = flapmech.simulate(design, f, cycles=80, rtol=1e-10)
+    assert sim.cycle_to_cycle_change < 1e-8
+    assert ss.mean_lift_N == pytest.approx(sim.mean_lift_N, rel=1e-6)
+    assert ss.mean_input_power_W == pytest.approx(sim.mean_input_power_W, rel=1e-6)
+    assert not ss.symmetric_orbit
+    # the symmetric shooting alone (from a guess, so without the fallbacks) stalls, and says so
+    only_sym = steady_state(design, f, initial=(ss.section_time_s, -ss.section_state))
+    assert not only_sym.converged and "stalled" in only_sym.message
