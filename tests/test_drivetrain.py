@@ -1,9 +1,10 @@
 """The coupled drive train (motor, crank, double four-bar, both wings): physics first.
 
-Most checks use a stiffer flapping spring (K_f1 = 0.03 N m/rad) than the default design: the motor
-then settles near the wings' resonance, the locks work every stroke and the crank speed swings by
-more than its mean, which is where the coupling matters. Eight strips: exactness, not resolution,
-is tested here.
+The wings are the hand-estimated design (tests/data/hand_design.toml), not the embedded default,
+whose regime these checks were built around. Most use it with a stiffer flapping spring
+(K_f1 = 0.03 N m/rad): the motor then settles near the wings' resonance, the locks work every
+stroke and the crank speed swings by more than its mean, which is where the coupling matters.
+Eight strips: exactness, not resolution, is tested here.
 """
 
 import json
@@ -42,9 +43,10 @@ def linkage():
 
 
 @pytest.fixture(scope="module")
-def light():
-    """The default design (runs far above resonance, no lock contact): cheap revolutions."""
-    return flapmech.default_design().replace(aero=dict(n_strips=8))
+def light(hand_design):
+    """The hand design on its own (the motor runs far above its resonance, no lock contact): cheap
+    revolutions."""
+    return hand_design.replace(aero=dict(n_strips=8))
 
 
 @pytest.fixture(scope="module")

@@ -1,7 +1,9 @@
 """Design-space exploration: specs validate like designs, runs are parallel, resumable and lose nothing.
 
 Small studies on a base design of 8 blade elements keep this file quick; the parallel runs use
-real worker processes (a process pool and a dask.distributed LocalCluster of 2 workers).
+real worker processes (a process pool and a dask.distributed LocalCluster of 2 workers). The base
+is the hand-estimated wing (tests/data/hand_design.toml), not the embedded default: the studies'
+ranges (span 0.11-0.15 m, K_f1 0.018-0.026 N m/rad, its resonance inside 6-12 Hz) are around it.
 """
 
 from __future__ import annotations
@@ -41,9 +43,9 @@ frequency_hz = "9.2 Hz"
 
 
 @pytest.fixture(scope="module")
-def study_dir(tmp_path_factory):
+def study_dir(tmp_path_factory, hand_design):
     d = tmp_path_factory.mktemp("explore")
-    flapmech.save_design(flapmech.default_design().replace(aero=dict(n_strips=8)), d / "base.toml")
+    flapmech.save_design(hand_design.replace(aero=dict(n_strips=8)), d / "base.toml")
     return d
 
 
@@ -178,7 +180,7 @@ springs.K_f1_Nm_per_rad = {{min = 0.015, max = 0.03, scale = "log"}}
 
 # ------------------------------------------------------------------------------------------ runs
 
-def test_serial_run_writes_a_netcdf_with_provenance(serial_grid, study_dir):
+def test_serial_run_writes_a_netcdf_with_provenance(serial_grid, study_dir, hand_design):
     ds = serial_grid
     assert ds.sizes == {"wing.span_m": 3, "springs.K_f1_Nm_per_rad": 2}
     assert set(ds["status"].values.ravel()) == {"ok"}
@@ -192,7 +194,7 @@ def test_serial_run_writes_a_netcdf_with_provenance(serial_grid, study_dir):
     back = open_results(study_dir / "grid-serial.nc")
     assert_same_points(back, ds)
     # one point agrees with a direct call of the public API
-    d = flapmech.default_design().replace(aero=dict(n_strips=8), wing=dict(span_m=0.13),
+    d = hand_design.replace(aero=dict(n_strips=8), wing=dict(span_m=0.13),
                                           springs=dict(K_f1_Nm_per_rad=0.026))
     ss = flapmech.steady_state(d, 9.2)
     pt = ds.sel({"wing.span_m": 0.13, "springs.K_f1_Nm_per_rad": 0.026}, method="nearest")

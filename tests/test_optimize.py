@@ -96,6 +96,20 @@ def test_the_result_does_not_depend_on_the_starting_point(peak_power, mission):
     assert b.span_m == pytest.approx(a.span_m, rel=0.01)
 
 
+def test_the_embedded_default_is_a_fixed_point_of_the_optimizer(peak_power):
+    """The optimizer starts from the embedded default, which is its own earlier peak-power optimum:
+    from it, it ends at the same wing (span and aspect ratio at their bounds) and within 0.1 % in
+    lift. The springs and J_h may wander by a few tenths of a percent: the lift is flat in K_f2,
+    K_r1 and K_r2 (docs/default-design.md)."""
+    d, s = flapmech.default_design(), peak_power.summary
+    assert s.feasible
+    assert s.span_m == pytest.approx(d.wing.span_m, rel=1e-6)
+    assert s.chord_m == pytest.approx(d.wing.chord_m, rel=1e-6)
+    assert s.lift_per_wing_N == pytest.approx(flapmech.steady_state(d).mean_lift_N, rel=1e-3)
+    assert s.K_f1_Nm_per_rad == pytest.approx(d.springs.K_f1_Nm_per_rad, rel=0.01)
+    assert s.holder_inertia_kg_m2 == pytest.approx(d.wing.holder_inertia_kg_m2, rel=0.01)
+
+
 def test_start_points_are_deterministic(mission):
     from flapmech.optimize.problem import Problem
     from flapmech.optimize.simultaneous import start_points
@@ -123,9 +137,15 @@ def test_a_200_g_vehicle_is_infeasible_and_lift_is_named(mission):
     assert s.violations["peak"] == 0 and s.violations["power"] == 0 and s.verified
 
 
-def test_peak_efficiency_cannot_lift_the_paper_vehicle(mission):
-    """Sec. IV-A: 'Optimizing at eta* does not satisfy L = mg.'"""
-    res = opt.optimize(mission.replace(search=dict(starts=1)), "peak-efficiency")
+def test_peak_efficiency_cannot_lift_the_paper_vehicle(mission, hand_design):
+    """Sec. IV-A: 'Optimizing at eta* does not satisfy L = mg.'
+
+    One start keeps this quick: the hand-estimated wing, whose resonance the start repair moves to
+    14 Hz. The embedded default (the peak-power optimum, at its span and aspect-ratio bounds) as
+    the only start ends with SLSQP's constraints incompatible and the peak unmet; the mission's
+    four starts from it reach the same verdict (``flapmech reproduce`` reports it).
+    """
+    res = opt.optimize(mission.replace(search=dict(starts=1)), "peak-efficiency", start=hand_design)
     s = res.summary
     assert s.flap_frequency_hz == pytest.approx(14.0, rel=1e-3)
     assert not s.feasible and s.binding_constraint == "lift"

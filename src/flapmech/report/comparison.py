@@ -92,7 +92,7 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
     PaperValue("flap_amplitude", "flapping amplitude |θ|<sub>max</sub>", "Sec. III-B, Fig. 6",
                "θ varies between ±90°",
                "simulation.flap_amplitude_rad", "deg", 1 / DEG, paper_si=90 * DEG, rel_tol=0.10,
-               note="the embedded default is a hand-tuned wing (docs/default-design.md); "
+               note="the embedded default is flapmech's own peak-power optimum (docs/default-design.md); "
                     "the paper does not give its wing"),
     PaperValue("rotation_held", "rotation held during the flapping phase", "Sec. III-B, Fig. 6",
                "ψ* = ±60° is maintained", "simulation.rotation_max_rad", "deg", 1 / DEG, paper_si=60 * DEG,

@@ -558,7 +558,7 @@ _DISPLAY = {"m": ("mm", 1e3), "rad": ("deg", 1 / DEG), "kg": ("g", 1e3)}
 def _display(unit_si: str, toml_unit: str | None):
     """(display unit, scale) for a design field."""
     if toml_unit:
-        from flapmech.design import to_display
+        from flapmech.spec import to_display
 
         return toml_unit, to_display(1.0, unit_si, toml_unit)
     return _DISPLAY.get(unit_si, (unit_si, 1.0))
