@@ -390,6 +390,15 @@ def integrate(p, r, c, dr, y0, s0, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, 
                 i_out += 1
             if with_var:
                 _propagate_var(t, y, h_e, Ys, s, p, r, c, dr, Phi, KP, Jv, Pi, qa)
+                if dt != 0.0:  # ... and through the Euler step onto the lock angle: Phi += dt J Phi
+                    wing_jacobian_into(drive_angle(t_end + dt, p)[0], ynew, p, r, c, dr, s, Jv, qa)
+                    for a in range(4):
+                        for b in range(4):
+                            acc = 0.0
+                            for k in range(4):
+                                acc += Jv[a, k] * Phi[k, b]
+                            Pi[a, b] = Phi[a, b] + dt * acc
+                    Phi[:, :] = Pi
             t = t_end + dt
             y[:] = ynew
             y_minus[:] = y

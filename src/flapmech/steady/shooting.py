@@ -302,12 +302,13 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         # Tighten the integration once Newton is in its quadratic range. Past the last accurate
         # step the next iterate is predicted (r_next ~ C r^2, C from the last two residuals) to
         # meet the tolerance: it is then integrated without variational equations, and its
-        # Floquet multipliers are those of this iterate's monodromy (within |dx| of the orbit).
+        # Floquet multipliers are those of this iterate's monodromy: it is within 100 tol of
+        # the orbit, so they are too.
         coarse = rtol > fine * 1.0001
         if res < 0.1:
             rtol = fine
         with_var = True
-        if not coarse and len(res_hist) >= 2 and step < 0.5 and res < 1e-3:
+        if not coarse and len(res_hist) >= 2 and step < 0.5 and res < 100.0 * method.tol:
             C = res / max(res_hist[-2], 1e-300) ** 2
             with_var = C * res * res > 0.1 * method.tol
     else:
