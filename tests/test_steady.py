@@ -115,15 +115,15 @@ def test_duffing_backbone_and_hysteresis(design):
     f_backbone = 1 / (4 * T)
     assert f_backbone > 1.05 * f_n  # it really is bent
     assert fr.peak_frequency_hz == pytest.approx(f_backbone, rel=0.02)
-    # hysteresis: the sweep jumped down past the fold and the downward sweep found the lower branch
-    assert fr.fold_frequencies_hz.size >= 1
-    assert np.any(fr.branch == -1)
+    # hysteresis: the curve folds back at the top of the bent peak (the unstable middle branch,
+    # branch -1) and again below it; under the upper fold two stable states coexist
+    assert fr.fold_frequencies_hz.size == 2
     f_fold = fr.fold_frequencies_hz[0]
-    up = fr.flap_amplitude_deg[(fr.branch == 1) & (np.abs(fr.frequency_hz - f_fold) < 0.05 * f_n)
-                               & (fr.frequency_hz < f_fold)]
-    down = fr.flap_amplitude_deg[(fr.branch == -1) & (fr.frequency_hz < f_fold)]
-    assert up.size and down.size and down.min() < 0.5 * up.max()  # two stable states below the fold
-    assert fr.stable.all()
+    assert fr.peak_frequency_hz < f_fold
+    near = (np.abs(fr.frequency_hz - f_fold) < 0.05 * f_n) & (fr.frequency_hz < f_fold) & fr.stable
+    assert np.any(fr.branch == -1) and np.all(fr.floquet_max_abs[fr.branch == -1] > 0.99)
+    up, down = fr.flap_amplitude_deg[near & (fr.branch == 1)], fr.flap_amplitude_deg[near]
+    assert up.size and down.min() < 0.5 * up.max()  # two stable states below the fold
 
 
 def test_frequency_response_peak_of_the_default_design(design):

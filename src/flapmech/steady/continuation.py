@@ -1,13 +1,23 @@
 """Frequency response by continuation in frequency: ``flapmech.frequency_response``.
 
-Unknowns z = (theta, psi, theta_dot/omega_ref, psi_dot/omega_ref) at a section of fixed drive
-phase; residual G(z) = H_f(y0) + y0 (the half-period shooting map of steady/shooting.py), solved
-by Newton from a secant predictor. The lock makes the shooting map only piecewise smooth (the
-number of bounces before the wing is held at the stop changes along the curve), which stalls a
-pseudo-arclength corrector at the kinks; natural continuation with a fresh solve where Newton
-fails is robust there. A hardening spring bends the peak (Duffing-like): sweeping up follows the
-upper stable branch to its fold, and the range past the jump is swept down again, so both stable
-branches of the hysteresis are returned. The unstable middle branch is not traced.
+Unknowns u = (z, lambda): z = (theta, psi, theta_dot/omega_ref, psi_dot/omega_ref) at a section
+of fixed drive phase and lambda = f/f_ref; residual G(u) = H_f(y0) + y0, the half-period shooting
+map of steady/shooting.py. Where the curve is a graph of frequency, natural continuation solves
+G = 0 at each requested frequency by Newton from a polynomial predictor (fast, and the values are
+at the user's frequencies). Where the natural step fails, jumps off its branch, crosses a sign
+change of det(G_z) or sees the curve turn steep (a fold approaching), the curve is followed by
+pseudo-arclength continuation instead: tangent = null vector of [G_z | G_f] (oriented by its dot
+product with the previous tangent), bordered Newton on G = 0 and t.(u - u_prev) = h, adaptive h.
+It goes round the folds of a bent, hardening peak (Duffing-like), tracing the unstable middle
+branch, until the curve is a graph again beyond them; requested frequencies it crosses are solved
+there too, so in a hysteresis range each requested frequency has all three states. A fold is
+where the tangent's frequency component changes sign, refined by a secant on it. Every point is
+labelled stable or not from its Floquet multipliers (full-period monodromy = (half-period one)^2).
+The lock makes the shooting map only piecewise smooth (the number of bounces before the wing is
+held at the stop changes along the curve); where the arclength corrector stalls at such a kink,
+the older natural strategy takes over (creeping up in halved steps, a fresh solve, and a downward
+sweep where the upward one jumped, which returns both stable branches but not the unstable one),
+and ``message`` says so.
 """
 
 from __future__ import annotations
@@ -31,7 +41,10 @@ class Continuation:
 
     rtol : integration tolerance.  tol : corrector tolerance (scaled residual).
     max_corrector : Newton iterations per point.  peak_rtol : relative accuracy of the peak
-    frequency.  samples : samples per half period used for the amplitude.
+    frequency.  samples : samples per half period used for the amplitude.  max_points : arclength
+    steps at most.  arclength : follow folds by pseudo-arclength continuation (False: the natural
+    sweep up and, where it jumps, down only).  max_step : longest arclength step, in the scaled
+    unknowns (rad, rad/s over omega_ref, f/f_ref).
     """
 
     rtol: float = 1e-8
@@ -40,6 +53,8 @@ class Continuation:
     peak_rtol: float = 1e-6
     samples: int = 512
     max_points: int = 2000
+    arclength: bool = True
+    max_step: float = 0.05
 
 
 @dataclass(frozen=True)
@@ -47,7 +62,16 @@ class FrequencyResponse:
     """Steady states along the frequency-response curve of one wing (points in arclength order).
 
     Arrays share the ``point`` dimension; ``frequency_hz`` is not monotonic where the curve folds.
-    ``stable`` marks points whose Floquet multipliers lie inside the unit circle.
+    ``stable`` marks points whose Floquet multipliers lie inside the unit circle
+    (``floquet_max_abs`` < 1). ``branch`` is the direction in frequency in which the curve passes
+    each point in the order returned: +1 going up, -1 going back down (the middle branch between
+    a fold pair; or, where the arclength corrector stalled and the fallback swept a stable branch
+    downward, that branch, appended after the rest). ``at_requested_frequency`` marks the points
+    at one of the requested frequencies (or the ones added between them where they are more than
+    3 % apart); the others are arclength steps and fold points, kept where the curve folds.
+    ``fold_frequencies_hz`` are the turning points found, in the order the curve passes them.
+    ``section_time_s`` and ``section_state`` (theta, psi in rad, their rates in rad/s) give each
+    orbit at one instant, e.g. for ``steady_state(..., initial=(t0, y0))``.
     """
 
     frequency_hz: np.ndarray
@@ -65,6 +89,9 @@ class FrequencyResponse:
     design_name: str = ""
     model: dict = field(default_factory=dict, repr=False)
     branch: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=int))
+    at_requested_frequency: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    section_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    section_state: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
 
     def to_xarray(self):
         import xarray as xr
@@ -73,8 +100,11 @@ class FrequencyResponse:
         ds = xr.Dataset({n: ("point", getattr(self, n)) for n in names},
                         coords={"point": np.arange(self.frequency_hz.size), "frequency_hz": ("point", self.frequency_hz)})
         ds["stable"] = ("point", self.stable.astype(np.int8))
+        ds["branch"] = ("point", self.branch.astype(np.int8))
+        ds["at_requested_frequency"] = ("point", self.at_requested_frequency.astype(np.int8))
         ds.attrs.update(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
-                        converged=int(self.converged), message=self.message, design=self.design_name)
+                        converged=int(self.converged), message=self.message, design=self.design_name,
+                        fold_frequencies_hz=np.asarray(self.fold_frequencies_hz, float))
         return ds
 
     def to_csv(self, path) -> None:
@@ -85,7 +115,8 @@ class FrequencyResponse:
 
     def summary(self) -> dict:
         return dict(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
-                    fold_frequencies_hz=list(self.fold_frequencies_hz), points=int(self.frequency_hz.size),
+                    fold_frequencies_hz=[float(x) for x in self.fold_frequencies_hz],
+                    points=int(self.frequency_hz.size),
                     converged=self.converged, message=self.message)
 
     def plot(self, axes=None, color="C3", label=None):
@@ -98,7 +129,7 @@ class FrequencyResponse:
         series = (self.flap_amplitude_deg, self.mean_lift_N * 1e3, self.mean_input_power_W)
         labels = ("flap amplitude (deg)", "mean lift, one wing (mN)", "input power, one wing (W)")
         for ax, v, lab in zip(axes, series, labels):
-            for seg_stable, idx in _segments(self.stable):
+            for seg_stable, idx in _segments(self.stable, self.frequency_hz):
                 ax.plot(self.frequency_hz[idx], v[idx], color=color, lw=2 if seg_stable else 1.2,
                         ls="-" if seg_stable else "--")
             ax.set_ylabel(lab)
@@ -114,19 +145,34 @@ class FrequencyResponse:
         return fig
 
 
-def _segments(stable):
+def _segments(stable, frequency_hz):
+    """Runs of equal stability, each joined to the point before it, as (stable, indices); a run
+    also ends where the points leap in frequency (a fallback sweep starting again elsewhere)."""
     out = []
+    f = np.asarray(frequency_hz, float)
+    leap = 0.1 * (f.max() - f.min()) if f.size else 0.0
     start = 0
     for i in range(1, len(stable) + 1):
-        if i == len(stable) or stable[i] != stable[start]:
-            idx = np.arange(max(0, start - 1 if start else 0), i)
-            out.append((bool(stable[start]), idx))
+        gap = i < len(stable) and abs(f[i] - f[i - 1]) > leap
+        if i == len(stable) or stable[i] != stable[start] or gap:
+            first = start - 1 if start and not (abs(f[start] - f[start - 1]) > leap) else start
+            out.append((bool(stable[start]), np.arange(first, i)))
             start = i
     return out
 
 
+# A fold of G is where a half-period multiplier crosses -1, an eigenvalue 1 + mu_h of G_z crosses
+# 0 (the section's state z itself can change fast with frequency where the rotation or a bounce
+# passes the section, so its secant is no guide; the multipliers do not depend on the section).
+_FOLD_NEAR = 0.1  # min |eig(G_z)| below which a fold is near: go on in arclength
+_FOLD_POSSIBLE = 0.3  # ... below which a failed or jumping natural step is taken to have passed one
+_MIN_STEP = 1e-6  # arclength step (scaled) below which the corrector has stalled (a kink)
+_KINK_CURVATURE = 1e3  # a turn of the tangent sharper than this (rad per unit arclength) is a kink
+_RANGE_MARGIN = 0.1  # fraction of the range the trace may leave it by to get round a fold
+
+
 class _Curve:
-    """Evaluation of G, its Jacobian and the point quantities at z (scaled)."""
+    """Evaluation of G, its Jacobians and the point quantities at u = (z, f/f_ref), at one section phase."""
 
     def __init__(self, osc: Oscillator, phase: float, f_ref: float, method: Continuation):
         self.osc = osc
@@ -140,6 +186,7 @@ class _Curve:
         return z[:4] / self.D, z[4] * self.f_ref
 
     def eval(self, z, with_f=True):
+        """(G, G_z, G_f or None, point quantities) at z, or None if the integration failed."""
         y0, f = self.to_state(z)
         o = self.osc.at_frequency(f)
         t0 = self.phase / (2 * math.pi * f)
@@ -152,32 +199,71 @@ class _Curve:
             return None
         G = self.D * (tr.y_end[:4] + y0)
         Jx = self.D[:, None] * (tr.monodromy + np.eye(4)) / self.D[None, :]
-        Jf = None
-        if with_f:
-            df = 1e-6 * f
-            o2 = self.osc.at_frequency(f + df)
-            t02 = self.phase / (2 * math.pi * (f + df))
-            tr2 = run(o2, y0, t02, t02 + 0.5 / (f + df), s0=s0, rtol=self.m.rtol, atol=self.m.rtol * 1e-3)
-            G2 = self.D * (tr2.y_end[:4] + y0)
-            Jf = (G2 - G) / (df / self.f_ref)
+        Jf = self.jac_f(z, G) if with_f else None
         means = (tr.y[-1, 4:] - tr.y[0, 4:]) / T2
         mu = np.max(np.abs(np.linalg.eigvals(tr.monodromy @ tr.monodromy)))
+        # the residual as steady_state measures it: rates over the point's own omega, not omega_ref
+        res = float(np.max(np.abs(G * [1.0, 1.0, self.f_ref / f, self.f_ref / f])))
         info = dict(frequency_hz=f, amplitude_deg=math.degrees(_peak(tr.y[:, 0])),
-                    rotation_deg=math.degrees(_peak(tr.y[:, 1])), lift=means[0], power=means[1], mu=mu)
+                    rotation_deg=math.degrees(_peak(tr.y[:, 1])), lift=means[0], power=means[1], mu=mu,
+                    residual=res)
         return G, Jx, Jf, info
+
+    def jac_f(self, z, G):
+        """dG/d(f/f_ref) by a forward difference (one more half period, without the monodromy)."""
+        y0, f = self.to_state(z)
+        df = 1e-6 * f
+        o2 = self.osc.at_frequency(f + df)
+        t02 = self.phase / (2 * math.pi * (f + df))
+        s0 = int(lock_state(y0[1], o2.params[PSI_STAR]))
+        tr2 = run(o2, y0, t02, t02 + 0.5 / (f + df), s0=s0, rtol=self.m.rtol, atol=self.m.rtol * 1e-3)
+        if not tr2.ok:
+            return None
+        return (self.D * (tr2.y_end[:4] + y0) - G) / (df / self.f_ref)
+
+
+@dataclass
+class _Point:
+    """A converged point: section phase, u = (z, f/f_ref), its quantities, det(G_z) and, on
+    arclength steps, the unit tangent."""
+
+    phase: float
+    u: np.ndarray
+    info: dict
+    det: float
+    gap: float  # min |eig(G_z)|: the distance of a half-period multiplier from -1
+    branch: int = 1
+    requested: bool = True
+    tangent: np.ndarray | None = None
+
+    @property
+    def lam(self) -> float:
+        return float(self.u[4])
 
 
 def frequency_response(design: Design, frequencies_hz, *, method: Continuation = Continuation(),
                        oscillator: Oscillator | None = None, progress=None) -> FrequencyResponse:
-    """Steady states of one wing at each of ``frequencies_hz``, swept up and, where it jumps, down.
+    """Steady states of one wing along its frequency-response curve, through folds.
 
-    Where the requested frequencies are more than 3 % apart, points are added in between (a
-    branch is followed in short steps). Each point is warm-started from the previous ones (secant predictor, Newton corrector on the
-    shooting map at a section of fixed drive phase). Where the upward sweep jumps (the fold of a
-    bent, hardening peak) the range is swept downward too, so both stable branches of a
-    multivalued response are returned (``branch`` = +1 up, -1 down). The peak of the flapping
-    amplitude is then refined to ``method.peak_rtol`` in frequency. ``progress``, if given, is
-    called with (points done, points planned) as the sweep goes.
+    Parameters
+    ----------
+    design : Design
+    frequencies_hz : array_like
+        Drive frequencies (Hz), at least two; sorted and made unique. Where they are more than
+        3 % apart, points are added in between (a branch is followed in short steps).
+    method : Continuation
+        Settings.
+    oscillator : Oscillator, optional
+        A prepared kernel model (physics switched off for analytic checks).
+    progress : callable, optional
+        Called with (frequencies done, frequencies planned) as the sweep goes.
+
+    Where the curve is a graph of frequency, the points are exactly at the requested frequencies
+    (natural continuation, each point warm-started from the previous ones). Where it folds (a
+    bent, hardening peak), it is followed by pseudo-arclength continuation round the folds,
+    unstable middle branch included, and the requested frequencies it passes are solved on
+    every branch; see the module docstring and :class:`FrequencyResponse`. The peak of the
+    flapping amplitude (on a stable branch) is refined to ``method.peak_rtol`` in frequency.
     """
     fr = np.unique(np.asarray(frequencies_hz, dtype=float).ravel())
     if fr.size < 2:
@@ -191,169 +277,477 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
         dense += list(np.linspace(dense[-1], f_next, n_sub + 1)[1:])
     fr = np.array(dense)
     osc = oscillator or Oscillator.from_design(design)
-    f_ref = float(np.mean(fr))
-    up = _sweep(design, osc, fr, f_ref, method, progress=progress)
-    pts = [dict(q, branch=1) for q in up if q is not None]
-    jumps = []
-    for k in _jumps(up):  # sweep down from just above the jump until the branches rejoin
-        down = _sweep(design, osc, fr[: k + 1][::-1], f_ref, method, stop_near=up)
-        new = [dict(q, branch=-1) for q in down if q is not None and not q.get("_same", False)]
-        if new:  # a second stable branch: the jump was a fold
-            jumps.append(k)
-            pts += new
+    tracer = _Tracer(design, osc, fr, method, progress)
+    tracer.trace()
+    pts = tracer.points + tracer.down_points
     if not pts:
         return _empty(design, osc, "no steady state found in the range")
-    f = np.array([q["frequency_hz"] for q in pts])
-    amp = np.array([q["amplitude_deg"] for q in pts])
-    mu = np.array([q["mu"] for q in pts])
-    n_fail = sum(q is None for q in up)
-    pk_f, pk_a = _refine_peak(design, osc, up, fr, f_ref, method)
-    msg = "ok" if n_fail == 0 else f"{n_fail} of {fr.size} frequencies did not converge"
+    pk_f, pk_a = _refine_peak(tracer)
+    n_fail = len(tracer.failed)
+    notes = list(tracer.notes)
+    if n_fail:
+        notes.insert(0, f"{n_fail} of {fr.size} frequencies did not converge")
+    for q in pts:  # the requested frequencies exactly, not as f_ref * (f / f_ref)
+        if q.requested:
+            g = fr[np.argmin(np.abs(fr - q.info["frequency_hz"]))]
+            if abs(g - q.info["frequency_hz"]) <= 1e-12 * g:
+                q.info["frequency_hz"] = float(g)
+    col = lambda key: np.array([q.info[key] for q in pts])  # noqa: E731
+    mu = col("mu")
     return FrequencyResponse(
-        frequency_hz=f, flap_amplitude_deg=amp, rotation_max_deg=np.array([q["rotation_deg"] for q in pts]),
-        mean_lift_N=np.array([q["lift"] for q in pts]), mean_input_power_W=np.array([q["power"] for q in pts]),
-        floquet_max_abs=mu, stable=mu < 1.0,
-        fold_frequencies_hz=np.array([0.5 * (fr[k - 1] + fr[k]) for k in jumps]),
-        peak_frequency_hz=pk_f, peak_amplitude_deg=pk_a, converged=n_fail == 0, message=msg,
-        design_name=design.name, model=osc.model_dict(), branch=np.array([q["branch"] for q in pts]))
+        frequency_hz=col("frequency_hz"), flap_amplitude_deg=col("amplitude_deg"),
+        rotation_max_deg=col("rotation_deg"), mean_lift_N=col("lift"), mean_input_power_W=col("power"),
+        floquet_max_abs=mu, stable=mu < 1.0, fold_frequencies_hz=np.array(tracer.folds, dtype=float),
+        peak_frequency_hz=pk_f, peak_amplitude_deg=pk_a, converged=n_fail == 0,
+        message="; ".join(notes) if notes else "ok", design_name=design.name, model=osc.model_dict(),
+        branch=np.array([q.branch for q in pts], dtype=int),
+        at_requested_frequency=np.array([q.requested for q in pts], dtype=bool),
+        section_time_s=np.array([q.phase / (2 * math.pi * q.info["frequency_hz"]) for q in pts]),
+        section_state=np.array([tracer.curve(q.phase).to_state(q.u)[0] for q in pts]))
 
 
-def _creep(design, osc, f, f_ref, method, hist, depth=6):
-    """Approach f from the last solution in halved steps, following the branch as far as it goes."""
-    for _ in range(depth):
-        f_last, phase, z_last = hist[-1]
-        f_mid = 0.5 * (f_last + f)
-        if len(hist) >= 2:
-            (f1, _, z1) = hist[-2]
-            guess = z_last + (z_last - z1) * (f_mid - f_last) / (f_last - f1)
-        else:
-            guess = z_last
-        sol = _solve_at(design, osc, f_mid, f_ref, method, (phase, guess), fresh=False)
-        if sol is None:
-            continue  # the branch ends between f_last and f_mid: keep halving towards it
-        hist = hist + [(f_mid, sol[0], sol[1])]
-        sol = _solve_at(design, osc, f, f_ref, method, (sol[0], sol[1]), fresh=False)
-        if sol is not None:
-            return sol, hist
-    return None, hist
+class _Tracer:
+    """The sweep: natural steps at the requested frequencies, arclength round folds, fallbacks."""
 
+    def __init__(self, design, osc, fr, method, progress):
+        self.design, self.osc, self.fr, self.m, self.progress = design, osc, fr, method, progress
+        self.f_ref = float(np.mean(fr))
+        self.lam = fr / self.f_ref
+        self.points: list[_Point] = []  # the upward pass, in arclength order
+        self.down_points: list[_Point] = []  # fallback downward sweeps
+        self.folds: list[float] = []
+        self.notes: list[str] = []
+        self.failed: list[float] = []
+        self.n_arc = 0
+        self._fallback_jumps: list[int] = []  # grid indices where the upward sweep jumped unaided
+        self._curves = {}
 
-def _solve_at(design, osc, f, f_ref, method, guess, fresh=True):
-    """Newton at frequency f from a guess (phase, scaled state); a fresh shooting solve if that fails."""
-    if guess is not None:
-        phase, zx = guess
-        cur = _Curve(osc, phase, f_ref, method)
-        z, ev = _correct_natural(cur, np.concatenate([zx, [f / f_ref]]), method)
-        if z is not None:
-            return phase, z[:4], ev[3]
-        if not fresh:
+    # -- building blocks ---------------------------------------------------------------------
+    def curve(self, phase) -> _Curve:
+        cur = self._curves.get(phase)
+        if cur is None:
+            cur = self._curves[phase] = _Curve(self.osc, phase, self.f_ref, self.m)
+        return cur
+
+    def natural(self, lam, phase, z_guess, requested=True, branch=1):
+        """Newton in the state at fixed lambda: a _Point, or None."""
+        u = np.concatenate([z_guess, [lam]])
+        cur = self.curve(phase)
+        for _ in range(self.m.max_corrector):
+            ev = cur.eval(u, with_f=False)
+            if ev is None:
+                return None
+            G, Jx, _, info = ev
+            if info["residual"] <= self.m.tol:
+                return _Point(phase, u, info, float(np.linalg.det(Jx)), _gap(Jx), branch, requested)
+            try:
+                dz = np.linalg.solve(Jx, G)
+            except np.linalg.LinAlgError:
+                return None
+            if not np.all(np.isfinite(dz)):
+                return None
+            u = u.copy()
+            u[:4] -= dz
+        return None
+
+    def fresh(self, lam, requested=True):
+        """A shooting solve from scratch at lambda, then the same corrector at its section."""
+        f = lam * self.f_ref
+        ss = steady_state(self.design, f, method=Shooting(rtol=self.m.rtol, tol=self.m.tol), oscillator=self.osc)
+        if not ss.converged:
             return None
-    ss = steady_state(design, f, method=Shooting(rtol=method.rtol, tol=method.tol), oscillator=osc)
-    if not ss.converged:
-        return None
-    phase = (2 * math.pi * f * ss.section_time_s) % (2 * math.pi)
-    cur = _Curve(osc, phase, f_ref, method)
-    z, ev = _correct_natural(cur, np.concatenate([cur.D * ss.section_state, [f / f_ref]]), method)
-    if z is None:
-        return None
-    return phase, z[:4], dict(ev[3], fresh=True)
+        phase = (2 * math.pi * f * ss.section_time_s) % (2 * math.pi)
+        return self.natural(lam, phase, self.curve(phase).D * ss.section_state, requested)
 
+    @staticmethod
+    def predict(hist, lam):
+        """Polynomial extrapolation (up to quadratic) of z to lam from the last points of one phase."""
+        same = [h for h in hist[-3:] if h.phase == hist[-1].phase]
+        if len(same) == 1:
+            return same[0].u[:4].copy()
+        x = [h.lam for h in same]
+        if len(set(x)) < len(x):
+            return same[-1].u[:4].copy()
+        out = np.zeros(4)
+        for a, ha in enumerate(same):  # Lagrange form
+            w = 1.0
+            for b in range(len(same)):
+                if b != a:
+                    w *= (lam - x[b]) / (x[a] - x[b])
+            out += w * ha.u[:4]
+        return out
 
-def _sweep(design, osc, freqs, f_ref, method, stop_near=None, progress=None):
-    out = []
-    hist = []  # (f, phase, zx) of the last converged points, for the secant predictor
-    for f in freqs:
-        guess = None
-        if hist:
-            phase = hist[-1][1]
-            if len(hist) >= 2 and hist[-2][1] == phase:
-                (f1, _, z1), (f2, _, z2) = hist[-2], hist[-1]
-                guess = (phase, z2 + (z2 - z1) * (f - f2) / (f2 - f1))
+    def arc_step(self, p: _Point, t, h):
+        """Pseudo-arclength predictor-corrector from p along t by h: (_Point with tangent, iterations) or None."""
+        cur = self.curve(p.phase)
+        u_pred = p.u + h * t
+        u = u_pred.copy()
+        Jf = None
+        for it in range(1, self.m.max_corrector + 1):
+            ev = cur.eval(u, with_f=False)
+            if ev is None:
+                return None
+            G, Jx, _, info = ev
+            if info["residual"] <= self.m.tol:
+                Jf = cur.jac_f(u, G)
+                if Jf is None:
+                    return None
+                tan = _null_vector(Jx, Jf, t)
+                if tan @ t < 0.5:  # turned by more than 60 deg in one step: it jumped to another branch
+                    return None
+                return _Point(p.phase, u, info, float(np.linalg.det(Jx)), _gap(Jx), 1 if tan[4] >= 0 else -1, False,
+                              tan), it
+            if Jf is None:  # the f column is frozen after the first iteration (a chord in f)
+                Jf = cur.jac_f(u, G)
+                if Jf is None:
+                    return None
+            A = np.vstack([np.column_stack([Jx, Jf]), t])
+            r = np.concatenate([G, [t @ (u - u_pred)]])
+            try:
+                du = np.linalg.solve(A, -r)
+            except np.linalg.LinAlgError:
+                return None
+            u = u + du
+            if not np.all(np.isfinite(u)) or np.linalg.norm(u - u_pred) > max(0.5 * h, 10 * self.m.tol):
+                return None  # the corrector leaves the neighbourhood of the predictor: shorten the step
+        return None
+
+    def tangent_at(self, p: _Point, direction):
+        """Unit tangent at a natural point, oriented to go in ``direction`` (+1 up in frequency)."""
+        cur = self.curve(p.phase)
+        ev = cur.eval(p.u, with_f=False)
+        if ev is None:
+            return None
+        Jf = cur.jac_f(p.u, ev[0])
+        if Jf is None:
+            return None
+        e = np.zeros(5)
+        e[4] = direction
+        return _null_vector(ev[1], Jf, e)
+
+    # -- the sweep ---------------------------------------------------------------------------
+    def trace(self):
+        self.points = self.sweep(range(len(self.fr)), arclength=self.m.arclength)
+        jumps = list(self._fallback_jumps)
+        for k in jumps:  # fallback: sweep down from where the upward sweep jumped until the branches rejoin
+            down = self.sweep(range(k, -1, -1), arclength=False, stop_near=self.points, branch=-1)
+            self.down_points += down
+            if down and k > 0:  # a second stable branch: the jump was a fold, located to the grid step
+                f_jump = 0.5 * (self.fr[k - 1] + self.fr[k])
+                if not any(abs(f_jump - g) <= self.fr[k] - self.fr[k - 1] for g in self.folds):
+                    self.folds.append(f_jump)
+
+    def sweep(self, order, arclength, stop_near=None, branch=1):
+        """Natural steps through ``order`` (indices of the grid), handing over to arclength where
+        the curve folds; with ``stop_near``, a fallback downward sweep that ends where it rejoins
+        those points."""
+        order = list(order)
+        out: list[_Point] = []
+        hist: list[_Point] = []
+        main = stop_near is None
+        pos = 0
+        no_arc_at = -1  # after a stalled arclength trace, the next point is left to the fallback
+        while pos < len(order):
+            i = order[pos]
+            lam = self.lam[i]
+            pt, trigger = None, None
+            if hist:
+                z_pred = self.predict(hist, lam)
+                pt = self.natural(lam, hist[-1].phase, z_pred, branch=branch)
+                trigger = self.fold_signal(hist, pt)
+            if trigger is not None and arclength and pos != no_arc_at:
+                if trigger == "fold near":  # keep the point, and go on in arclength from it
+                    out.append(pt)
+                    hist.append(pt)
+                    pos += 1
+                seg = self.arc(hist, pos, order)
+                if seg is not None:
+                    pos_before = pos
+                    new, pos, hist, ok = seg
+                    out += new
+                    if ok and pos == pos_before and not new:
+                        ok = False  # no progress: leave this point to the fallback
+                    if not ok:  # stalled or left the range: resume past it the old way
+                        no_arc_at = pos
+                        if pos < len(order):
+                            self._fallback_jumps.append(order[pos])
+                    self._progress(order, pos)
+                    continue
+                if trigger == "fold near":
+                    continue
+            if pt is not None and main and hist and _leap(hist, pt):
+                self._fallback_jumps.append(i)  # kept, but it may be on another branch
+            if pt is None and hist:
+                pt = self.creep(hist, lam, branch)
+            if pt is None:
+                pt = self.fresh(lam)
+                if pt is not None:
+                    pt.branch = branch
+                    if hist and main:
+                        self._fallback_jumps.append(i)
+            if pt is None:
+                if main:
+                    self.failed.append(float(self.fr[i]))
+                hist = []
+                pos += 1
+                continue
+            hist.append(pt)
+            pos += 1
+            if not main:
+                same = [q for q in stop_near if q.requested and abs(q.lam - lam) <= 1e-12 * lam
+                        and abs(q.info["amplitude_deg"] - pt.info["amplitude_deg"])
+                        <= 1e-4 * abs(pt.info["amplitude_deg"])]
+                if same:
+                    if out:
+                        break  # the downward branch has rejoined the upward one
+                    continue  # on a branch already found: nothing new here
+            out.append(pt)
+            self._progress(order, pos)
+        return out
+
+    def _progress(self, order, pos):
+        if self.progress is not None:
+            self.progress(min(pos, len(order)), len(order))
+
+    def fold_signal(self, hist, pt):
+        """Why the natural step should hand over to arclength, or None."""
+        last = hist[-1]
+        if pt is not None and np.sign(pt.det) != np.sign(last.det):
+            return "det(G_z) changed sign"  # a real multiplier crossed: a fold lies between
+        if pt is not None and pt.gap < _FOLD_NEAR and pt.gap < last.gap:
+            return "fold near"
+        if last.gap < _FOLD_POSSIBLE:
+            if pt is None:
+                return "natural corrector failed"
+            if _leap(hist, pt):
+                return "jump"
+        return None
+
+    def creep(self, hist, lam, branch, depth=6):
+        """Approach lam from the last solution in halved steps, following the branch as far as it goes."""
+        hist = list(hist)
+        for _ in range(depth):
+            last = hist[-1]
+            lam_mid = 0.5 * (last.lam + lam)
+            mid = self.natural(lam_mid, last.phase, self.predict(hist, lam_mid), requested=False, branch=branch)
+            if mid is None:
+                continue  # the branch ends between last and lam_mid: keep halving towards it
+            hist.append(mid)
+            pt = self.natural(lam, mid.phase, self.predict(hist, lam), branch=branch)
+            if pt is not None:
+                return pt
+        return None
+
+    # -- arclength -------------------------------------------------------------------------
+    def arc(self, hist, pos, order):
+        """Follow the curve in arclength from hist[-1] (going up in frequency) round its folds.
+
+        Returns (points, position in ``order`` to resume at, history for the natural predictor,
+        ok) or None if it could not start. Points at the requested frequencies the curve crosses
+        are solved there; arclength steps are kept only if a fold was passed.
+        """
+        start = hist[-1]
+        t = self.tangent_at(start, +1)
+        if t is None:
+            return None
+        lam_targets = list(self.lam)  # on every branch the curve passes
+        span = self.lam[-1] - self.lam[0]
+        lam_lo, lam_hi = self.lam[0] - _RANGE_MARGIN * span, self.lam[-1]
+        h = np.linalg.norm(start.u - hist[-2].u) if len(hist) >= 2 else span / max(len(self.lam) - 1, 1)
+        h = float(np.clip(h, 1e-4, self.m.max_step))
+        prev = _Point(start.phase, start.u, start.info, start.det, start.gap, 1, start.requested, t)
+        seg: list[_Point] = []  # every point passed, in arclength order
+        folds = []
+        lam_trigger = self.lam[order[pos]] if pos < len(order) else self.lam[-1]
+        why = ""
+        while True:
+            if self.n_arc >= self.m.max_points:
+                why = f"more than {self.m.max_points} arclength steps"
+                break
+            step = self.arc_step(prev, prev.tangent, h)
+            if step is None:
+                h *= 0.5
+                if h < _MIN_STEP:
+                    why = f"the arclength corrector stalled near {prev.lam * self.f_ref:.5g} Hz (a kink of the map?)"
+                    break
+                continue
+            pt, n_it = step
+            self.n_arc += 1
+            chain = [pt]
+            if np.sign(pt.tangent[4]) != np.sign(prev.tangent[4]):
+                angle = math.acos(min(1.0, float(pt.tangent @ prev.tangent)))
+                if angle > _KINK_CURVATURE * np.linalg.norm(pt.u - prev.u):
+                    # the tangent jumps instead of turning smoothly: a kink of the map (the lock
+                    # engaging), not a smooth fold; noted, not located
+                    self.notes.append(f"the curve turns back at a kink of the shooting map near "
+                                      f"{pt.lam * self.f_ref:.5g} Hz (not reported as a fold)")
+                else:
+                    extra, lam_fold = self.locate_fold(prev, pt)
+                    chain = extra + [pt]
+                    if self.lam[0] * (1 - 1e-12) <= lam_fold <= self.lam[-1] * (1 + 1e-12):
+                        folds.append(lam_fold)
+            a = prev
+            for b in chain:
+                seg += self.crossings(a, b, lam_targets) + [b]
+                a = b
+            # adapt the step: the number of corrector iterations and the turn of the tangent
+            turn = float(pt.tangent @ prev.tangent)
+            if n_it <= 2 and turn > 0.995:
+                h = min(1.6 * h, self.m.max_step)
+            elif n_it >= 4 or turn < 0.95:
+                h *= 0.6
+            prev = pt
+            lam = pt.lam
+            if lam > lam_hi:  # past the top of the range
+                break
+            if lam < lam_lo:
+                why = (f"the curve leaves the range below {self.fr[0]:.5g} Hz after the fold at "
+                       f"{folds[-1] * self.f_ref:.5g} Hz" if folds else "the curve leaves the range downward")
+                break
+            if pt.tangent[4] > 0 and lam > (max(folds) if folds else lam_trigger):
+                break  # a graph again beyond the folds (or past the trouble): natural steps from here
+        self.folds += [lf * self.f_ref for lf in folds]
+        keep_all = bool(folds) or bool(why)
+        new = [q for q in seg if (keep_all or q.requested) and self.lam[0] * (1 - 1e-12) <= q.lam <= lam_hi]
+        # resume at the first requested frequency beyond the furthest point reached
+        lam_max = max([start.lam] + [q.lam for q in seg])
+        pos_next = pos
+        while pos_next < len(order) and self.lam[order[pos_next]] <= lam_max * (1 + 1e-12):
+            pos_next += 1
+        tail = [prev]  # the last points, going up, for the natural predictor
+        for q in reversed(seg[:-1]):
+            if q.lam < tail[0].lam and len(tail) < 3:
+                tail.insert(0, q)
             else:
-                guess = (phase, hist[-1][2])
-        sol = _solve_at(design, osc, f, f_ref, method, guess, fresh=False) if guess is not None else None
-        if sol is None and len(hist) >= 1:
-            sol, hist = _creep(design, osc, f, f_ref, method, hist)
-        if sol is None:
-            sol = _solve_at(design, osc, f, f_ref, method, None)
-        if sol is None:
-            out.append(None)
-            hist = []
-            continue
-        phase, zx, info = sol
-        out.append(info)
-        hist.append((f, phase, zx))
-        if progress is not None:
-            progress(len(out), len(freqs))
-        if stop_near is not None:
-            same = [q for q in stop_near if q is not None and abs(q["frequency_hz"] - f) < 1e-12 * f]
-            if same and abs(same[0]["amplitude_deg"] - info["amplitude_deg"]) <= 1e-4 * abs(info["amplitude_deg"]):
-                info["_same"] = True  # on the upward sweep's branch: nothing new here
-                if len(out) > 1:
-                    break  # the downward branch has rejoined the upward one
-    return out
+                break
+        if why:
+            self.notes.append(why + "; continued by natural continuation from there (an unstable branch "
+                                    "there is not traced)")
+            ok_hist = tail if prev.tangent[4] > 0 else []
+            return new, pos_next, ok_hist, False
+        return new, pos_next, tail, True
+
+    def crossings(self, a: _Point, b: _Point, lam_targets):
+        """Points at the requested frequencies strictly between a and b (natural solves)."""
+        out = []
+        lo, hi = sorted((a.lam, b.lam))
+        inside = [x for x in lam_targets if lo < x < hi]
+        if not inside:
+            return out
+        inside.sort(reverse=b.lam < a.lam)
+        chord = np.linalg.norm(b.u - a.u)
+        for x in inside:
+            w = (x - a.lam) / (b.lam - a.lam)
+            guess = (1 - w) * a.u[:4] + w * b.u[:4]
+            q = self.natural(x, a.phase, guess, branch=1 if b.lam > a.lam else -1)
+            if q is None or np.linalg.norm(q.u[:4] - guess) > 0.5 * chord + 10 * self.m.tol:
+                self.notes.append(f"no point at {x * self.f_ref:.5g} Hz on the branch between "
+                                  f"{a.lam * self.f_ref:.5g} and {b.lam * self.f_ref:.5g} Hz")
+                continue
+            out.append(q)
+        return out
+
+    def locate_fold(self, a: _Point, b: _Point, max_iter=5):
+        """The fold between a and b (tangent frequency components of opposite signs): a secant
+        (regula falsi, Illinois) on that component along the arc. Returns (points, lambda)."""
+        pts = []
+        s_lo, s_hi = 0.0, float(a.tangent @ (b.u - a.u))
+        f_lo, f_hi = a.tangent[4], b.tangent[4]
+        side = 0
+        for _ in range(max_iter):
+            s = s_lo + (s_hi - s_lo) * f_lo / (f_lo - f_hi)
+            step = self.arc_step(a, a.tangent, s)
+            if step is None:
+                break
+            c = step[0]
+            pts.append((s, c))
+            fc = c.tangent[4]
+            if abs(fc) < 1e-5:
+                break
+            if np.sign(fc) == np.sign(f_lo):
+                s_lo, f_lo = s, fc
+                if side == -1:
+                    f_hi *= 0.5
+                side = -1
+            else:
+                s_hi, f_hi = s, fc
+                if side == 1:
+                    f_lo *= 0.5
+                side = 1
+        pts.sort(key=lambda sc: sc[0])
+        # lambda' = t_lambda is linear in s near the fold: fit it through the two points nearest
+        # the fold, and integrate it from the nearest one to its zero
+        near = sorted([(0.0, a), (float(a.tangent @ (b.u - a.u)), b)] + pts, key=lambda sc: abs(sc[1].tangent[4]))
+        (s1, c1), (s2, c2) = near[0], near[1]
+        t1, t2 = c1.tangent[4], c2.tangent[4]
+        s_fold = s1 - t1 * (s2 - s1) / (t2 - t1) if t2 != t1 else s1
+        lam_fold = c1.lam + 0.5 * t1 * (s_fold - s1)
+        return [c for _, c in pts], float(lam_fold)
 
 
-def _jumps(points):
-    """Indices where the upward sweep's amplitude leaps (it fell off the end of its branch)."""
-    out = []
-    amp = [q["amplitude_deg"] if q is not None else np.nan for q in points]
-    for k in range(2, len(points)):
-        q = points[k]
-        if q is None or points[k - 1] is None:
-            continue
-        d_prev = abs(amp[k - 1] - amp[k - 2]) if np.isfinite(amp[k - 2]) else np.inf
-        if abs(amp[k] - amp[k - 1]) > 5 * d_prev + 0.5:
-            out.append(k)
-    return out
+def _gap(Jx):
+    return float(np.min(np.abs(np.linalg.eigvals(Jx))))
 
 
-def _refine_peak(design, osc, up, fr, f_ref, method):
-    """Frequency of the largest amplitude on the upward branch: bounded Brent search between the
-    grid neighbours of the largest sampled amplitude, each solve warm-started from the last."""
+def _leap(hist, pt):
+    """Whether the amplitude leaps from the last points to pt (it fell off the end of its branch)."""
+    a = [h.info["amplitude_deg"] for h in hist[-2:]] + [pt.info["amplitude_deg"]]
+    d_prev = abs(a[-2] - a[-3]) if len(a) == 3 else np.inf
+    return abs(a[-1] - a[-2]) > 5 * d_prev + 0.5
+
+
+def _null_vector(Jx, Jf, t_prev):
+    """Unit null vector of [G_z | G_f], with the sign that keeps it along t_prev."""
+    A = np.column_stack([Jx, Jf])
+    v = np.linalg.svd(A)[2][-1]
+    return v if v @ t_prev >= 0 else -v
+
+
+def _refine_peak(tr: _Tracer):
+    """Frequency of the largest amplitude on a stable branch: bounded Brent search in frequency
+    between the neighbours (along the curve) of the largest sampled amplitude, each solve
+    warm-started from the last."""
     from scipy.optimize import minimize_scalar
 
-    amp = np.array([q["amplitude_deg"] if q is not None else -np.inf for q in up])
-    k = int(np.argmax(amp))
-    if not np.isfinite(amp[k]):
+    pts = tr.points
+    stable = [q.info["mu"] < 1.0 for q in pts]
+    amp = np.array([q.info["amplitude_deg"] if s else -np.inf for q, s in zip(pts, stable)])
+    if amp.size == 0 or not np.isfinite(amp.max()):
         return float("nan"), float("nan")
-    if k == 0 or k == len(up) - 1 or up[k - 1] is None or up[k + 1] is None:
-        return float(fr[k]), float(amp[k])
-    state = {"guess": _solve_at(design, osc, fr[k], f_ref, method, None)}
-    best = [float(fr[k]), float(amp[k])]
+    k = int(np.argmax(amp))
+    pk = pts[k]
+    best = [float(pk.info["frequency_hz"]), float(pk.info["amplitude_deg"])]
+    if k == 0 or k == len(pts) - 1:
+        return best[0], best[1]
+    f_k = pk.lam
+    lo, hi = pts[k - 1].lam, pts[k + 1].lam
+    # a fold beside the peak: search only on the peak's side of it, up to the turning point
+    if hi <= f_k:
+        hi = max([f_k] + [lf / tr.f_ref for lf in tr.folds if f_k < lf / tr.f_ref < f_k * 1.05])
+    if lo >= f_k:
+        lo = min([f_k] + [lf / tr.f_ref for lf in tr.folds if f_k * 0.95 < lf / tr.f_ref < f_k])
+    if not lo < hi:
+        return best[0], best[1]
+    state = {"guess": pk}
 
-    def neg_amp(f):
+    def neg_amp(lam):
         g = state["guess"]
-        sol = _solve_at(design, osc, f, f_ref, method, (g[0], g[1]) if g else None)
-        if sol is None:
+        q = tr.natural(lam, g.phase, g.u[:4])
+        if q is None or q.info["mu"] >= 1.0:
             return 0.0
-        state["guess"] = sol
-        a = sol[2]["amplitude_deg"]
+        state["guess"] = q
+        a = q.info["amplitude_deg"]
         if a > best[1]:
-            best[:] = [float(f), float(a)]
+            best[:] = [float(q.info["frequency_hz"]), float(a)]
         return -a
 
-    minimize_scalar(neg_amp, bounds=(fr[k - 1], fr[k + 1]), method="bounded",
-                    options={"xatol": method.peak_rtol * fr[k] * 0.5, "maxiter": 40})
+    minimize_scalar(neg_amp, bounds=(lo, hi), method="bounded",
+                    options={"xatol": tr.m.peak_rtol * f_k * 0.5, "maxiter": 40})
     return best[0], best[1]
-
-
-def _correct_natural(cur, z, method):
-    """Newton in the state at fixed frequency."""
-    for _ in range(method.max_corrector):
-        ev = cur.eval(z, with_f=False)
-        if ev is None:
-            return None, None
-        G, Jx, _, _ = ev
-        if np.max(np.abs(G)) <= method.tol:
-            return z, ev
-        z = z.copy()
-        z[:4] -= np.linalg.solve(Jx, G)
-    return None, None
 
 
 def _empty(design, osc, msg):
     e = np.zeros(0)
     nan = float("nan")
     return FrequencyResponse(e, e, e, e, e, e, e.astype(bool), e, nan, nan, False, msg, design.name, osc.model_dict(),
-                             e.astype(int))
+                             e.astype(int), e.astype(bool), e, np.zeros((0, 4)))
