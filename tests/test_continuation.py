@@ -29,8 +29,8 @@ def _hardening(design):
 
 
 @pytest.fixture(scope="module")
-def duffing(design):
-    d, osc, J = _hardening(design)
+def duffing(hand_design):
+    d, osc, J = _hardening(hand_design)
     f_n = math.sqrt(K1 / J) / (2 * math.pi)
     freqs = np.linspace(0.9 * f_n, 1.8 * f_n, 50)
     return d, osc, J, f_n, freqs, frequency_response(d, freqs, oscillator=osc)

@@ -32,7 +32,7 @@ from flapmech.dynamics.model import PSI_STAR, Oscillator
 from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import InputError, check_range
-from flapmech.steady.shooting import Shooting, _peak, steady_state
+from flapmech.steady.shooting import MAX_STEPS_PER_HALF_PERIOD, Shooting, _peak, steady_state
 
 
 @dataclass(frozen=True)
@@ -47,7 +47,7 @@ class Continuation:
     unknowns (rad, rad/s over omega_ref, f/f_ref).
     """
 
-    rtol: float = 1e-8
+    rtol: float = 1e-7
     tol: float = 1e-6
     max_corrector: int = 8
     peak_rtol: float = 1e-6
@@ -171,6 +171,11 @@ _KINK_CURVATURE = 1e3  # a turn of the tangent sharper than this (rad per unit a
 _RANGE_MARGIN = 0.1  # fraction of the range the trace may leave it by to get round a fold
 
 
+#: A corrector iterate this close to the curve (scaled residual) lends its monodromy to the next,
+#: which is then integrated without variational equations.
+SKIP_VAR_RESIDUAL = 1e-4
+
+
 class _Curve:
     """Evaluation of G, its Jacobians and the point quantities at u = (z, f/f_ref), at one section phase."""
 
@@ -185,23 +190,32 @@ class _Curve:
     def to_state(self, z):
         return z[:4] / self.D, z[4] * self.f_ref
 
-    def eval(self, z, with_f=True):
-        """(G, G_z, G_f or None, point quantities) at z, or None if the integration failed."""
+    def eval(self, z, with_f=True, with_var=True):
+        """(G, G_z, G_f or None, point quantities) at z, or None if the integration failed.
+
+        Without ``with_var`` the variational equations are not integrated: G_z and the Floquet
+        modulus ``mu`` are then None.
+        """
         y0, f = self.to_state(z)
+        if not (np.all(np.isfinite(z)) and abs(y0[0]) < math.pi and abs(y0[1]) < math.pi and f > 0):
+            return None  # not a state of a flapping wing: a corrector that ran away
         o = self.osc.at_frequency(f)
         t0 = self.phase / (2 * math.pi * f)
         T2 = 0.5 / f
         n = self.m.samples
         t_out = t0 + np.linspace(0, T2, n + 1)
         s0 = int(lock_state(y0[1], o.params[PSI_STAR]))
-        tr = run(o, y0, t0, t0 + T2, t_out, s0=s0, rtol=self.m.rtol, atol=self.m.rtol * 1e-3, monodromy=True)
+        tr = run(o, y0, t0, t0 + T2, t_out, s0=s0, rtol=self.m.rtol, atol=self.m.rtol * 1e-3, monodromy=with_var,
+                 max_steps=MAX_STEPS_PER_HALF_PERIOD)
         if not tr.ok:
             return None
         G = self.D * (tr.y_end[:4] + y0)
-        Jx = self.D[:, None] * (tr.monodromy + np.eye(4)) / self.D[None, :]
+        Jx = mu = None
+        if with_var:
+            Jx = self.D[:, None] * (tr.monodromy + np.eye(4)) / self.D[None, :]
+            mu = np.max(np.abs(np.linalg.eigvals(tr.monodromy @ tr.monodromy)))
         Jf = self.jac_f(z, G) if with_f else None
         means = (tr.y[-1, 4:] - tr.y[0, 4:]) / T2
-        mu = np.max(np.abs(np.linalg.eigvals(tr.monodromy @ tr.monodromy)))
         # the residual as steady_state measures it: rates over the point's own omega, not omega_ref
         res = float(np.max(np.abs(G * [1.0, 1.0, self.f_ref / f, self.f_ref / f])))
         info = dict(frequency_hz=f, amplitude_deg=math.degrees(_peak(tr.y[:, 0])),
@@ -216,7 +230,8 @@ class _Curve:
         o2 = self.osc.at_frequency(f + df)
         t02 = self.phase / (2 * math.pi * (f + df))
         s0 = int(lock_state(y0[1], o2.params[PSI_STAR]))
-        tr2 = run(o2, y0, t02, t02 + 0.5 / (f + df), s0=s0, rtol=self.m.rtol, atol=self.m.rtol * 1e-3)
+        tr2 = run(o2, y0, t02, t02 + 0.5 / (f + df), s0=s0, rtol=self.m.rtol, atol=self.m.rtol * 1e-3,
+                  max_steps=MAX_STEPS_PER_HALF_PERIOD)
         if not tr2.ok:
             return None
         return (self.D * (tr2.y_end[:4] + y0) - G) / (df / self.f_ref)
@@ -333,19 +348,34 @@ class _Tracer:
         """Newton in the state at fixed lambda: a _Point, or None."""
         u = np.concatenate([z_guess, [lam]])
         cur = self.curve(phase)
+        prev = None  # (G_z, mu) of the last iterate, when it is within SKIP_VAR_RESIDUAL of the curve
         for _ in range(self.m.max_corrector):
-            ev = cur.eval(u, with_f=False)
+            ev = cur.eval(u, with_f=False, with_var=prev is None)
             if ev is None:
                 return None
             G, Jx, _, info = ev
+            if prev is not None:
+                # Newton from an iterate this close lands within ~its residual squared: its
+                # monodromy stands for this point's (stability, fold test) to ~SKIP_VAR_RESIDUAL
+                Jx = prev[0]
+                info["mu"] = prev[1]
             if info["residual"] <= self.m.tol:
                 return _Point(phase, u, info, float(np.linalg.det(Jx)), _gap(Jx), branch, requested)
+            if prev is not None:  # it did not converge after all: this iterate needs its own
+                ev = cur.eval(u, with_f=False)
+                if ev is None:
+                    return None
+                G, Jx, _, info = ev
+            prev = (Jx, info["mu"]) if info["residual"] <= SKIP_VAR_RESIDUAL else None
             try:
                 dz = np.linalg.solve(Jx, G)
             except np.linalg.LinAlgError:
                 return None
             if not np.all(np.isfinite(dz)):
                 return None
+            step = float(np.max(np.abs(dz)))
+            if step > 0.5:  # keep Newton near where the lock sequence holds, as steady_state does
+                dz *= 0.5 / step
             u = u.copy()
             u[:4] -= dz
         return None

@@ -28,6 +28,11 @@ from flapmech.dynamics.springs import lock_state
 from flapmech.errors import check_range
 
 
+#: A half period takes a few hundred steps; an iterate that needs this many has left the orbit's
+#: neighbourhood (a Newton step into a chattering state) and is abandoned.
+MAX_STEPS_PER_HALF_PERIOD = 200_000
+
+
 @dataclass(frozen=True)
 class Shooting:
     """Settings of the shooting solver (an immutable strategy object).
@@ -269,7 +274,8 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     n_span = int(method.samples) // 2 if method.symmetric else int(method.samples)
     for it in range(1, method.max_iter + 1):
         t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
-        tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=with_var)
+        tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=with_var,
+                 max_steps=MAX_STEPS_PER_HALF_PERIOD)
         n_fev += tr.n_fev
         if not tr.ok:
             msg = f"integration failed: {tr.message}"
@@ -286,7 +292,8 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
             msg = f"Newton stalled at residual {res:.2e} (no fixed point of the shooting map nearby)"
             break
         if not with_var:  # predicted to converge but did not: this iterate needs its own monodromy
-            tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=True)
+            tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=True,
+                     max_steps=MAX_STEPS_PER_HALF_PERIOD)
             n_fev += tr.n_fev
         Phi = tr.monodromy
         Jm = Phi - sign * np.eye(4)
