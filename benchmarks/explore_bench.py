@@ -4,7 +4,8 @@ a dask.distributed LocalCluster of 2 workers.
     .venv/bin/python benchmarks/explore_bench.py [--points N] [--strips S] [--batch B] [--repeat R]
 
 Each point is one periodic steady state of the default design (``--strips`` blade elements) at
-9.2 Hz, on a grid of wing span and flapping stiffness near the default. Two rates are printed:
+9.2 Hz, on a grid of wing span and flapping stiffness within about +-7 % of the default's (160 mm,
+0.03776 N m/rad): every point a converged steady state near the default. Two rates are printed:
 
 - ``wall``: every point over the whole run, start-up of the workers included;
 - ``steady``: from the first finished batch to the last, i.e. with warm workers (numba loaded),
@@ -33,8 +34,8 @@ batch_size = {batch}
 [fixed]
 aero.n_strips = {strips}
 [parameters]
-wing.span_m = {{min = "120 mm", max = "140 mm", n = {n1}}}
-springs.K_f1_Nm_per_rad = {{min = 0.020, max = 0.024, n = {n2}}}
+wing.span_m = {{min = "149 mm", max = "171 mm", n = {n1}}}
+springs.K_f1_Nm_per_rad = {{min = 0.0351, max = 0.0404, n = {n2}}}
 [compute]
 frequency_hz = 9.2
 """

@@ -18,7 +18,9 @@ import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
 from importlib import resources
+from collections.abc import Mapping
 from pathlib import Path
+from types import MappingProxyType
 from typing import Any
 
 from flapmech.errors import InputError
@@ -146,8 +148,8 @@ class Design:
         """A copy with sections or section fields changed: ``replace(wing=dict(span_m=0.08))``."""
         out = {}
         for key, val in changes.items():
-            if key not in _SECTIONS and key != "name":
-                raise InputError(f"unknown section; allowed: name, {', '.join(_SECTIONS)}", key=key)
+            if key not in SECTIONS and key != "name":
+                raise InputError(f"unknown section; allowed: name, {', '.join(SECTIONS)}", key=key)
             if isinstance(val, dict):
                 cur = getattr(self, key)
                 check_keys(type(cur), val, key)
@@ -158,13 +160,44 @@ class Design:
     def to_dict(self) -> dict:
         """Nested plain dict of SI values (``None`` fields left out)."""
         d: dict[str, Any] = {"name": self.name}
-        for sec in _SECTIONS:
+        for sec in SECTIONS:
             obj = getattr(self, sec)
             d[sec] = {f.name: getattr(obj, f.name) for f in fields(obj) if getattr(obj, f.name) is not None}
         return d
 
 
-_SECTIONS = {"environment": Environment, "wing": Wing, "springs": Springs, "drive": Drive, "aero": Aero}
+SECTIONS: Mapping[str, type] = MappingProxyType(
+    {"environment": Environment, "wing": Wing, "springs": Springs, "drive": Drive, "aero": Aero})
+"""The sections of a design, in file order: section name -> its frozen dataclass."""
+
+
+def field_metadata(key: str) -> Mapping[str, Any]:
+    """Unit, allowed range, choices and meaning of the design field named by ``key``.
+
+    Parameters
+    ----------
+    key : str
+        A dotted design key, ``section.field`` (e.g. ``"wing.span_m"``).
+
+    Returns
+    -------
+    Mapping
+        The field's :func:`flapmech.spec.spec` metadata: ``unit`` (SI), ``lo``, ``hi``,
+        ``integer``, ``choices``, ``doc``, ...
+
+    Raises
+    ------
+    InputError
+        Keyed ``key``, when it does not name a section and one of its fields.
+    """
+    parts = key.split(".")
+    if len(parts) != 2 or parts[0] not in SECTIONS:
+        raise InputError(f"not a design key; use section.field with a section of {', '.join(SECTIONS)}", key=key)
+    sec, name = parts
+    by_name = {f.name: f for f in fields(SECTIONS[sec])}
+    if name not in by_name:
+        raise InputError(f"unknown key; allowed keys in [{sec}]: {', '.join(sorted(by_name))}", key=key)
+    return by_name[name].metadata
 
 
 def design_from_dict(data: dict, *, source: str | None = None) -> Design:
@@ -177,14 +210,14 @@ def design_from_dict(data: dict, *, source: str | None = None) -> Design:
     if not isinstance(data, dict):
         raise InputError("a design must be a table of sections", source=source)
     for k in data:
-        if k not in _SECTIONS and k != "name":
-            raise InputError(f"unknown section or key; allowed: name, {', '.join(_SECTIONS)}", key=k, source=source)
+        if k not in SECTIONS and k != "name":
+            raise InputError(f"unknown section or key; allowed: name, {', '.join(SECTIONS)}", key=k, source=source)
     kwargs: dict[str, Any] = {}
     if "name" in data:
         if not isinstance(data["name"], str):
             raise InputError("must be a string", key="name", source=source)
         kwargs["name"] = data["name"]
-    for sec, cls in _SECTIONS.items():
+    for sec, cls in SECTIONS.items():
         kwargs[sec] = section_from_dict(cls, data.get(sec, {}), sec, source)
     return Design(**kwargs)
 
@@ -209,7 +242,7 @@ def load_design(path) -> Design:
 def design_to_toml(design: Design) -> str:
     """The design as TOML text that :func:`load_design` reads back to an equal design."""
     lines = [f'name = "{design.name}"', ""]
-    for sec in _SECTIONS:
+    for sec in SECTIONS:
         lines += [*section_toml(getattr(design, sec), sec), ""]
     return "\n".join(lines)
 
@@ -229,4 +262,4 @@ def default_design() -> Design:
 
 def field_table(section: str) -> list[dict]:
     """Documentation of every field of a section: name, unit, allowed range, default, meaning."""
-    return _field_table(_SECTIONS[section])
+    return _field_table(SECTIONS[section])

@@ -36,13 +36,14 @@ import json
 import math
 import tomllib
 import warnings
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from flapmech.design import _SECTIONS, Design, default_design, design_from_dict, load_design
+from flapmech.design import Design, default_design, design_from_dict, field_metadata, load_design
 from flapmech.errors import InputError
+from flapmech.spec import error_message
 from flapmech.units import to_si
 
 SAMPLINGS = ("grid", "lhs", "sobol")
@@ -184,17 +185,11 @@ def _engine(cls, d: int, seed: int):
 
 
 def _field(key: str, source: str, where: str):
-    """(section, field metadata) of a dotted design key, or InputError."""
-    parts = key.split(".")
-    if len(parts) != 2 or parts[0] not in _SECTIONS:
-        raise InputError(f"not a design key; use section.field with a section of {', '.join(_SECTIONS)}",
-                         key=f"{where}.{key}", source=source)
-    sec, name = parts
-    by_name = {f.name: f for f in fields(_SECTIONS[sec])}
-    if name not in by_name:
-        raise InputError(f"unknown key; allowed keys in [{sec}]: {', '.join(sorted(by_name))}",
-                         key=f"{where}.{key}", source=source)
-    return by_name[name].metadata
+    """Field metadata of a dotted design key, or InputError keyed ``where.key`` in ``source``."""
+    try:
+        return field_metadata(key)
+    except InputError as err:
+        raise InputError(error_message(err), key=f"{where}.{key}", source=source) from None
 
 
 def _flatten(table: dict, source: str, where: str, leaf) -> dict:
