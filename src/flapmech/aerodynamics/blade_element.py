@@ -39,7 +39,7 @@ _PIO4 = 0.25 * math.pi
 _MOREBITS = 6.123233995736765886130e-17  # pi/2 - fl(pi/2)
 
 
-@njit(cache=True, inline="always")
+@njit(_nrt=False, cache=True, inline="always")
 def angle_of_attack(u, w):
     """alpha = arctan(u / w) in [0, pi/2] for u = |V_n| >= 0, w = |V_t| >= 0 (Eq. 9); 0 when both are 0.
 
@@ -68,13 +68,13 @@ def angle_of_attack(u, w):
     return a
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def strip_normal_force(r, c, dr, psi, theta_dot, psi_dot, rho, model_id):
     """Normal force F_n (N) on one strip at radius ``r`` with chord ``c`` and width ``dr``."""
     return _strip_force(r, c, dr, math.cos(psi), math.sin(psi), theta_dot, psi_dot, rho, model_id)
 
 
-@njit(cache=True, inline="always")
+@njit(_nrt=False, cache=True, inline="always")
 def _strip_force(r, c, dr, cps, sps, theta_dot, psi_dot, rho, model_id):
     vn = 0.75 * c * psi_dot + r * theta_dot * cps  # Eq. (8)
     vt = r * theta_dot * sps
@@ -84,7 +84,7 @@ def _strip_force(r, c, dr, cps, sps, theta_dot, psi_dot, rho, model_id):
     return -normal_force_coefficient(alpha, model_id) * 0.5 * rho * v2 * c * dr * sgn  # Eq. (7)
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def wing_loads(r, c, dr, psi, theta_dot, psi_dot, rho, model_id):
     """Total aerodynamic loads on one wing.
 
@@ -100,7 +100,7 @@ def wing_loads(r, c, dr, psi, theta_dot, psi_dot, rho, model_id):
     return wing_loads_sc(r, c, dr, math.cos(psi), math.sin(psi), theta_dot, psi_dot, rho, model_id)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(_nrt=False, cache=True, fastmath=_FAST)
 def wing_loads_sc(r, c, dr, cps, sps, theta_dot, psi_dot, rho, model_id):
     """:func:`wing_loads` with cos(psi) and sin(psi) given (the kernel has them already)."""
     q_th = 0.0
@@ -116,7 +116,7 @@ def wing_loads_sc(r, c, dr, cps, sps, theta_dot, psi_dot, rho, model_id):
     return q_th, q_ps, fsum * sps, -fsum * cps * sgn
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def wing_loads_jacobian(r, c, dr, psi, theta_dot, psi_dot, rho, model_id, out):
     """Partial derivatives of (Q_theta, Q_psi) with respect to (psi, theta_dot, psi_dot).
 
@@ -128,7 +128,7 @@ def wing_loads_jacobian(r, c, dr, psi, theta_dot, psi_dot, rho, model_id, out):
     return wing_loads_jacobian_sc(r, c, dr, math.cos(psi), math.sin(psi), theta_dot, psi_dot, rho, model_id, out)
 
 
-@njit(cache=True, fastmath=_FAST)
+@njit(_nrt=False, cache=True, fastmath=_FAST)
 def wing_loads_jacobian_sc(r, c, dr, cps, sps, theta_dot, psi_dot, rho, model_id, out):
     """:func:`wing_loads_jacobian` with cos(psi) and sin(psi) given."""
     sum_rf = 0.0

@@ -27,7 +27,7 @@ MODEL_IDS = {"paper": 0, "dickinson1999": 1, "whitney2010": 2}
 _DEG = math.pi / 180.0
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def normal_force_coefficient(alpha, model_id):
     """C_N for angle of attack ``alpha`` (rad, in [0, pi/2]); ``model_id`` from MODEL_IDS."""
     if model_id == 0:
@@ -41,7 +41,7 @@ def normal_force_coefficient(alpha, model_id):
     return cl * math.cos(alpha) + cd * math.sin(alpha)
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def normal_force_coefficient_slope(alpha, model_id):
     """dC_N/d alpha (1/rad) of :func:`normal_force_coefficient`, for the variational equations."""
     if model_id == 0:

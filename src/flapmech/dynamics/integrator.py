@@ -46,7 +46,7 @@ STATUS_STEP_TOO_SMALL = 2
 STATUS_NOT_FINITE = 3
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def _step(t, y, h, p, r, c, dr, s, K, ynew, atol, rtol, Ys):
     """One DP5(4) step from (t, y) with K[0] = f(t, y) given; returns the scaled error norm.
 
@@ -78,7 +78,7 @@ def _step(t, y, h, p, r, c, dr, s, K, ynew, atol, rtol, Ys):
     return math.sqrt(err / n)
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def _dense(y, h, K, theta, out):
     """y(t + theta h) on the step's quartic interpolant, all components."""
     n = y.shape[0]
@@ -92,7 +92,7 @@ def _dense(y, h, K, theta, out):
         out[k] = y[k] + h * acc
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def _dense1(y, h, K, theta, k):
     """Component ``k`` of the dense output."""
     t2 = theta * theta
@@ -104,7 +104,7 @@ def _dense1(y, h, K, theta, k):
     return y[k] + h * acc
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def _region_dense(t, y, h, K, th, s, p, r, c, dr, tmp):
     if s == 2 or s == -2:
         _dense(y, h, K, th, tmp)
@@ -113,7 +113,7 @@ def _region_dense(t, y, h, K, th, s, p, r, c, dr, tmp):
     return lock_region(0.0, tmp, s, p, r, c, dr)  # psi alone decides: phi unused
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def _find_crossing(t, y, h, K, s, p, r, c, dr, g0, tmp):
     """theta in [0, 1] where the step first leaves region ``s``, or -1 if it stays inside."""
     prev_th = 0.0
@@ -153,7 +153,7 @@ def _find_crossing(t, y, h, K, s, p, r, c, dr, g0, tmp):
     return -1.0
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def _kink_fraction(y, ynew, h, K):
     """theta in (0, 1) where psi or theta_dot first changes sign over the step, or -1.
 
@@ -188,7 +188,7 @@ def _kink_fraction(y, ynew, h, K):
     return best
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def _propagate_var(t, y, h, Ys, s, p, r, c, dr, Phi, KP, J, Pi, qa):
     """Carry the monodromy ``Phi`` (4x4) through the accepted step (t, y) -> t + h.
 

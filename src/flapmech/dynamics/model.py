@@ -49,31 +49,31 @@ N_PARAMS = 19
 N_STATE = 8  # 4 mechanical + 4 running integrals
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def drive_angle(t, p):
     """phi(t) = Phi_o sin(omega t) and its rate (rad, rad/s)."""
     w = p[OMEGA]
     return p[PHI0] * math.sin(w * t), p[PHI0] * w * math.cos(w * t)
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def mass_matrix(psi, p):
     """Entries (M11, M12, M22) of the inertia matrix, Eq. (18) (kg m^2)."""
     return _mass_matrix(math.sin(psi), math.cos(psi), p)
 
 
-@njit(cache=True, inline="always")
+@njit(_nrt=False, cache=True, inline="always")
 def _mass_matrix(sp, cp, p):
     return p[JX] * sp * sp + p[JZ] * cp * cp + p[JH], p[JYZ] * cp, p[JY]
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def velocity_terms(psi, theta_d, psi_d, p):
     """Centrifugal and Coriolis terms (C1, C2) of Eq. (19) as derived (N m)."""
     return _velocity_terms(math.sin(psi), math.cos(psi), theta_d, psi_d, p)
 
 
-@njit(cache=True, inline="always")
+@njit(_nrt=False, cache=True, inline="always")
 def _velocity_terms(sp, cp, theta_d, psi_d, p):
     s2 = 2.0 * sp * cp  # sin(2 psi)
     dj = p[JX] - p[JZ]
@@ -82,13 +82,13 @@ def _velocity_terms(sp, cp, theta_d, psi_d, p):
     return c1, c2
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def potential_terms(phi, theta, psi, p, s):
     """Potential terms (G1, G2) = dV/dq of Eq. (20) as derived, lever at ``phi``, lock state ``s`` (N m)."""
     return _potential_terms(phi, theta, psi, math.sin(psi), p, s)
 
 
-@njit(cache=True, inline="always")
+@njit(_nrt=False, cache=True, inline="always")
 def _potential_terms(phi, theta, psi, sp, p, s):
     g1 = -flap_spring_torque(phi - theta, p[KF1], p[KF2])  # Eq. (20) prints +
     g2 = (p[MGZ] * sp + rotation_spring_torque(psi, p[KR1], p[KR2])
@@ -96,14 +96,14 @@ def _potential_terms(phi, theta, psi, sp, p, s):
     return g1, g2
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def rhs(t, y, p, r, c, dr, s, dy):
     """Right-hand side dy/dt of the sinusoidally driven oscillator in lock state ``s``; writes ``dy``."""
     phi, phi_d = drive_angle(t, p)
     wing_rhs(phi, phi_d, y, p, r, c, dr, s, dy)
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def wing_rhs(phi, phi_d, y, p, r, c, dr, s, dy):
     """dy/dt of one wing whose driving lever is at ``phi`` moving at ``phi_d`` (any drive)."""
     theta = y[0]
@@ -151,7 +151,7 @@ def wing_jacobian(phi, y, p, r, c, dr, s, J):
     wing_jacobian_into(phi, y, p, r, c, dr, s, J, qa)
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def wing_jacobian_into(phi, y, p, r, c, dr, s, J, qa):
     """:func:`wing_jacobian` with the aero-derivative scratch ``qa`` (2x3) given (no allocation)."""
     theta = y[0]
@@ -214,7 +214,7 @@ def wing_jacobian_into(phi, y, p, r, c, dr, s, J, qa):
         J[3, k] = (m11 * g2k - m12 * g1k) / det
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def sliding_ratio(phi, y, p, r, c, dr, s):
     """Lock torque needed to hold psi at +-psi* with psi_d = 0, as a fraction of K_r3 psi*.
 
@@ -240,7 +240,7 @@ def sliding_ratio(phi, y, p, r, c, dr, s):
     return lam / (sgn * p[KR3] * p[PSI_STAR])
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def mechanical_energy(phi, y, p, s):
     """Kinetic (Eq. 12) plus potential (Eq. 14, lock as in springs.py) energy (J), lever at ``phi``."""
     psi = y[1]
@@ -252,7 +252,7 @@ def mechanical_energy(phi, y, p, s):
     return kin + pot
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def lock_region(phi, yv, s, p, r, c, dr):
     """>= 0 while the state ``yv`` is inside the region of lock state ``s``."""
     psi_star = p[PSI_STAR]
@@ -266,7 +266,7 @@ def lock_region(phi, yv, s, p, r, c, dr):
     return min(sig, 1.0 - sig)
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def lock_transition(phi, yv, s, p, r, c, dr, capture):
     """The lock state after leaving region ``s`` at state ``yv``, lever at ``phi``; may pin yv onto the stop."""
     if s == 2 or s == -2:
@@ -303,7 +303,7 @@ def lock_transition(phi, yv, s, p, r, c, dr, capture):
     return sgn
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def instantaneous_outputs(t, y, p, r, c, dr, out):
     """Lift (N), drag (N), drive torque (N m), input power (W), aero power (W) at one instant."""
     phi, phi_d = drive_angle(t, p)
@@ -322,7 +322,7 @@ def instantaneous_outputs(t, y, p, r, c, dr, out):
     out[5] = phi
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def outputs_along(t, Y, p, r, c, dr, out):
     """:func:`instantaneous_outputs` at every row of a history ``Y`` (n x N_STATE) -> ``out`` (n x 6).
 

@@ -24,33 +24,33 @@ from numba import njit
 LOCK_LAW_IDS = {"paper": 0, "hinge": 1}
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def flap_spring_torque(delta, k_f1, k_f2):
     """Torque (N m) the flapping spring applies to the holder, delta = phi - theta (Eqs. 20, 24)."""
     return k_f1 * delta + k_f2 * delta * delta * delta
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def flap_spring_energy(delta, k_f1, k_f2):
     """Potential (J) of the flapping spring (Eq. 14)."""
     d2 = delta * delta
     return 0.5 * k_f1 * d2 + 0.25 * k_f2 * d2 * d2
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def rotation_spring_torque(psi, k_r1, k_r2):
     """Restoring torque (N m) of the rotation spring K_r1 psi + K_r2 psi^3 (Eq. 20)."""
     return k_r1 * psi + k_r2 * psi * psi * psi
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def rotation_spring_energy(psi, k_r1, k_r2):
     """Potential (J) of the rotation spring (Eq. 14)."""
     p2 = psi * psi
     return 0.5 * k_r1 * p2 + 0.25 * k_r2 * p2 * p2
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def lock_state(psi, psi_star):
     """The lock state s of an angle: +1 beyond +psi*, -1 beyond -psi*, else 0 (Eq. 22)."""
     if psi >= psi_star:
@@ -60,7 +60,7 @@ def lock_state(psi, psi_star):
     return 0
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def lock_torque(psi, k_r3, psi_star, law, s):
     """Restoring torque (N m) of the lock in state ``s`` (Eq. 22 for law 0)."""
     if s == 0:
@@ -70,7 +70,7 @@ def lock_torque(psi, k_r3, psi_star, law, s):
     return k_r3 * (psi - (1 if s > 0 else -1) * psi_star)
 
 
-@njit(cache=True)
+@njit(_nrt=False, cache=True)
 def lock_energy(psi, k_r3, psi_star, law, s):
     """Potential (J) of the lock in state ``s``; zero at the lock angle for both laws."""
     if s == 0:
