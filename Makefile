@@ -31,8 +31,12 @@ chromium:
 test: $(STAMP) chromium
 	$(PY) -m pytest -q
 
+# Every benchmark, each printing medians and ratios against its baseline or target (~2 minutes)
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
+	$(PY) benchmarks/explore_bench.py
+	$(PY) benchmarks/optimize_bench.py --repeats 1
+	$(PY) benchmarks/report_bench.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build src/*.egg-info .pytest_cache
