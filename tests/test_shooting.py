@@ -46,3 +46,29 @@ def test_an_orbit_that_breaks_the_mirror_symmetry_is_found_over_the_whole_period
     # the symmetric shooting alone (from a guess, so without the fallbacks) stalls, and says so
     only_sym = steady_state(design, f, initial=(ss.section_time_s, -ss.section_state))
     assert not only_sym.converged and "stalled" in only_sym.message
+
+
+def test_the_frequency_response_includes_the_orbits_that_break_the_symmetry():
+    # the half-period curve ends where the symmetry breaks (about 14.2 Hz for this design); past
+    # it the response carries the whole-period orbits, flagged, each a real periodic orbit
+    design = flapmech.load_design(DATA / "asymmetric-orbit-design.toml")
+    fr = flapmech.frequency_response(design, np.linspace(13.9, 14.4, 11))
+    asym = np.where(~fr.symmetric_orbit)[0]
+    assert asym.size >= 3 and "breaks the mirror symmetry" in fr.message
+    assert np.all(fr.symmetric_orbit[fr.frequency_hz < 14.1])
+    for k in asym[-2:]:
+        f = fr.frequency_hz[k]
+        tr = run_period(design, f, fr.section_time_s[k], fr.section_state[k])
+        w = 2 * np.pi * f
+        assert np.max(np.abs((tr - fr.section_state[k]) * [1, 1, 1 / w, 1 / w])) < 1e-5
+        ss = steady_state(design, f, method=Shooting(symmetric=False, transient_cycles=10.0))
+        assert ss.mean_lift_N == pytest.approx(fr.mean_lift_N[k], rel=1e-6)
+
+
+def run_period(design, f, t0, y0):
+    """The state one drive period after (t0, y0), integrated tightly."""
+    from flapmech.dynamics.model import Oscillator
+    from flapmech.dynamics.simulate import run
+
+    osc = Oscillator.from_design(design).at_frequency(f)
+    return run(osc, y0, t0, t0 + 1.0 / f, rtol=1e-11, atol=1e-14).y_end[:4]

@@ -71,7 +71,9 @@ class FrequencyResponse:
     3 % apart); the others are arclength steps and fold points, kept where the curve folds.
     ``fold_frequencies_hz`` are the turning points found, in the order the curve passes them.
     ``section_time_s`` and ``section_state`` (theta, psi in rad, their rates in rad/s) give each
-    orbit at one instant, e.g. for ``steady_state(..., initial=(t0, y0))``.
+    orbit at one instant, e.g. for ``steady_state(..., initial=(t0, y0))``. ``symmetric_orbit``
+    is False where the orbit breaks the mirror symmetry (the lock and its capture allow it): such a
+    point comes from a whole-period shooting solve and is not continued; the sweep restarts after it.
     """
 
     frequency_hz: np.ndarray
@@ -92,6 +94,7 @@ class FrequencyResponse:
     at_requested_frequency: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     section_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     section_state: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
+    symmetric_orbit: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     def to_xarray(self):
         import xarray as xr
@@ -102,6 +105,8 @@ class FrequencyResponse:
         ds["stable"] = ("point", self.stable.astype(np.int8))
         ds["branch"] = ("point", self.branch.astype(np.int8))
         ds["at_requested_frequency"] = ("point", self.at_requested_frequency.astype(np.int8))
+        if self.symmetric_orbit.size == self.frequency_hz.size:
+            ds["symmetric_orbit"] = ("point", self.symmetric_orbit.astype(np.int8))
         ds.attrs.update(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
                         converged=int(self.converged), message=self.message, design=self.design_name,
                         fold_frequencies_hz=np.asarray(self.fold_frequencies_hz, float))
@@ -250,6 +255,7 @@ class _Point:
     branch: int = 1
     requested: bool = True
     tangent: np.ndarray | None = None
+    symmetric: bool = True  # False: an orbit that breaks the mirror symmetry (whole-period shooting)
 
     @property
     def lam(self) -> float:
@@ -300,6 +306,9 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
     pk_f, pk_a = _refine_peak(tracer)
     n_fail = len(tracer.failed)
     notes = list(tracer.notes)
+    if tracer.asymmetric:
+        notes.insert(0, f"at {len(tracer.asymmetric)} frequencies ({', '.join(f'{x:.4g}' for x in tracer.asymmetric)} Hz) "
+                        "the orbit breaks the mirror symmetry (solved over the whole period)")
     if n_fail:
         notes.insert(0, f"{n_fail} of {fr.size} frequencies did not converge")
     for q in pts:  # the requested frequencies exactly, not as f_ref * (f / f_ref)
@@ -317,6 +326,7 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
         message="; ".join(notes) if notes else "ok", design_name=design.name, model=osc.model_dict(),
         branch=np.array([q.branch for q in pts], dtype=int),
         at_requested_frequency=np.array([q.requested for q in pts], dtype=bool),
+        symmetric_orbit=np.array([q.symmetric for q in pts], dtype=bool),
         section_time_s=np.array([q.phase / (2 * math.pi * q.info["frequency_hz"]) for q in pts]),
         section_state=np.array([tracer.curve(q.phase).to_state(q.u)[0] for q in pts]))
 
@@ -333,6 +343,7 @@ class _Tracer:
         self.folds: list[float] = []
         self.notes: list[str] = []
         self.failed: list[float] = []
+        self.asymmetric: list[float] = []  # requested frequencies whose orbit broke the symmetry
         self.n_arc = 0
         self._fallback_jumps: list[int] = []  # grid indices where the upward sweep jumped unaided
         self._curves = {}
@@ -387,6 +398,14 @@ class _Tracer:
         if not ss.converged:
             return None
         phase = (2 * math.pi * f * ss.section_time_s) % (2 * math.pi)
+        if not ss.symmetric_orbit:
+            # the orbit broke the mirror symmetry: a point of the response, but not of the curve
+            # the half-period map continues (the sweep starts afresh after it)
+            info = dict(frequency_hz=f, amplitude_deg=ss.flap_amplitude_deg, rotation_deg=ss.rotation_max_deg,
+                        lift=ss.mean_lift_N, power=ss.mean_input_power_W, mu=ss.floquet_max_abs,
+                        residual=ss.residual)
+            u = np.concatenate([self.curve(phase).D * ss.section_state, [lam]])
+            return _Point(phase, u, info, float("nan"), float("nan"), 1, requested, symmetric=False)
         return self.natural(lam, phase, self.curve(phase).D * ss.section_state, requested)
 
     @staticmethod
@@ -513,13 +532,21 @@ class _Tracer:
                 pt = self.fresh(lam)
                 if pt is not None:
                     pt.branch = branch
-                    if hist and main:
+                    if hist and main and pt.symmetric:  # (an asymmetric orbit is not a jump of this curve)
                         self._fallback_jumps.append(i)
             if pt is None:
                 if main:
                     self.failed.append(float(self.fr[i]))
                 hist = []
                 pos += 1
+                continue
+            if not pt.symmetric:
+                if main:
+                    out.append(pt)
+                    self.asymmetric.append(float(self.fr[i]))
+                hist = []
+                pos += 1
+                self._progress(order, pos)
                 continue
             hist.append(pt)
             pos += 1
@@ -740,7 +767,7 @@ def _refine_peak(tr: _Tracer):
     from scipy.optimize import minimize_scalar
 
     pts = tr.points
-    stable = [q.info["mu"] < 1.0 for q in pts]
+    stable = [q.info["mu"] < 1.0 and q.symmetric for q in pts]
     amp = np.array([q.info["amplitude_deg"] if s else -np.inf for q, s in zip(pts, stable)])
     if amp.size == 0 or not np.isfinite(amp.max()):
         return float("nan"), float("nan")
