@@ -429,7 +429,12 @@ def step_frequency_response(run: _Run) -> None:
           + (", for the designs optimized at the peak efficiency (blue) and the peak power (red) of the motor"
              if run.optimized() else "") + ".")
     try:
-        responses = {name: fn(d, f) for name, d in designs.items()}
+        responses, solved = {}, {}
+        for name, d in designs.items():  # the default design is the peak-power optimum: solve it once
+            key = d.replace(name="") if hasattr(d, "replace") else id(d)
+            hit = next((r for k, r in solved.items() if k == key), None)
+            responses[name] = hit if hit is not None else fn(d, f)
+            solved.setdefault(key, responses[name])
         _frequency_response_figures(run, sec, responses)
         rows = []
         for name, resp in responses.items():
@@ -457,6 +462,22 @@ def step_frequency_response(run: _Run) -> None:
 _RESPONSE_COLORS = {"peak-efficiency": "C0", "peak-power": "C3", "default": "0.3"}
 
 
+def _same_curve(responses: dict, name: str) -> str:
+    """The name of a later design whose resonance peak coincides with ``name``'s (frequency to
+    0.1 %, amplitude to 1 %), or ''."""
+    names = list(responses)
+    a = responses[name]
+    for other in names[names.index(name) + 1:]:
+        b = responses[other]
+        try:
+            if (abs(a.peak_frequency_hz / b.peak_frequency_hz - 1) < 1e-3
+                    and abs(a.peak_amplitude_deg / b.peak_amplitude_deg - 1) < 1e-2):
+                return other
+        except (AttributeError, TypeError, ZeroDivisionError):
+            continue
+    return ""
+
+
 def _frequency_response_figures(run: _Run, sec, responses: dict) -> None:
     """One Fig. 10 with every design overlaid when ``.plot(axes=, color=, label=)`` allows it,
     else one figure per design."""
@@ -464,13 +485,24 @@ def _frequency_response_figures(run: _Run, sec, responses: dict) -> None:
 
     fig = None
     separate = []
+    # designs that are the same design (the default is the peak-power optimum) share one curve
+    groups: dict[int, list[str]] = {}
+    for name, resp in responses.items():
+        groups.setdefault(id(resp), []).append(name)
     for i, (name, resp) in enumerate(responses.items()):
+        names = groups[id(resp)]
+        if name != names[-1]:
+            continue  # drawn once, under the last of its names
         color = _RESPONSE_COLORS.get(name, f"C{i}")
+        label = name if len(names) == 1 else f"{name} (= {', '.join(names[:-1])})"
+        twin = _same_curve(responses, name)
+        if twin:  # the default is the peak-power optimum to the optimizer's tolerance: say so
+            label = f"{label} (drawn under {twin})"
         try:
             if fig is None:
-                fig = figure_of(resp.plot(color=color, label=name))
+                fig = figure_of(resp.plot(color=color, label=label))
             else:
-                resp.plot(axes=fig.axes, color=color, label=name)
+                resp.plot(axes=fig.axes, color=color, label=label)
         except TypeError:  # a plot() without those keywords
             separate.append((name, figure_of(resp.plot())))
     if fig is not None:
