@@ -19,7 +19,11 @@ STEADY_JSON_KEYS = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "m
 def steady_cmd(
     design: Optional[Path] = DESIGN_ARG,
     freq: Optional[float] = typer.Option(None, "--freq", help="Drive frequency in Hz (default: the design's)."),
-    json_out: bool = typer.Option(False, "--json", help="Print one JSON object (SI)."),
+    json_out: bool = typer.Option(False, "--json", help=(
+        "Print one JSON object (SI, one wing): frequency_hz, flap_amplitude_deg, rotation_max_deg, mean_lift_N, "
+        "mean_input_power_W, converged, stable, floquet_max_abs, model, then mean_aero_power_W, "
+        "mean_loss_power_W, peak_drive_torque_Nm, phase_lag_deg, residual, iterations, message and "
+        "symmetric_orbit (false: an orbit that breaks the mirror symmetry, solved over the whole period).")),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write one steady period (Fig. 6) to this PNG/SVG."),
 ):
     """Periodic steady state of one wing by Newton shooting: amplitude, rotation, lift, power, stability."""
@@ -68,7 +72,10 @@ def sweep_cmd(
     points: int = typer.Option(50, "--points", help="Number of frequencies, equally spaced."),
     out: Optional[Path] = typer.Option(None, "--out", help="Write the curve to FILE.csv or FILE.nc."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write Fig. 10 (amplitude, lift, power) to this PNG."),
-    json_out: bool = typer.Option(False, "--json", help="Print the curve and its peak as one JSON object."),
+    json_out: bool = typer.Option(False, "--json", help=(
+        "Print the curve and its peak as one JSON object: peak_frequency_hz, peak_amplitude_deg, "
+        "fold_frequencies_hz, points, converged, message, then per point (arclength order) frequency_hz, "
+        "flap_amplitude_deg, mean_lift_N, mean_input_power_W, stable, symmetric_orbit, and the model.")),
 ):
     """Frequency response of one wing by continuation (Fig. 10), with the resonance peak located."""
     import numpy as np
@@ -107,7 +114,7 @@ def sweep_cmd(
     if json_out:
         emit_json(dict(fr.summary(), frequency_hz=fr.frequency_hz, flap_amplitude_deg=fr.flap_amplitude_deg,
                        mean_lift_N=fr.mean_lift_N, mean_input_power_W=fr.mean_input_power_W,
-                       stable=fr.stable, model=fr.model))
+                       stable=fr.stable, symmetric_orbit=fr.symmetric_orbit, model=fr.model))
         return
     typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz "
                f"({fr.frequency_hz.size} points, {fr.message})")
