@@ -39,6 +39,9 @@ _PIO4 = 0.25 * math.pi
 _MOREBITS = 6.123233995736765886130e-17  # pi/2 - fl(pi/2)
 
 
+# ``_nrt=False``: no allocation, so no reference counting (see dynamics/model.py).
+
+
 @njit(_nrt=False, cache=True, inline="always")
 def angle_of_attack(u, w):
     """alpha = arctan(u / w) in [0, pi/2] for u = |V_n| >= 0, w = |V_t| >= 0 (Eq. 9); 0 when both are 0.

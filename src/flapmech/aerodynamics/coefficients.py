@@ -27,6 +27,9 @@ MODEL_IDS = {"paper": 0, "dickinson1999": 1, "whitney2010": 2}
 _DEG = math.pi / 180.0
 
 
+# ``_nrt=False``: no allocation, so no reference counting (see dynamics/model.py).
+
+
 @njit(_nrt=False, cache=True)
 def normal_force_coefficient(alpha, model_id):
     """C_N for angle of attack ``alpha`` (rad, in [0, pi/2]); ``model_id`` from MODEL_IDS."""

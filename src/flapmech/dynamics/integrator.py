@@ -46,6 +46,9 @@ STATUS_STEP_TOO_SMALL = 2
 STATUS_NOT_FINITE = 3
 
 
+# ``_nrt=False``: no allocation, so no reference counting (see dynamics/model.py).
+
+
 @njit(_nrt=False, cache=True)
 def _step(t, y, h, p, r, c, dr, s, K, ynew, atol, rtol, Ys):
     """One DP5(4) step from (t, y) with K[0] = f(t, y) given; returns the scaled error norm.

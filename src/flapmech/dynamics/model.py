@@ -49,6 +49,11 @@ N_PARAMS = 19
 N_STATE = 8  # 4 mechanical + 4 running integrals
 
 
+# Kernel functions compiled with ``_nrt=False`` never allocate: without numba's reference counting
+# the arrays they pass each other cost no atomic increments (those took ~40 % of a steady state;
+# docs/benchmarks.md). A function that allocates keeps the default.
+
+
 @njit(_nrt=False, cache=True)
 def drive_angle(t, p):
     """phi(t) = Phi_o sin(omega t) and its rate (rad, rad/s)."""

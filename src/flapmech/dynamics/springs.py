@@ -24,6 +24,9 @@ from numba import njit
 LOCK_LAW_IDS = {"paper": 0, "hinge": 1}
 
 
+# ``_nrt=False``: no allocation, so no reference counting (see dynamics/model.py).
+
+
 @njit(_nrt=False, cache=True)
 def flap_spring_torque(delta, k_f1, k_f2):
     """Torque (N m) the flapping spring applies to the holder, delta = phi - theta (Eqs. 20, 24)."""
