@@ -70,10 +70,9 @@ from flapmech.dynamics.model import (
     lock_transition,
     wing_rhs,
 )
-from flapmech.dynamics.integrator import _A as _DP_A
-from flapmech.dynamics.integrator import _B as _DP_B
-from flapmech.dynamics.integrator import _E as _DP_E
-from flapmech.dynamics.integrator import _P as _DP_P
+from flapmech.dynamics.dopri5 import dense as _train_dense
+from flapmech.dynamics.dopri5 import dense1 as _train_dense1
+from flapmech.dynamics.dopri5 import error_norm, solution, stage_state
 from flapmech.dynamics.springs import flap_spring_torque, lock_state
 from flapmech.errors import ConvergenceError, InputError, check_range
 
@@ -349,53 +348,13 @@ _REV_STATUS_TEXT = {REV_OK: "ok", REV_MAX_STEPS: "maximum number of steps reache
 @njit(cache=True)
 def _train_step(Y, h, mp, lk, p, r, c, dr, s_l, s_r, K, Ynew, atol, rtol):
     """One DP5(4) step from Y with K[0] = f(Y) given; returns the scaled error norm."""
-    n = Y.shape[0]
-    ytmp = np.empty(n)
+    ytmp = np.empty(Y.shape[0])
     for i in range(1, 6):
-        for k in range(n):
-            acc = 0.0
-            for j in range(i):
-                acc += _DP_A[i, j] * K[j, k]
-            ytmp[k] = Y[k] + h * acc
+        stage_state(Y, h, K, i, ytmp)
         train_rhs(ytmp, mp, lk, p, r, c, dr, s_l, s_r, K[i])
-    for k in range(n):
-        acc = 0.0
-        for j in range(6):
-            acc += _DP_B[j] * K[j, k]
-        Ynew[k] = Y[k] + h * acc
+    solution(Y, h, K, Ynew)
     train_rhs(Ynew, mp, lk, p, r, c, dr, s_l, s_r, K[6])
-    err = 0.0
-    for k in range(n):
-        e = 0.0
-        for j in range(7):
-            e += _DP_E[j] * K[j, k]
-        q = h * e / (atol[k] + rtol * max(abs(Y[k]), abs(Ynew[k])))
-        err += q * q
-    return math.sqrt(err / n)
-
-
-@njit(cache=True)
-def _train_dense(Y, h, K, th, out):
-    """All components of the step's quartic interpolant at fraction ``th``."""
-    t2 = th * th
-    t3 = t2 * th
-    t4 = t3 * th
-    for k in range(Y.shape[0]):
-        acc = 0.0
-        for j in range(7):
-            acc += K[j, k] * (_DP_P[j, 0] * th + _DP_P[j, 1] * t2 + _DP_P[j, 2] * t3 + _DP_P[j, 3] * t4)
-        out[k] = Y[k] + h * acc
-
-
-@njit(cache=True)
-def _train_dense1(Y, h, K, th, k):
-    t2 = th * th
-    t3 = t2 * th
-    t4 = t3 * th
-    acc = 0.0
-    for j in range(7):
-        acc += K[j, k] * (_DP_P[j, 0] * th + _DP_P[j, 1] * t2 + _DP_P[j, 2] * t3 + _DP_P[j, 3] * t4)
-    return Y[k] + h * acc
+    return error_norm(Y, Ynew, h, K, atol, rtol)
 
 
 @njit(cache=True)

@@ -4,8 +4,8 @@ The lock torque (Eq. 22) is discontinuous at |psi| = psi* (paper law) or has a d
 slope (hinge law). Stepping over such a point costs accuracy and order, so each accepted step is
 checked for a change of the lock region, the crossing instant is found on the step's dense
 output (quartic interpolant, Shampine 1986 -- the coefficients scipy's RK45 uses), the step is
-retaken to end exactly there, and the lock state switches. The Runge-Kutta tableau is the
-Dormand-Prince pair (Dormand & Prince 1980).
+retaken to end exactly there, and the lock state switches. The Runge-Kutta pair, its dense
+output and error norm are in :mod:`flapmech.dynamics.dopri5` (shared with the drive train).
 """
 
 from __future__ import annotations
@@ -15,30 +15,11 @@ import math
 import numpy as np
 from numba import njit
 
+from flapmech.dynamics.dopri5 import A as _A, B as _B, C as _C, dense as _dense, dense1 as _dense1
+from flapmech.dynamics.dopri5 import error_norm, solution, stage_state
 from flapmech.dynamics.model import (AERO_ON, PSI_STAR, drive_angle, lock_region, lock_transition, mass_matrix, rhs,
                                      wing_jacobian_into)
 from flapmech.dynamics.springs import lock_state
-
-_C = np.array([0.0, 1 / 5, 3 / 10, 4 / 5, 8 / 9, 1.0])
-_A = np.array([
-    [0.0, 0.0, 0.0, 0.0, 0.0],
-    [1 / 5, 0.0, 0.0, 0.0, 0.0],
-    [3 / 40, 9 / 40, 0.0, 0.0, 0.0],
-    [44 / 45, -56 / 15, 32 / 9, 0.0, 0.0],
-    [19372 / 6561, -25360 / 2187, 64448 / 6561, -212 / 729, 0.0],
-    [9017 / 3168, -355 / 33, 46732 / 5247, 49 / 176, -5103 / 18656],
-])
-_B = np.array([35 / 384, 0.0, 500 / 1113, 125 / 192, -2187 / 6784, 11 / 84])
-_E = np.array([-71 / 57600, 0.0, 71 / 16695, -71 / 1920, 17253 / 339200, -22 / 525, 1 / 40])
-_P = np.array([
-    [1.0, -8048581381 / 2820520608, 8663915743 / 2820520608, -12715105075 / 11282082432],
-    [0.0, 0.0, 0.0, 0.0],
-    [0.0, 131558114200 / 32700410799, -68118460800 / 10900136933, 87487479700 / 32700410799],
-    [0.0, -1754552775 / 470086768, 14199869525 / 1410260304, -10690763975 / 1880347072],
-    [0.0, 127303824393 / 49829197408, -318862633887 / 49829197408, 701980252875 / 199316789632],
-    [0.0, -282668133 / 205662961, 2019193451 / 616988883, -1453857185 / 822651844],
-    [0.0, 40617522 / 29380423, -110615467 / 29380423, 69997945 / 29380423],
-])
 
 STATUS_OK = 0
 STATUS_MAX_STEPS = 1
@@ -48,63 +29,18 @@ STATUS_NOT_FINITE = 3
 
 # ``_nrt=False``: no allocation, so no reference counting (see dynamics/model.py).
 
-
 @njit(_nrt=False, cache=True)
 def _step(t, y, h, p, r, c, dr, s, K, ynew, atol, rtol, Ys):
     """One DP5(4) step from (t, y) with K[0] = f(t, y) given; returns the scaled error norm.
 
     The stage states are left in ``Ys`` for the variational equations.
     """
-    n = y.shape[0]
     for i in range(1, 6):
-        ytmp = Ys[i]
-        for k in range(n):
-            acc = 0.0
-            for j in range(i):
-                acc += _A[i, j] * K[j, k]
-            ytmp[k] = y[k] + h * acc
-        rhs(t + _C[i] * h, ytmp, p, r, c, dr, s, K[i])
-    for k in range(n):
-        acc = 0.0
-        for j in range(6):
-            acc += _B[j] * K[j, k]
-        ynew[k] = y[k] + h * acc
+        stage_state(y, h, K, i, Ys[i])
+        rhs(t + _C[i] * h, Ys[i], p, r, c, dr, s, K[i])
+    solution(y, h, K, ynew)
     rhs(t + h, ynew, p, r, c, dr, s, K[6])
-    err = 0.0
-    for k in range(n):
-        e = 0.0
-        for j in range(7):
-            e += _E[j] * K[j, k]
-        sc = atol[k] + rtol * max(abs(y[k]), abs(ynew[k]))
-        q = h * e / sc
-        err += q * q
-    return math.sqrt(err / n)
-
-
-@njit(_nrt=False, cache=True)
-def _dense(y, h, K, theta, out):
-    """y(t + theta h) on the step's quartic interpolant, all components."""
-    n = y.shape[0]
-    t2 = theta * theta
-    t3 = t2 * theta
-    t4 = t3 * theta
-    for k in range(n):
-        acc = 0.0
-        for j in range(7):
-            acc += K[j, k] * (_P[j, 0] * theta + _P[j, 1] * t2 + _P[j, 2] * t3 + _P[j, 3] * t4)
-        out[k] = y[k] + h * acc
-
-
-@njit(_nrt=False, cache=True)
-def _dense1(y, h, K, theta, k):
-    """Component ``k`` of the dense output."""
-    t2 = theta * theta
-    t3 = t2 * theta
-    t4 = t3 * theta
-    acc = 0.0
-    for j in range(7):
-        acc += K[j, k] * (_P[j, 0] * theta + _P[j, 1] * t2 + _P[j, 2] * t3 + _P[j, 3] * t4)
-    return y[k] + h * acc
+    return error_norm(y, ynew, h, K, atol, rtol)
 
 
 @njit(_nrt=False, cache=True)
