@@ -274,6 +274,7 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     n_span = int(method.samples) // 2 if method.symmetric else int(method.samples)
     for it in range(1, method.max_iter + 1):
         t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
+        x_tr = x  # the start of the trajectory tr (the result's section state)
         tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=with_var,
                  max_steps=MAX_STEPS_PER_HALF_PERIOD)
         n_fev += tr.n_fev
@@ -324,7 +325,7 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         return _failed(osc, f, msg)
     if not converged and msg == "converged":
         msg = f"residual {res_hist[-1]:.2e} above tolerance {method.tol:.1e}"
-    out = _finish(osc, f, t0, x, tr, Phi, method, converged, res_hist[-1], it, msg)
+    out = _finish(osc, f, t0, x_tr, tr, Phi, method, converged, res_hist[-1], it, msg)
     return replace(out, rhs_evaluations=n_fev, symmetric_orbit=bool(method.symmetric))
 
 
