@@ -25,3 +25,14 @@ def test_example_runs(script, tmp_path):
     assert proc.returncode == 0, f"{script.name} failed:\n{proc.stdout[-1500:]}\n{proc.stderr[-3000:]}"
     assert "Traceback" not in proc.stderr
     assert list(tmp_path.glob("*.png")), f"{script.name} wrote no figure into the folder it was given"
+
+
+def test_the_readme_figures_exist():
+    import re
+
+    root = Path(__file__).resolve().parents[1]
+    text = (root / "README.md").read_text(encoding="utf-8")
+    images = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text) + re.findall(r"\]\((docs/figures/[^)]+)\)", text)
+    assert images, "the README's tour shows a figure"
+    for rel in images:
+        assert (root / rel).is_file() and (root / rel).stat().st_size > 10_000, rel
