@@ -24,7 +24,7 @@ from types import MappingProxyType
 from typing import Any
 
 from flapmech.errors import InputError
-from flapmech.spec import Section, check_keys, section_from_dict, section_toml, spec
+from flapmech.spec import Section, replace_sections, section_from_dict, section_toml, spec
 from flapmech.spec import field_table as _field_table
 
 PLANFORMS = ("rectangular", "tapered", "elliptical")
@@ -146,16 +146,7 @@ class Design:
 
     def replace(self, **changes) -> "Design":
         """A copy with sections or section fields changed: ``replace(wing=dict(span_m=0.08))``."""
-        out = {}
-        for key, val in changes.items():
-            if key not in SECTIONS and key != "name":
-                raise InputError(f"unknown section; allowed: name, {', '.join(SECTIONS)}", key=key)
-            if isinstance(val, dict):
-                cur = getattr(self, key)
-                check_keys(type(cur), val, key)
-                val = replace(cur, **val)
-            out[key] = val
-        return replace(self, **out)
+        return replace_sections(self, SECTIONS, changes)
 
     def to_dict(self) -> dict:
         """Nested plain dict of SI values (``None`` fields left out)."""

@@ -135,6 +135,29 @@ def check_keys(cls, data: dict, section: str, source: str | None = None) -> None
                              key=f"{section}.{k}", source=source)
 
 
+def replace_sections(obj, sections, changes: dict, special=None):
+    """A copy of a file object (design, mission) with ``name``, whole sections or some of a
+    section's fields changed (a dict of them, checked against the section's fields).
+    ``special`` maps further keys to a function (obj, value) -> the new value of that key.
+    """
+    special = special or {}
+    out = {}
+    for key, val in changes.items():
+        if key in special:
+            out[key] = special[key](obj, val)
+        elif key == "name":
+            out[key] = val
+        elif key in sections:
+            if isinstance(val, dict):
+                cur = getattr(obj, key)
+                check_keys(type(cur), val, key)
+                val = dataclasses.replace(cur, **val)
+            out[key] = val
+        else:
+            raise InputError(f"unknown section; allowed: name, {', '.join([*sections, *special])}", key=key)
+    return dataclasses.replace(obj, **out)
+
+
 def section_from_dict(cls, raw, section: str, source: str | None = None):
     """A validated ``cls`` from a file's table ``raw`` (numbers SI, or strings with units).
 

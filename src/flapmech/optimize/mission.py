@@ -32,8 +32,8 @@ from typing import Any
 
 from flapmech.design import Drive, Springs, Wing
 from flapmech.errors import InputError
-from flapmech.spec import (TEXT, Section, check_keys, check_value, error_message, section_from_dict, section_toml,
-                           spec, toml_value)
+from flapmech.spec import (TEXT, Section, check_value, error_message, replace_sections,
+                           section_from_dict, section_toml, spec, toml_value)
 from flapmech.spec import field_table as _field_table
 from flapmech.units import to_si
 
@@ -282,6 +282,10 @@ _SECTIONS = {"vehicle": Vehicle, "actuator": Actuator, "battery": Battery, "requ
              "search": Search}
 
 
+def _replace_bounds(mission, val):
+    return val if isinstance(val, Bounds) else Bounds({**mission.bounds.ranges, **val})
+
+
 @dataclass(frozen=True)
 class Mission:
     """What the design optimizer works to: vehicle, actuator, battery, requirements, bounds.
@@ -302,21 +306,7 @@ class Mission:
 
         ``bounds=dict(span_m=(0.05, 0.2))`` changes only the variables given.
         """
-        out = {}
-        for key, val in changes.items():
-            if key == "name":
-                out[key] = val
-            elif key == "bounds":
-                out[key] = val if isinstance(val, Bounds) else Bounds({**self.bounds.ranges, **val})
-            elif key in _SECTIONS:
-                if isinstance(val, dict):
-                    cur = getattr(self, key)
-                    check_keys(type(cur), val, key)
-                    val = replace(cur, **val)
-                out[key] = val
-            else:
-                raise InputError(f"unknown section; allowed: name, {', '.join([*_SECTIONS, 'bounds'])}", key=key)
-        return replace(self, **out)
+        return replace_sections(self, _SECTIONS, changes, special={"bounds": _replace_bounds})
 
     def to_dict(self) -> dict:
         """Nested plain dict of SI values; bounds as [lo, hi] (fixed: one value, auto: "auto")."""
