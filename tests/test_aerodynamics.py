@@ -45,11 +45,19 @@ def test_coefficient_models_at_published_points():
     assert normal_force_coefficient(math.pi / 2, MODEL_IDS["whitney2010"]) == pytest.approx(3.4)
 
 
-def test_force_normal_plate_gives_cot_alpha_for_every_model():
+def test_paper_normal_force_gives_cot_alpha_and_measured_models_their_published_fits():
     a = np.radians(np.linspace(5, 85, 17))
-    for m in MODEL_IDS:
-        _, cl, cd = sectional_coefficients(a, m)
-        np.testing.assert_allclose(cl / cd, 1 / np.tan(a), rtol=1e-12)
+    _, cl, cd = sectional_coefficients(a, "paper")
+    np.testing.assert_allclose(cl / cd, 1 / np.tan(a), rtol=1e-12)
+    # the published fits, written out here (Dickinson et al. 1999 Fig. 3; Whitney & Wood 2010 Sec. 2.2)
+    d = np.degrees(a)
+    cn, cl, cd = sectional_coefficients(a, "dickinson1999")
+    np.testing.assert_allclose(cl, 0.225 + 1.58 * np.sin(np.radians(2.13 * d - 7.20)), rtol=1e-13)
+    np.testing.assert_allclose(cd, 1.92 - 1.55 * np.cos(np.radians(2.04 * d - 9.82)), rtol=1e-13)
+    np.testing.assert_allclose(cn, cl * np.cos(a) + cd * np.sin(a), rtol=1e-13)
+    _, cl, cd = sectional_coefficients(a, "whitney2010")
+    np.testing.assert_allclose(cl, 1.8 * np.sin(2 * a), rtol=1e-13)
+    np.testing.assert_allclose(cd, 1.9 - 1.5 * np.cos(2 * a), rtol=1e-13)
 
 
 def test_design_angle_is_the_papers_30_deg_and_max_lift_solves_alpha_tan_alpha_1():

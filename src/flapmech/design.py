@@ -31,6 +31,7 @@ PLANFORMS = ("rectangular", "tapered", "elliptical")
 MASS_MODELS = ("spar_membrane", "total", "inertia")
 LOCK_LAWS = ("paper", "hinge")
 AERO_MODELS = ("paper", "dickinson1999", "whitney2010")
+AERO_TERMS = ("translation", "rotational_circulation", "rotational_damping", "added_mass")
 
 
 @dataclass(frozen=True)
@@ -75,6 +76,8 @@ class Wing(Section):
     Jz_kg_m2: float | None = spec("kg*m**2", 0, 1, default=None, doc="inertia about the root chord line (inertia)")
     Jyz_kg_m2: float | None = spec("kg*m**2", -1, 1, default=None, doc="product of inertia (inertia)")
     holder_inertia_kg_m2: float = spec("kg*m**2", 0, 1, default=3.0e-6, doc="J_h, wing holder about the flap axis")
+    pitch_axis_chord_fraction: float = spec("1", 0, 1, hi_open=True, default=0.0,
+                                            doc="x0, the spar (pitch axis) behind the leading edge / chord")
 
     def __post_init__(self):
         super().__post_init__()
@@ -122,10 +125,27 @@ class Drive(Section):
 
 @dataclass(frozen=True)
 class Aero(Section):
-    """Quasi-steady blade-element model (Eqs. 7-11)."""
+    """Quasi-steady blade-element model (Eqs. 7-11 and the terms of aerodynamics/blade_element.py).
 
-    model: str = spec("", choices=AERO_MODELS, default="paper", doc="normal-force coefficient model")
+    ``model`` is the translational coefficient model: ``paper`` (Eq. 9, a force normal to the
+    chord at the 3/4-chord velocity) or a measured fit resolved into lift and drag
+    (``dickinson1999``, ``whitney2010``). ``terms`` are the quasi-steady terms summed;
+    ``rotational_circulation`` needs a measured model (the paper's 3/4-chord velocity already
+    carries it, Eq. 8).
+    """
+
+    model: str = spec("", choices=AERO_MODELS, default="paper", doc="translational coefficient model")
     n_strips: int = spec("1", 1, 2000, default=20, integer=True, doc="number of blade elements")
+    terms: tuple = spec("", choices=AERO_TERMS, multiple=True, default=("translation",),
+                        doc="quasi-steady terms summed")
+
+    def __post_init__(self):
+        super().__post_init__()
+        if not self.terms:
+            raise InputError(f"needs at least one term; allowed: {', '.join(AERO_TERMS)}", key="terms")
+        if self.model == "paper" and "rotational_circulation" in self.terms:
+            raise InputError("'rotational_circulation' needs a measured model ('dickinson1999' or 'whitney2010'): "
+                             "the paper's 3/4-chord velocity (Eq. 8) already carries it", key="terms")
 
 
 @dataclass(frozen=True)

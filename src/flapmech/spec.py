@@ -32,7 +32,7 @@ TEXT = "text"
 
 def spec(unit: str, lo: float | None = None, hi: float | None = None, *, lo_open: bool = False,
          hi_open: bool = False, default: Any = dataclasses.MISSING, doc: str = "", choices=None,
-         integer: bool = False, toml_unit: str | None = None):
+         integer: bool = False, toml_unit: str | None = None, multiple: bool = False):
     """A dataclass field carrying its unit, range and documentation.
 
     Parameters
@@ -52,9 +52,11 @@ def spec(unit: str, lo: float | None = None, hi: float | None = None, *, lo_open
         The value must be a whole number (stored as int).
     toml_unit : str, optional
         The unit a TOML file shows the value in (``"mm"``, ``"deg"``); default the SI number.
+    multiple : bool
+        With ``choices``: the value is a list of distinct choices (stored as a tuple).
     """
     meta = dict(unit=unit, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open, doc=doc,
-                choices=choices, integer=integer, toml_unit=toml_unit)
+                choices=choices, integer=integer, toml_unit=toml_unit, multiple=multiple)
     if default is dataclasses.MISSING:
         return field(metadata=meta)
     return field(default=default, metadata=meta)
@@ -63,7 +65,8 @@ def spec(unit: str, lo: float | None = None, hi: float | None = None, *, lo_open
 def range_text(meta) -> str:
     """What a field allows, as the error messages say it: ``(0, 2] m``, ``one of 'a', 'b'``."""
     if meta.get("choices"):
-        return "one of " + ", ".join(repr(c) for c in meta["choices"])
+        what = "a list of distinct" if meta.get("multiple") else "one of"
+        return f"{what} " + ", ".join(repr(c) for c in meta["choices"])
     if meta["unit"] == TEXT:
         return "a non-empty string"
     lo, hi = meta["lo"], meta["hi"]
@@ -84,6 +87,12 @@ def check_value(value, meta, key: str):
         if not isinstance(value, str) or not value.strip():
             raise InputError(f"must be a non-empty string, got {value!r}", key=key)
         return value
+    if meta.get("multiple"):
+        items = [value] if isinstance(value, str) else value
+        if (not isinstance(items, (list, tuple)) or len(set(items)) != len(items)
+                or any(not isinstance(v, str) or v not in meta["choices"] for v in items)):
+            raise InputError(f"{value!r} is not allowed; use {range_text(meta)}", key=key)
+        return tuple(items)
     if meta.get("choices"):
         if value not in meta["choices"]:
             raise InputError(f"{value!r} is not allowed; use {range_text(meta)}", key=key)
@@ -171,7 +180,9 @@ def section_from_dict(cls, raw, section: str, source: str | None = None):
         if f.name not in raw:
             continue
         m, v, key = f.metadata, raw[f.name], f"{section}.{f.name}"
-        if m["unit"] == TEXT or m.get("choices"):
+        if m.get("multiple"):
+            vals[f.name] = v  # a list: checked by the section's check_value
+        elif m["unit"] == TEXT or m.get("choices"):
             if not isinstance(v, str):
                 raise InputError(f"must be {range_text(m)}", key=key, source=source)
             vals[f.name] = v
@@ -200,6 +211,8 @@ def toml_value(value, meta) -> str:
     """
     if isinstance(value, str):
         return f'"{value}"'
+    if isinstance(value, tuple):
+        return "[" + ", ".join(f'"{v}"' for v in value) + "]"
     if meta.get("integer"):
         return str(int(value))
     tu = meta.get("toml_unit")

@@ -1,18 +1,22 @@
-"""Normal-force coefficient models C_N(alpha) of the quasi-steady blade element (Eq. 9).
+"""Translational force coefficients of the quasi-steady blade element (Eq. 9 and measured fits).
 
-Each model gives the coefficient of the force normal to the chord, for an angle of attack
-alpha in [0, pi/2] (the blade-element kernel folds the sign of the velocity out first):
+Each model gives, for an angle of attack alpha in [0, pi/2] (the blade-element kernel folds the
+signs of the velocity out first), the coefficients of the force on a translating plate. How the
+force is resolved differs (docs/model-reference.md, "Aerodynamics"):
 
-- ``paper``: C_N = (7/pi) alpha (Eq. 9).
-- ``dickinson1999``: Dickinson, Lehmann & Sane (1999) robofly fits,
-  C_L = 0.225 + 1.58 sin(2.13 alpha - 7.20 deg), C_D = 1.92 - 1.55 cos(2.04 alpha - 9.82 deg)
-  (alpha in deg inside the trigonometric arguments), projected on the normal:
-  C_N = C_L cos(alpha) + C_D sin(alpha).
-- ``whitney2010``: Whitney & Wood (2010), C_L = 1.8 sin(2 alpha), C_D = 1.9 - 1.5 cos(2 alpha),
-  C_N = C_L cos(alpha) + C_D sin(alpha).
+- ``paper``: a force normal to the chord, C_N = (7/pi) alpha (Eq. 9). Its sectional lift and
+  drag are its projections, C_L = C_N cos(alpha), C_D = C_N sin(alpha) (Eq. 11), so L/D = cot(alpha).
+- ``dickinson1999``: the robofly fits of Dickinson, Lehmann & Sane (1999, Science 284, 1954-1960,
+  Fig. 3), C_L = 0.225 + 1.58 sin(2.13 alpha - 7.20 deg), C_D = 1.92 - 1.55 cos(2.04 alpha - 9.82 deg)
+  (alpha in deg inside the trigonometric arguments).
+- ``whitney2010``: the fits used by Whitney & Wood (2010, J. Fluid Mech. 660, 197-220, Sec. 2.2),
+  C_L = 1.8 sin(2 alpha), C_D = 1.9 - 1.5 cos(2 alpha).
 
-With the force normal to the plate, sectional lift and drag follow from C_N alone:
-C_L = C_N cos(alpha), C_D = C_N sin(alpha) (Eq. 11 with alpha = pi/2 - psi).
+The two measured models are resolved as their sources define the coefficients: lift
+perpendicular to the velocity of the air relative to the strip, drag along it. On the chord
+axes that is a normal coefficient C_N = C_L cos(alpha) + C_D sin(alpha) and a chordwise one
+C_T = C_D cos(alpha) - C_L sin(alpha) (along the chord, towards the trailing edge for the air
+coming from the leading edge); the paper's model has C_T = 0.
 """
 
 from __future__ import annotations
@@ -30,17 +34,35 @@ _DEG = math.pi / 180.0
 # ``_nrt=False``: no allocation, so no reference counting (see dynamics/model.py).
 
 
+@njit(_nrt=False, cache=True, inline="always")
+def _measured(alpha, model_id):
+    """(C_L, C_D, dC_L/dalpha, dC_D/dalpha) of a measured model (model_id 1 or 2)."""
+    if model_id == 1:
+        a_l = 2.13 * alpha - 7.20 * _DEG
+        a_d = 2.04 * alpha - 9.82 * _DEG
+        return (0.225 + 1.58 * math.sin(a_l), 1.92 - 1.55 * math.cos(a_d),
+                1.58 * 2.13 * math.cos(a_l), 1.55 * 2.04 * math.sin(a_d))
+    s2 = math.sin(2.0 * alpha)
+    c2 = math.cos(2.0 * alpha)
+    return 1.8 * s2, 1.9 - 1.5 * c2, 3.6 * c2, 3.0 * s2
+
+
+@njit(_nrt=False, cache=True)
+def lift_drag_coefficients(alpha, model_id):
+    """Sectional (C_L, C_D) at ``alpha`` (rad, in [0, pi/2]): lift across, drag along the velocity."""
+    if model_id == 0:
+        cn = (7.0 / math.pi) * alpha  # Eq. (9)
+        return cn * math.cos(alpha), cn * math.sin(alpha)  # Eq. (11)
+    cl, cd, _, _ = _measured(alpha, model_id)
+    return cl, cd
+
+
 @njit(_nrt=False, cache=True)
 def normal_force_coefficient(alpha, model_id):
     """C_N for angle of attack ``alpha`` (rad, in [0, pi/2]); ``model_id`` from MODEL_IDS."""
     if model_id == 0:
         return (7.0 / math.pi) * alpha  # Eq. (9)
-    if model_id == 1:
-        cl = 0.225 + 1.58 * math.sin(2.13 * alpha - 7.20 * _DEG)
-        cd = 1.92 - 1.55 * math.cos(2.04 * alpha - 9.82 * _DEG)
-    else:
-        cl = 1.8 * math.sin(2.0 * alpha)
-        cd = 1.9 - 1.5 * math.cos(2.0 * alpha)
+    cl, cd, _, _ = _measured(alpha, model_id)
     return cl * math.cos(alpha) + cd * math.sin(alpha)
 
 
@@ -51,17 +73,21 @@ def normal_force_coefficient_slope(alpha, model_id):
         return 7.0 / math.pi
     ca = math.cos(alpha)
     sa = math.sin(alpha)
-    if model_id == 1:
-        cl = 0.225 + 1.58 * math.sin(2.13 * alpha - 7.20 * _DEG)
-        cd = 1.92 - 1.55 * math.cos(2.04 * alpha - 9.82 * _DEG)
-        dcl = 1.58 * 2.13 * math.cos(2.13 * alpha - 7.20 * _DEG)
-        dcd = 1.55 * 2.04 * math.sin(2.04 * alpha - 9.82 * _DEG)
-    else:
-        cl = 1.8 * math.sin(2.0 * alpha)
-        cd = 1.9 - 1.5 * math.cos(2.0 * alpha)
-        dcl = 3.6 * math.cos(2.0 * alpha)
-        dcd = 3.0 * math.sin(2.0 * alpha)
+    cl, cd, dcl, dcd = _measured(alpha, model_id)
     return dcl * ca - cl * sa + dcd * sa + cd * ca
+
+
+@njit(_nrt=False, cache=True, inline="always")
+def chord_coefficients(alpha, model_id):
+    """(C_N, C_T, dC_N/dalpha, dC_T/dalpha): the coefficients on the chord axes and their slopes."""
+    if model_id == 0:
+        return (7.0 / math.pi) * alpha, 0.0, 7.0 / math.pi, 0.0  # Eq. (9): no chordwise force
+    ca = math.cos(alpha)
+    sa = math.sin(alpha)
+    cl, cd, dcl, dcd = _measured(alpha, model_id)
+    cn = cl * ca + cd * sa
+    ct = cd * ca - cl * sa
+    return cn, ct, dcl * ca + dcd * sa + ct, dcd * ca - dcl * sa - cn
 
 
 def model_id(name: str) -> int:
@@ -79,4 +105,5 @@ def sectional_coefficients(alpha_rad, model: str = "paper"):
     a = np.asarray(alpha_rad, dtype=float)
     mid = model_id(model)
     cn = np.vectorize(lambda x: normal_force_coefficient(x, mid), otypes=[float])(a)
-    return cn, cn * np.cos(a), cn * np.sin(a)
+    cl, cd = np.vectorize(lambda x: lift_drag_coefficients(x, mid), otypes=[float, float])(a)
+    return cn, cl, cd

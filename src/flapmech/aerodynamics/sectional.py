@@ -2,10 +2,11 @@
 
 During the flapping phase (psi_dot = 0, psi constant), Eq. (10) gives a strip force
 C_N(alpha) rho/2 c dr r^2 theta_dot^2 with alpha = pi/2 - psi, and Eq. (11) splits it into lift
-C_N cos(alpha) and drag C_N sin(alpha) (per unit dynamic pressure and area). Because the force is
-normal to the plate, L/D = cot(alpha) for *every* normal-force model: it has no interior maximum.
-The paper's alpha* = 30 deg is therefore a trade: the largest lift whose L/D is at least
-cot(30 deg) = 1.73. :func:`optimal_angle_of_attack` makes that trade explicit.
+C_N cos(alpha) and drag C_N sin(alpha) (per unit dynamic pressure and area). Because the paper's
+force is normal to the plate, its L/D = cot(alpha): it has no interior maximum. The paper's
+alpha* = 30 deg is therefore a trade: the largest lift whose L/D is at least cot(30 deg) = 1.73.
+:func:`optimal_angle_of_attack` makes that trade explicit. The measured models' lift and drag
+are their published C_L and C_D (coefficients.py), whose ratio is below cot(alpha).
 """
 
 from __future__ import annotations
@@ -16,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize
 
-from flapmech.aerodynamics.coefficients import model_id, normal_force_coefficient, sectional_coefficients
+from flapmech.aerodynamics.coefficients import lift_drag_coefficients, model_id, sectional_coefficients
 from flapmech.errors import check_range
 
 
@@ -53,8 +54,8 @@ class SectionalPolar:
         if ax is None:
             _, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
         d = np.degrees(self.alpha_rad)
-        ax.plot(d, self.lift_coefficient, color="C0", lw=2, label="lift  $C_N\\cos\\alpha$")
-        ax.plot(d, self.drag_coefficient, color="C3", lw=2, label="drag  $C_N\\sin\\alpha$")
+        ax.plot(d, self.lift_coefficient, color="C0", lw=2, label="lift  $C_L$")
+        ax.plot(d, self.drag_coefficient, color="C3", lw=2, label="drag  $C_D$")
         ax.axvline(math.degrees(self.alpha_star_rad), color="k", ls="--", lw=1)
         ax.annotate(f"$\\alpha^*$ = {math.degrees(self.alpha_star_rad):.0f}°",
                     (math.degrees(self.alpha_star_rad), 0.05), xytext=(4, 0), textcoords="offset points")
@@ -77,18 +78,32 @@ class SectionalPolar:
 def optimal_angle_of_attack(model: str = "paper", min_lift_to_drag: float = math.sqrt(3.0)) -> float:
     """alpha* (rad): the angle of the largest sectional lift whose L/D is at least ``min_lift_to_drag``.
 
-    With L/D = cot(alpha) this is min(alpha_max_lift, arccot(min L/D)); the default
-    cot(30 deg) reproduces the paper's alpha* = 30 deg (psi* = 60 deg).
+    For the paper's normal force L/D = cot(alpha), so this is min(alpha_max_lift, arccot(min L/D));
+    the default cot(30 deg) reproduces the paper's alpha* = 30 deg (psi* = 60 deg). For a measured
+    model, L/D = C_L/C_D falls with alpha above its maximum; the answer is the largest alpha up to
+    the angle of maximum lift whose L/D still reaches ``min_lift_to_drag`` (0 if none does).
     """
     check_range(min_lift_to_drag, "min_lift_to_drag", 0, None, lo_open=True)
-    alpha_ld = math.atan(1.0 / min_lift_to_drag)
-    return min(max_lift_angle(model), alpha_ld)
+    if model_id(model) == 0:
+        return min(max_lift_angle(model), math.atan(1.0 / min_lift_to_drag))
+    mid = model_id(model)
+    a_max = max_lift_angle(model)
+    grid = np.linspace(a_max, 1e-6, 2001)
+    ld = np.array([np.divide(*lift_drag_coefficients(a, mid)) for a in grid])
+    ok = np.nonzero(ld >= min_lift_to_drag)[0]
+    if ok.size == 0:
+        return 0.0
+    i = ok[0]
+    if i == 0:
+        return float(a_max)
+    f = lambda a: np.divide(*lift_drag_coefficients(a, mid)) - min_lift_to_drag  # noqa: E731
+    return float(optimize.brentq(f, grid[i], grid[i - 1], xtol=1e-12))
 
 
 def max_lift_angle(model: str = "paper") -> float:
-    """The angle of attack (rad) of the largest sectional lift C_N(alpha) cos(alpha)."""
+    """The angle of attack (rad) of the largest sectional lift C_L(alpha)."""
     mid = model_id(model)
-    res = optimize.minimize_scalar(lambda a: -normal_force_coefficient(a, mid) * math.cos(a),
+    res = optimize.minimize_scalar(lambda a: -lift_drag_coefficients(a, mid)[0],
                                    bounds=(1e-6, math.pi / 2), method="bounded", options={"xatol": 1e-12})
     return float(res.x)
 

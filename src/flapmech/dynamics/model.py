@@ -18,7 +18,9 @@ of Eqs. (12)-(14):
          M_w g z_w sin psi + K_r1 psi + K_r2 psi^3 + lock(psi)]                          (Eq. 20*)
     Q = [Q_theta^aero, Q_psi^aero - c_r psi_d]                                           (Eq. 21*)
 
-(* signs as derived; the printed Eqs. 19-21 differ: docs/paper-discrepancies.md.)
+(* signs as derived; the printed Eqs. 19-21 differ: docs/paper-discrepancies.md.) With the aero
+term ``added_mass`` the air's kinetic energy joins T, which only raises J_z, J_yz and J_y
+(aerodynamics/blade_element.py::added_inertia): M, C and the energy include the air set moving.
 """
 
 from __future__ import annotations
@@ -29,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from flapmech.aerodynamics.blade_element import wing_loads, wing_loads_jacobian_sc, wing_loads_sc
-from flapmech.aerodynamics.coefficients import model_id
+from flapmech.aerodynamics.blade_element import (A_MODEL, A_RHO, N_AERO, added_inertia, aero_block, loads,
+                                                 loads_jacobian_sc, loads_sc)
 from flapmech.design import Design
 from flapmech.dynamics.springs import (
     LOCK_LAW_IDS,
@@ -43,9 +45,14 @@ from flapmech.dynamics.springs import (
 )
 from flapmech.wing.geometry import MassProperties, Strips, mass_properties, strips
 
-# Indices into the flat parameter vector of the compiled kernel.
-JX, JY, JZ, JYZ, JH, MGZ, KF1, KF2, KR1, KR2, KR3, PSI_STAR, LAW, CR, PHI0, OMEGA, RHO, AERO, AERO_ON = range(19)
-N_PARAMS = 19
+# Indices into the flat parameter vector of the compiled kernel. J_z, J_yz and J_y include the air's
+# added inertias when the design's aero terms have ``added_mass`` (DJZ, DJYZ, DJY record them).
+JX, JY, JZ, JYZ, JH, MGZ, KF1, KF2, KR1, KR2, KR3, PSI_STAR, LAW, CR, PHI0, OMEGA = range(16)
+AERO_BLOCK = 16  # the blade-element kernel's parameters (aerodynamics/blade_element.py, offsets A_*)
+RHO = AERO_BLOCK + A_RHO
+AERO = AERO_BLOCK + A_MODEL
+AERO_ON, DJZ, DJYZ, DJY = range(AERO_BLOCK + N_AERO, AERO_BLOCK + N_AERO + 4)
+N_PARAMS = AERO_BLOCK + N_AERO + 4
 N_STATE = 8  # 4 mechanical + 4 running integrals
 
 
@@ -125,7 +132,7 @@ def wing_rhs(phi, phi_d, y, p, r, c, dr, s, dy):
     qa_ps = 0.0
     lift = 0.0
     if p[AERO_ON] != 0.0:
-        qa_th, qa_ps, lift, _ = wing_loads_sc(r, c, dr, cp, sp, th_d, ps_d, p[RHO], int(p[AERO]))
+        qa_th, qa_ps, lift, _ = loads_sc(r, c, dr, cp, sp, th_d, ps_d, p, AERO_BLOCK)
     f1 = tau_f + qa_th - c1
     dy[0] = th_d
     if s == 2 or s == -2:
@@ -177,7 +184,7 @@ def wing_jacobian_into(phi, y, p, r, c, dr, s, J, qa):
     qa_th = 0.0
     qa_ps = 0.0
     if p[AERO_ON] != 0.0:
-        qa_th, qa_ps = wing_loads_jacobian_sc(r, c, dr, cp_, sp_, th_d, ps_d, p[RHO], int(p[AERO]), qa)
+        qa_th, qa_ps = loads_jacobian_sc(r, c, dr, cp_, sp_, th_d, ps_d, p, AERO_BLOCK, qa)
     else:
         for i in range(2):
             for k in range(3):
@@ -238,7 +245,7 @@ def sliding_ratio(phi, y, p, r, c, dr, s):
     qa_th = 0.0
     qa_ps = 0.0
     if p[AERO_ON] != 0.0:
-        qa_th, qa_ps, _, _ = wing_loads(r, c, dr, psi, th_d, 0.0, p[RHO], int(p[AERO]))
+        qa_th, qa_ps, _, _ = loads(r, c, dr, psi, th_d, 0.0, p, AERO_BLOCK)
     th_dd = (tau_f + qa_th - c1) / m11
     g2_free = p[MGZ] * math.sin(psi) + rotation_spring_torque(psi, p[KR1], p[KR2])
     lam = qa_ps - c2 - g2_free - m12 * th_dd
@@ -318,7 +325,7 @@ def instantaneous_outputs(t, y, p, r, c, dr, out):
     lift = 0.0
     drag = 0.0
     if p[AERO_ON] != 0.0:
-        qa_th, qa_ps, lift, drag = wing_loads(r, c, dr, y[1], y[2], y[3], p[RHO], int(p[AERO]))
+        qa_th, qa_ps, lift, drag = loads(r, c, dr, y[1], y[2], y[3], p, AERO_BLOCK)
     out[0] = lift
     out[1] = drag
     out[2] = tau_f
@@ -371,9 +378,16 @@ class Oscillator:
         p[CR] = sp.spar_friction_Nms_per_rad if friction else 0.0
         p[PHI0] = dv.amplitude_rad if drive else 0.0
         p[OMEGA] = 2.0 * math.pi * f
-        p[RHO] = design.environment.air_density_kg_m3
-        p[AERO] = model_id(design.aero.model)
+        rho = design.environment.air_density_kg_m3
+        x0 = w.pitch_axis_chord_fraction
+        p[AERO_BLOCK:AERO_BLOCK + N_AERO] = aero_block(design.aero.model, design.aero.terms, rho, x0)
         p[AERO_ON] = 1.0 if aero else 0.0
+        if aero and "added_mass" in design.aero.terms:
+            # the air's kinetic energy has the form of a rigid body's: it adds to Eq. (18)'s inertias
+            p[DJZ], p[DJYZ], p[DJY] = added_inertia(st, rho, x0)
+            p[JZ] += p[DJZ]
+            p[JYZ] += p[DJYZ]
+            p[JY] += p[DJY]
         p.setflags(write=False)
         return cls(design, p, st, mp)
 
@@ -459,5 +473,10 @@ class Oscillator:
             spar_friction_Nms_per_rad=sp.spar_friction_Nms_per_rad,
             drive_amplitude_rad=d.drive.amplitude_rad,
             aero_model=d.aero.model,
+            aero_terms=list(d.aero.terms),
+            pitch_axis_chord_fraction=w.pitch_axis_chord_fraction,
+            added_Jz_kg_m2=float(self.params[DJZ]),
+            added_Jyz_kg_m2=float(self.params[DJYZ]),
+            added_Jy_kg_m2=float(self.params[DJY]),
             n_strips=d.aero.n_strips,
         )

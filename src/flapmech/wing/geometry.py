@@ -11,7 +11,8 @@ wing normal is x. A thin wing has all its mass at x = 0, so
     z_w  = int d dm / M_w      (centre of mass behind the spar; the paper's z_w = c/2)
 
 The membrane lies between y = r0 and y = r0 + R (``root_offset_m``, ``span_m``) and between the
-spar (d = 0) and the trailing edge d = c(y).
+leading edge d = -x0 c(y) and the trailing edge d = (1 - x0) c(y), with the spar (the pitch axis)
+a fraction x0 = ``pitch_axis_chord_fraction`` of the chord behind the leading edge (0 in the paper).
 """
 
 from __future__ import annotations
@@ -126,12 +127,14 @@ def _membrane_moments(wing: Wing):
         return val * R
 
     y = lambda e: r0 + e * R  # noqa: E731
+    x0 = wing.pitch_axis_chord_fraction  # d runs from -x0 c to (1 - x0) c
+    k1, k2 = (1.0 - 2.0 * x0) / 2.0, ((1.0 - x0) ** 3 + x0 ** 3) / 3.0
     area = q(lambda e, c: c)
-    Id = q(lambda e, c: c * c / 2)
+    Id = q(lambda e, c: k1 * c * c)
     Iy = q(lambda e, c: y(e) * c)
-    Idd = q(lambda e, c: c ** 3 / 3)
+    Idd = q(lambda e, c: k2 * c ** 3)
     Iyy = q(lambda e, c: y(e) ** 2 * c)
-    Iyd = q(lambda e, c: y(e) * c * c / 2)
+    Iyd = q(lambda e, c: k1 * y(e) * c * c)
     return area, Id, Iy, Idd, Iyy, Iyd
 
 
