@@ -10,6 +10,7 @@ The physics, one area per subpackage:
 - ``flapmech.actuator``: DC motor and gearbox (Eqs. 25-30), the double four-bar linkage.
 """
 
+from flapmech.aerodynamics.loads import AeroLoads, aerodynamic_loads
 from flapmech.design import Design, default_design, design_from_dict, load_design, save_design
 from flapmech.dynamics.model import Oscillator
 from flapmech.dynamics.simulate import Simulation, simulate
@@ -20,6 +21,8 @@ from flapmech.steady import (Continuation, FrequencyResponse, Shooting, SteadySt
 __version__ = "0.1.0"
 
 __all__ = [
+    "AeroLoads",
+    "aerodynamic_loads",
     "Continuation",
     "ConvergenceError",
     "FrequencyResponse",

@@ -345,3 +345,14 @@ def strip_loads(strips, psi, theta_dot, psi_dot, rho=1.225, model="paper"):
     horiz = -drag * np.sign(theta_dot)
     return dict(normal_force_N=lift * sps + horiz * cps, chordwise_force_N=horiz * sps - lift * cps,
                 lift_N=lift, drag_N=drag)
+
+
+@njit(_nrt=False, cache=True)
+def loads_along(r, c, dr, psi, theta_dot, psi_dot, p, k, out):
+    """:func:`loads` at every sample of the histories ``psi``, ``theta_dot``, ``psi_dot`` -> ``out`` (n x 4)."""
+    for i in range(psi.shape[0]):
+        q_th, q_ps, lift, drag = loads(r, c, dr, psi[i], theta_dot[i], psi_dot[i], p, k)
+        out[i, 0] = q_th
+        out[i, 1] = q_ps
+        out[i, 2] = lift
+        out[i, 3] = drag

@@ -81,7 +81,8 @@ def optimal_angle_of_attack(model: str = "paper", min_lift_to_drag: float = math
     For the paper's normal force L/D = cot(alpha), so this is min(alpha_max_lift, arccot(min L/D));
     the default cot(30 deg) reproduces the paper's alpha* = 30 deg (psi* = 60 deg). For a measured
     model, L/D = C_L/C_D falls with alpha above its maximum; the answer is the largest alpha up to
-    the angle of maximum lift whose L/D still reaches ``min_lift_to_drag`` (0 if none does).
+    the angle of maximum lift whose L/D still reaches ``min_lift_to_drag``; where no angle does
+    (whitney2010 peaks at L/D = 1.54 < cot 30 deg), the angle of the largest L/D, the nearest trade.
     """
     check_range(min_lift_to_drag, "min_lift_to_drag", 0, None, lo_open=True)
     if model_id(model) == 0:
@@ -92,7 +93,9 @@ def optimal_angle_of_attack(model: str = "paper", min_lift_to_drag: float = math
     ld = np.array([np.divide(*lift_drag_coefficients(a, mid)) for a in grid])
     ok = np.nonzero(ld >= min_lift_to_drag)[0]
     if ok.size == 0:
-        return 0.0
+        res = optimize.minimize_scalar(lambda a: -np.divide(*lift_drag_coefficients(a, mid)),
+                                       bounds=(1e-6, a_max), method="bounded", options={"xatol": 1e-12})
+        return float(res.x)
     i = ok[0]
     if i == 0:
         return float(a_max)
