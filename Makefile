@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/explore_bench.py
 	$(PY) benchmarks/optimize_bench.py --repeats 1
 	$(PY) benchmarks/report_bench.py
+	$(PY) benchmarks/aero_bench.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build src/*.egg-info .pytest_cache

@@ -54,7 +54,7 @@ import math
 import numpy as np
 from numba import njit
 
-from flapmech.aerodynamics.coefficients import chord_coefficients, model_id
+from flapmech.aerodynamics.coefficients import chord_force_factors, model_id
 
 # Strip loops are compiled with reassociation and contraction allowed, so that the sums over
 # the strips vectorise; results then differ from a left-to-right sum by a few ulp.
@@ -128,38 +128,52 @@ def loads_sc(r, c, dr, cps, sps, theta_dot, psi_dot, p, k):
                   p[k + A_XV], p[k + A_XF], p[k + A_CROT], p[k + A_KRDF], p[k + A_KRDM])
 
 
+@njit(_nrt=False, cache=True, inline="always")
+def _translation_strip(ri, ci, dri, cps, sps, theta_dot, psi_dot, rho, mid, xv):
+    """(F_n, F_t) of the translation term on one strip."""
+    vn = xv * ci * psi_dot + ri * theta_dot * cps  # Eq. (8)
+    vt = ri * theta_dot * sps
+    u = abs(vn)
+    w = abs(vt)
+    alpha = angle_of_attack(u, w) if mid != 2 else 0.0  # Eq. (9), folded into [0, pi/2]
+    g, h, _, _, _, _ = chord_force_factors(u, w, alpha, mid)
+    K = 0.5 * rho * ci * dri
+    return -K * g * _sgn(vn), -K * h * _sgn(vt)  # Eq. (7)
+
+
 @njit(_nrt=False, cache=True, fastmath=_FAST, inline="always")
 def _loads(r, c, dr, cps, sps, theta_dot, psi_dot, rho, mid, trans, xv, xf, c_rot, k_rdf, k_rdm):
-    crot = c_rot * rho * abs(theta_dot) * psi_dot
-    rd = rho * psi_dot * abs(psi_dot)
-    krdf = k_rdf * rd
-    krdm = k_rdm * rd
     sum_rn = 0.0  # sum r F_n
     sum_rt = 0.0  # sum r F_t
     sum_n = 0.0
     sum_t = 0.0
-    q_ps = 0.0
-    for i in range(r.shape[0]):
-        ri = r[i]
-        ci = c[i]
-        fn = 0.0
-        ft = 0.0
-        if trans:
-            vn = xv * ci * psi_dot + ri * theta_dot * cps  # Eq. (8)
-            vt = ri * theta_dot * sps
-            v2 = vn * vn + vt * vt
-            alpha = angle_of_attack(abs(vn), abs(vt))  # Eq. (9), folded into [0, pi/2]
-            cn, ct, _, _ = chord_coefficients(alpha, mid)
-            q = 0.5 * rho * v2 * ci * dr[i]
-            fn = -cn * q * _sgn(vn)  # Eq. (7)
-            ft = -ct * q * _sgn(vt)
-        fn -= crot * ri * ci * ci * dr[i]
-        q_ps += xf * ci * fn - krdm * ci * ci * ci * ci * dr[i]
-        fn -= krdf * ci * ci * ci * dr[i]
-        sum_rn += ri * fn
-        sum_rt += ri * ft
-        sum_n += fn
-        sum_t += ft
+    sum_cn = 0.0  # sum c F_n of the mid-chord forces
+    if trans and mid == 0:  # the paper's normal force alone: its own loop, which vectorises
+        for i in range(r.shape[0]):
+            fn, _ = _translation_strip(r[i], c[i], dr[i], cps, sps, theta_dot, psi_dot, rho, 0, xv)
+            sum_rn += r[i] * fn
+            sum_n += fn
+            sum_cn += c[i] * fn
+    elif trans:
+        for i in range(r.shape[0]):
+            fn, ft = _translation_strip(r[i], c[i], dr[i], cps, sps, theta_dot, psi_dot, rho, mid, xv)
+            sum_rn += r[i] * fn
+            sum_n += fn
+            sum_cn += c[i] * fn
+            sum_rt += r[i] * ft
+            sum_t += ft
+    q_ps = xf * sum_cn
+    if c_rot != 0.0 or k_rdf != 0.0 or k_rdm != 0.0:
+        crot = c_rot * rho * abs(theta_dot) * psi_dot  # F_rot = -crot r c^2 dr, at mid-chord
+        rd = rho * psi_dot * abs(psi_dot)  # F_rd = -k_rdf rd c^3 dr, M_rd = -k_rdm rd c^4 dr
+        for i in range(r.shape[0]):
+            ci = c[i]
+            c2dr = ci * ci * dr[i]
+            f_rot = -crot * r[i] * c2dr
+            f_rd = -k_rdf * rd * ci * c2dr
+            q_ps += xf * ci * f_rot - k_rdm * rd * ci * ci * c2dr
+            sum_rn += r[i] * (f_rot + f_rd)
+            sum_n += f_rot + f_rd
     q_th = cps * sum_rn + sps * sum_rt
     lift = sum_n * sps - sum_t * cps
     drag = -(sum_n * cps + sum_t * sps) * _sgn(theta_dot)
@@ -177,98 +191,83 @@ def loads_jacobian_sc(r, c, dr, cps, sps, theta_dot, psi_dot, p, k, out):
     """
     rho = p[k + A_RHO]
     mid = int(p[k + A_MODEL])
-    trans = p[k + A_TRANS] != 0.0
     xv = p[k + A_XV]
     xf = p[k + A_XF]
-    sth = _sgn(theta_dot)
-    g_rot = p[k + A_CROT] * rho
-    crot = g_rot * abs(theta_dot) * psi_dot
-    dcrot_dthd = g_rot * sth * psi_dot
-    dcrot_dpsd = g_rot * abs(theta_dot)
-    rd = rho * psi_dot * abs(psi_dot)
-    drd = 2.0 * rho * abs(psi_dot)
-    krdf = p[k + A_KRDF]
-    krdm = p[k + A_KRDM]
-    sum_rn = 0.0
-    sum_rt = 0.0
-    q_ps = 0.0
-    n0 = 0.0  # sum r dF_n/d(psi, theta_dot, psi_dot)
-    n1 = 0.0
-    n2 = 0.0
-    t0 = 0.0  # sum r dF_t/d(...)
-    t1 = 0.0
-    t2 = 0.0
-    m0 = 0.0  # dQ_psi/d(...)
-    m1 = 0.0
-    m2 = 0.0
-    for i in range(r.shape[0]):
-        ri = r[i]
-        ci = c[i]
-        cdr = ci * dr[i]
-        fn = 0.0
-        ft = 0.0
-        dn0 = 0.0
-        dn1 = 0.0
-        dn2 = 0.0
-        dt0 = 0.0
-        dt1 = 0.0
-        if trans:
+    c_rot, k_rdf, k_rdm = p[k + A_CROT], p[k + A_KRDF], p[k + A_KRDM]
+    # sums over the strips: r F_n, r F_t, c F_n and their derivatives by (psi, theta_dot, psi_dot)
+    s_rn = s_rt = s_cn = 0.0
+    n0 = n1 = n2 = 0.0  # d(sum r F_n)
+    t0 = t1 = t2 = 0.0  # d(sum r F_t)
+    m0 = m1 = m2 = 0.0  # d(sum c F_n)
+    if p[k + A_TRANS] != 0.0:
+        for i in range(r.shape[0]):
+            ri = r[i]
+            ci = c[i]
             a = xv * ci
             vn = a * psi_dot + ri * theta_dot * cps
             vt = ri * theta_dot * sps
             u = abs(vn)
             w = abs(vt)
-            v2 = u * u + w * w
-            alpha = angle_of_attack(u, w)
-            cn, ct, dcn, dct = chord_coefficients(alpha, mid)
-            K = 0.5 * rho * cdr
+            alpha = angle_of_attack(u, w) if mid != 2 else 0.0
+            g, h, gu, gw, hu, hw = chord_force_factors(u, w, alpha, mid)
+            K = 0.5 * rho * ci * dr[i]
             sn = _sgn(vn)
-            st = _sgn(vt)
-            fn = -cn * K * v2 * sn
-            ft = -ct * K * v2 * st
-            # alpha = atan(u / w): v^2 dalpha/du = w, v^2 dalpha/dw = -u
-            dfn_dvn = -K * (dcn * w + 2.0 * cn * u)
-            dfn_dvt = -sn * st * K * (-dcn * u + 2.0 * cn * w)
-            dft_dvn = -sn * st * K * (dct * w + 2.0 * ct * u)
-            dft_dvt = -K * (-dct * u + 2.0 * ct * w)
-            # v_n, v_t against (psi, theta_dot, psi_dot)
-            dvn0 = -ri * theta_dot * sps
-            dvt0 = ri * theta_dot * cps
-            dvn1 = ri * cps
-            dvt1 = ri * sps
-            dn0 = dfn_dvn * dvn0 + dfn_dvt * dvt0
-            dn1 = dfn_dvn * dvn1 + dfn_dvt * dvt1
+            snt = sn * _sgn(vt)
+            fn = -K * g * sn
+            dfn_dvn = -K * gu
+            dfn_dvt = -snt * K * gw
+            # v_n, v_t against (psi, theta_dot, psi_dot): (-r thd sps, r cps, a), (r thd cps, r sps, 0)
+            dn0 = -dfn_dvn * ri * theta_dot * sps + dfn_dvt * ri * theta_dot * cps
+            dn1 = dfn_dvn * ri * cps + dfn_dvt * ri * sps
             dn2 = dfn_dvn * a
-            dt0 = dft_dvn * dvn0 + dft_dvt * dvt0
-            dt1 = dft_dvn * dvn1 + dft_dvt * dvt1
-            t2 += ri * dft_dvn * a
-        g = ri * ci * cdr  # rotational circulation: F = -crot r c^2 dr
-        fn -= crot * g
-        dn1 -= dcrot_dthd * g
-        dn2 -= dcrot_dpsd * g
-        arm = xf * ci
-        c4 = ci * ci * ci * cdr
-        q_ps += arm * fn - krdm * rd * c4
-        m0 += arm * dn0
-        m1 += arm * dn1
-        m2 += arm * dn2 - krdm * drd * c4
-        c3 = ci * ci * cdr  # rotational damping's normal force: -krdf rd c^3 dr
-        fn -= krdf * rd * c3
-        dn2 -= krdf * drd * c3
-        sum_rn += ri * fn
-        sum_rt += ri * ft
-        n0 += ri * dn0
-        n1 += ri * dn1
-        n2 += ri * dn2
-        t0 += ri * dt0
-        t1 += ri * dt1
-    out[0, 0] = cps * n0 - sps * sum_rn + sps * t0 + cps * sum_rt
+            s_rn += ri * fn
+            s_cn += ci * fn
+            n0 += ri * dn0
+            n1 += ri * dn1
+            n2 += ri * dn2
+            m0 += ci * dn0
+            m1 += ci * dn1
+            m2 += ci * dn2
+            if mid != 0:  # the chordwise force of a resolved model
+                ft = -K * h * _sgn(vt)
+                dft_dvn = -snt * K * hu
+                dft_dvt = -K * hw
+                s_rt += ri * ft
+                t0 += ri * (-dft_dvn * ri * theta_dot * sps + dft_dvt * ri * theta_dot * cps)
+                t1 += ri * (dft_dvn * ri * cps + dft_dvt * ri * sps)
+                t2 += ri * dft_dvn * a
+    q_ps = xf * s_cn
+    j0 = xf * m0
+    j1 = xf * m1
+    j2 = xf * m2
+    if c_rot != 0.0 or k_rdf != 0.0 or k_rdm != 0.0:
+        g_rot = c_rot * rho
+        crot = g_rot * abs(theta_dot) * psi_dot
+        dcrot_dthd = g_rot * _sgn(theta_dot) * psi_dot
+        dcrot_dpsd = g_rot * abs(theta_dot)
+        rd = rho * psi_dot * abs(psi_dot)
+        drd = 2.0 * rho * abs(psi_dot)
+        s_r2c2 = s_rc3 = s_c4 = 0.0
+        for i in range(r.shape[0]):
+            ci = c[i]
+            c2dr = ci * ci * dr[i]
+            s_r2c2 += r[i] * r[i] * c2dr
+            s_rc3 += r[i] * ci * c2dr
+            s_c4 += ci * ci * c2dr
+        # F_rot = -crot r c^2 dr at mid-chord; F_rd = -k_rdf rd c^3 dr; M_rd = -k_rdm rd c^4 dr
+        s_rn += -crot * s_r2c2 - k_rdf * rd * s_rc3
+        n1 += -dcrot_dthd * s_r2c2
+        n2 += -dcrot_dpsd * s_r2c2 - k_rdf * drd * s_rc3
+        q_ps += -xf * crot * s_rc3 - k_rdm * rd * s_c4
+        j1 += -xf * dcrot_dthd * s_rc3
+        j2 += -xf * dcrot_dpsd * s_rc3 - k_rdm * drd * s_c4
+    out[0, 0] = cps * n0 - sps * s_rn + sps * t0 + cps * s_rt
     out[0, 1] = cps * n1 + sps * t1
     out[0, 2] = cps * n2 + sps * t2
-    out[1, 0] = m0
-    out[1, 1] = m1
-    out[1, 2] = m2
-    return cps * sum_rn + sps * sum_rt, q_ps
+    out[1, 0] = j0
+    out[1, 1] = j1
+    out[1, 2] = j2
+    return cps * s_rn + sps * s_rt, q_ps
 
 
 @njit(_nrt=False, cache=True)

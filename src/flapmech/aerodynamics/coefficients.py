@@ -90,6 +90,33 @@ def chord_coefficients(alpha, model_id):
     return cn, ct, dcl * ca + dcd * sa + ct, dcd * ca - dcl * sa - cn
 
 
+@njit(_nrt=False, cache=True, inline="always")
+def chord_force_factors(u, w, alpha, model_id):
+    """Strip forces on the chord axes per K = rho/2 c dr, from the velocity components u = |V_n|, w = |V_t|.
+
+    Returns (g, h, dg/du, dg/dw, dh/du, dh/dw) with F_n = -K g sign(V_n), F_t = -K h sign(V_t):
+    g = C_N(alpha) |V|^2, h = C_T(alpha) |V|^2, alpha = arctan(u / w) given (Eq. 9). For
+    ``whitney2010`` the trigonometric fit is algebraic in u, w (sin alpha = u/|V|, cos alpha = w/|V|):
+    g = u (4.0 w^2 + 3.4 u^2)/|V|, h = w (0.4 w^2 - 0.2 u^2)/|V|, with no trigonometric call.
+    """
+    v2 = u * u + w * w
+    if model_id == 2:
+        if v2 == 0.0:
+            return 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+        iv = 1.0 / math.sqrt(v2)
+        a = 4.0 * w * w + 3.4 * u * u
+        b = 0.4 * w * w - 0.2 * u * u
+        g = u * a * iv
+        h = w * b * iv
+        iv2 = iv * iv
+        return (g, h, (4.0 * w * w + 10.2 * u * u) * iv - g * u * iv2, 8.0 * u * w * iv - g * w * iv2,
+                -0.4 * u * w * iv - h * u * iv2, (1.2 * w * w - 0.2 * u * u) * iv - h * w * iv2)
+    cn, ct, dcn, dct = chord_coefficients(alpha, model_id)
+    # v^2 dalpha/du = w, v^2 dalpha/dw = -u
+    return cn * v2, ct * v2, dcn * w + 2.0 * cn * u, -dcn * u + 2.0 * cn * w, dct * w + 2.0 * ct * u, \
+        -dct * u + 2.0 * ct * w
+
+
 def model_id(name: str) -> int:
     """Integer id of a coefficient model for the compiled kernel."""
     from flapmech.errors import InputError

@@ -36,6 +36,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.optimize_cmd",
     "flapmech.cli.motor_cmd",
     "flapmech.cli.linkage_cmd",
+    "flapmech.cli.aero_cmd",
 )
 
 
