@@ -296,3 +296,90 @@ def test_the_pitch_axis_moves_the_wings_mass_properties(design):
     assert mp.com_chord_offset_m == pytest.approx(0.25 * C, rel=1e-12)
     assert mp.Jy_kg_m2 == pytest.approx(m * C ** 2 * (0.75 ** 3 + 0.25 ** 3) / 3, rel=1e-12)
     assert mp.Jyz_kg_m2 == pytest.approx(m * R / 2 * 0.25 * C, rel=1e-12)
+
+
+# --------------------------------------------------------------------------------------------
+# The command line and the model comparison
+# --------------------------------------------------------------------------------------------
+
+def _kinematics_csv(path, deg=True):
+    t = np.linspace(0, 1 / 9.2, 81)
+    w = 2 * math.pi * 9.2
+    th, ps = 60 * np.sin(w * t), -60 * np.tanh(3 * np.cos(w * t))
+    if deg:
+        np.savetxt(path, np.c_[t, th, ps], delimiter=",", header="t_s,theta_deg,psi_deg", comments="")
+    else:
+        np.savetxt(path, np.c_[t, np.radians(th), np.radians(ps)], delimiter=",", header="t_s,theta_rad,psi_rad",
+                   comments="")
+    return t, np.radians(th), np.radians(ps)
+
+
+def test_cli_aero_loads_json_and_figure(tmp_path, capsys):
+    import json
+
+    from flapmech.cli import main
+
+    f = tmp_path / "kin.csv"
+    t, th, ps = _kinematics_csv(f)
+    png = tmp_path / "loads.png"
+    rc = main(["aero", "loads", str(f), "--model", "whitney2010", "--terms", "translation,added_mass",
+               "--json", "--plot", str(png)])
+    out = json.loads(capsys.readouterr().out)
+    assert rc == 0 and png.stat().st_size > 10000
+    assert out["model"] == "whitney2010" and out["terms"] == ["translation", "added_mass"]
+    assert set(out["by_term"]) == {"translation", "added_mass"} and len(out["lift_N"]) == t.size
+    # the same as the Python API with rates from the same differences
+    d = flapmech.default_design().replace(aero=dict(model="whitney2010", terms=("translation", "added_mass")))
+    L = flapmech.aerodynamic_loads(d, t, th, ps, np.gradient(th, t, edge_order=2), np.gradient(ps, t, edge_order=2))
+    assert out["means"]["total"]["mean_lift_N"] == pytest.approx(L.mean_lift_N, rel=1e-9)
+    rc = main(["aero", "loads", str(f)])
+    assert rc == 0 and "translation" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("t_s,theta_rad\n0,0\n1,0\n", "psi_rad"),
+    ("t_s,theta_rad,psi_rad,spin\n0,0,0,0\n1,0,0,0\n", "spin"),
+    ("t_s,theta_rad,psi_rad\n0,0,x\n1,0,0\n", "not a number"),
+    ("t_s,theta_rad,psi_rad\n1,0,0\n0,0,0\n", "increase"),
+    ("t_s,theta_rad,psi_rad\n", "header"),
+])
+def test_cli_aero_loads_bad_files_are_one_line(tmp_path, capsys, text, needle):
+    from flapmech.cli import main
+
+    f = tmp_path / "bad.csv"
+    f.write_text(text)
+    rc = main(["aero", "loads", str(f)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "bad.csv" in err[0] and needle in err[0]
+    good = tmp_path / "kin.csv"
+    _kinematics_csv(good, deg=False)
+    rc = main(["aero", "loads", str(good), "--terms", "translation,rotational_circulation"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--terms" in err[0] and "measured model" in err[0]
+
+
+def test_sensitivity_across_models(design, tmp_path, capsys):
+    import json
+
+    from flapmech.aerodynamics.sensitivity import aero_sensitivity
+    from flapmech.cli import main
+
+    cases = (("paper", ("translation",)), ("whitney2010", ALL), ("whitney2010", ("translation",)))
+    res = aero_sensitivity(design, cases)
+    paper = res.case("paper", ("translation",))
+    assert paper.mean_lift_N == pytest.approx(steady_state(design).mean_lift_N, rel=1e-12)
+    # added mass raises the flapping and (far more) the pitch inertia: the default, tuned for its
+    # body inertia alone, is detuned and rotates less
+    full = res.case("whitney2010", ALL)
+    assert full.converged and full.flap_amplitude_deg < paper.flap_amplitude_deg
+    # translation alone leaves the measured model's rotation undamped: no orbit, and it says so
+    bare = res.case("whitney2010", ("translation",))
+    assert not bare.converged and bare.message
+    d = res.to_dict()
+    json.dumps(d)
+    assert d["cases"][2]["mean_lift_N"] is None and d["cases"][0]["lifts_weight"] is True
+    assert res.weight_N == pytest.approx(0.2187, rel=1e-3)  # the default mission's 22.3 g vehicle
+    res.to_xarray()
+    res.plot()
+    rc = main(["aero", "models", "--freq", "-2"])
+    assert rc == 2 and "--freq" in capsys.readouterr().err
