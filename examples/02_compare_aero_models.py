@@ -1,4 +1,7 @@
-"""Compare the three normal-force coefficient models: sectionally (Fig. 5) and on the flapping wing.
+"""Compare the coefficient models: sectionally (Fig. 5) and on the flapping wing.
+
+The measured models run with every quasi-steady term (rotational circulation and damping, added
+mass): with translation alone their rotation is undamped and there is no steady flapping.
 
     python examples/02_compare_aero_models.py [OUTDIR]
 
@@ -23,6 +26,7 @@ out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(tempfile.mkdtemp(prefix="
 out.mkdir(parents=True, exist_ok=True)
 
 models = ("paper", "dickinson1999", "whitney2010")
+ALL = ("translation", "rotational_circulation", "rotational_damping", "added_mass")
 design = flapmech.default_design()
 
 fig, (ax_cl, ax_run) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
@@ -31,7 +35,8 @@ for i, model in enumerate(models):
     pol = sectional_polar(model)
     ax_cl.plot(np.degrees(pol.alpha_rad), pol.lift_coefficient, color=f"C{i}", lw=2, label=f"{model} lift")
     ax_cl.plot(np.degrees(pol.alpha_rad), pol.drag_coefficient, color=f"C{i}", lw=1, ls="--")
-    sim = flapmech.simulate(design.replace(aero=dict(model=model)), cycles=30)
+    terms = ("translation",) if model == "paper" else ALL
+    sim = flapmech.simulate(design.replace(aero=dict(model=model, terms=terms)), cycles=30)
     m = sim.last_cycles(1)
     ax_run.plot((sim.t[m] - sim.t[m][0]) * sim.frequency_hz, sim.lift_N[m] * 1e3, color=f"C{i}", label=model)
     print(f"{model:15s} {math.degrees(pol.alpha_star_rad):10.1f} {math.degrees(pol.alpha_max_lift_rad):12.1f} "

@@ -383,3 +383,22 @@ def test_sensitivity_across_models(design, tmp_path, capsys):
     res.plot()
     rc = main(["aero", "models", "--freq", "-2"])
     assert rc == 2 and "--freq" in capsys.readouterr().err
+
+
+def test_report_section_hook(design, tmp_path):
+    """report/aero_models.py::step_aero_models renders its table and figure and stores its numbers."""
+    from types import SimpleNamespace
+
+    from flapmech.report.aero_models import step_aero_models
+    from flapmech.report.figures import save
+    from flapmech.report.html import Page
+
+    page = Page("t")
+    run = SimpleNamespace(page=page, design=design, save=lambda fig, name: save(fig, tmp_path, name))
+    step_aero_models(run)
+    html = page.render()
+    assert "aero-models" in html and "whitney2010 [T+RC+RD+AM]" in html and "no steady state" in html
+    s = page.summary["aero_models"]
+    assert s["weight_N"] == pytest.approx(0.2187, rel=1e-3)
+    assert s["cases"]["paper_T"]["lift_to_weight"] == pytest.approx(1.33, abs=0.01)
+    assert (tmp_path / "aero-models.png").is_file()
