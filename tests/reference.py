@@ -38,3 +38,30 @@ def reference_run(osc, y0, t0, t1, rtol=1e-11, atol=1e-13, capture=1e-3, max_eve
             assert n_events < max_events
             s = int(lock_transition(drive_angle(t, p)[0], y, s, p, r, c, dr, capture))
     return y, s, n_events
+
+
+def check_wing_jacobian(osc, rng, states=(0, 1, -1, 2), psd_scale=50.0, phi=0.2):
+    """The variational Jacobian (``wing_jacobian``) against central differences of ``wing_rhs`` at
+    random states in each lock state of ``states``."""
+    from flapmech.dynamics.model import wing_jacobian, wing_rhs
+
+    p, r, c, dr = osc.kernel_args
+    for s in states:
+        y = np.zeros(8)
+        y[:4] = [rng.uniform(-1.5, 1.5), 1.1 if s > 0 else -1.1 if s < 0 else rng.uniform(-0.9, 0.9),
+                 rng.uniform(-90, 90), 0.0 if abs(s) == 2 else rng.uniform(-psd_scale, psd_scale)]
+        J = np.zeros((4, 4))
+        wing_jacobian(phi, y, p, r, c, dr, s, J)
+        Jn = np.zeros((4, 4))
+        for k in range(4):
+            h = 1e-6 * max(1.0, abs(y[k]))
+            fp, fm = np.zeros(8), np.zeros(8)
+            yp, ym = y.copy(), y.copy()
+            yp[k] += h
+            ym[k] -= h
+            wing_rhs(phi, 0.0, yp, p, r, c, dr, s, fp)
+            wing_rhs(phi, 0.0, ym, p, r, c, dr, s, fm)
+            Jn[:, k] = (fp[:4] - fm[:4]) / (2 * h)
+        if abs(s) == 2:
+            Jn[:, [1, 3]] = 0.0  # held at the stop: psi, psi_dot are not free
+        np.testing.assert_allclose(J, Jn, rtol=1e-6, atol=1e-6 * np.abs(Jn).max())

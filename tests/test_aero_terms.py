@@ -12,11 +12,13 @@ import sympy as sp
 import flapmech
 from flapmech.aerodynamics.blade_element import aero_block, loads
 from flapmech.design import Wing
-from flapmech.dynamics.model import DJY, DJYZ, DJZ, JY, JYZ, JZ, Oscillator, wing_jacobian, wing_rhs
+from flapmech.dynamics.model import DJY, DJYZ, DJZ, JY, JYZ, JZ, Oscillator
 from flapmech.dynamics.simulate import run
 from flapmech.errors import InputError
 from flapmech.steady import steady_state
 from flapmech.wing.geometry import strips
+
+from reference import check_wing_jacobian
 
 ALL = ("translation", "rotational_circulation", "rotational_damping", "added_mass")
 RHO = 1.225
@@ -215,28 +217,8 @@ def test_added_mass_alone_conserves_the_energy_of_wing_and_air(design):
     ("whitney2010", ("rotational_circulation", "rotational_damping"), 0.6)])
 def test_variational_equations_are_the_derivative_with_every_term(design, model, terms, x0):
     d = _wing_design(design, model, terms, x0).replace(springs=dict(K_f2_Nm_per_rad3=0.02, K_r2_Nm_per_rad3=1e-3))
-    osc = Oscillator.from_design(d)
-    p, r, c, dr = osc.kernel_args
-    rng = np.random.default_rng(11)
-    for s in (0, 1, -1, 2, 0, 0):
-        y = np.zeros(8)
-        y[:4] = [rng.uniform(-1.5, 1.5), 1.1 if s > 0 else -1.1 if s < 0 else rng.uniform(-0.9, 0.9),
-                 rng.uniform(-90, 90), 0.0 if abs(s) == 2 else rng.uniform(-300, 300)]
-        J = np.zeros((4, 4))
-        wing_jacobian(0.2, y, p, r, c, dr, s, J)
-        Jn = np.zeros((4, 4))
-        for k in range(4):
-            h = 1e-6 * max(1.0, abs(y[k]))
-            fp, fm = np.zeros(8), np.zeros(8)
-            yp, ym = y.copy(), y.copy()
-            yp[k] += h
-            ym[k] -= h
-            wing_rhs(0.2, 0.0, yp, p, r, c, dr, s, fp)
-            wing_rhs(0.2, 0.0, ym, p, r, c, dr, s, fm)
-            Jn[:, k] = (fp[:4] - fm[:4]) / (2 * h)
-        if abs(s) == 2:
-            Jn[:, [1, 3]] = 0.0
-        np.testing.assert_allclose(J, Jn, rtol=1e-6, atol=1e-6 * np.abs(Jn).max())
+    check_wing_jacobian(Oscillator.from_design(d), np.random.default_rng(11), states=(0, 1, -1, 2, 0, 0),
+                        psd_scale=300.0)
 
 
 def test_steady_state_with_every_term_converges_with_strip_count(design):

@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 
 import flapmech
-from flapmech.dynamics.model import Oscillator, wing_jacobian, wing_rhs
+from flapmech.dynamics.model import Oscillator
 from flapmech.dynamics.simulate import run
 from flapmech.steady import Shooting, frequency_response, steady_state
+
+from reference import check_wing_jacobian
 
 
 @pytest.fixture(scope="module")
@@ -49,27 +51,7 @@ def test_variational_jacobian_is_the_derivative_of_the_rhs(design):
     rng = np.random.default_rng(3)
     for model in ("paper", "dickinson1999", "whitney2010"):
         d = design.replace(aero=dict(model=model), springs=dict(K_f2_Nm_per_rad3=0.02, K_r2_Nm_per_rad3=1e-3))
-        osc = Oscillator.from_design(d)
-        p, r, c, dr = osc.kernel_args
-        for s in (0, 1, -1, 2):
-            y = np.zeros(8)
-            y[:4] = [rng.uniform(-1.5, 1.5), 1.1 if s > 0 else -1.1 if s < 0 else rng.uniform(-0.9, 0.9),
-                     rng.uniform(-90, 90), 0.0 if abs(s) == 2 else rng.uniform(-50, 50)]
-            J = np.zeros((4, 4))
-            wing_jacobian(0.2, y, p, r, c, dr, s, J)
-            Jn = np.zeros((4, 4))
-            for k in range(4):
-                h = 1e-6 * max(1.0, abs(y[k]))
-                fp, fm = np.zeros(8), np.zeros(8)
-                yp, ym = y.copy(), y.copy()
-                yp[k] += h
-                ym[k] -= h
-                wing_rhs(0.2, 0.0, yp, p, r, c, dr, s, fp)
-                wing_rhs(0.2, 0.0, ym, p, r, c, dr, s, fm)
-                Jn[:, k] = (fp[:4] - fm[:4]) / (2 * h)
-            if abs(s) == 2:
-                Jn[:, [1, 3]] = 0.0  # held at the stop: psi, psi_dot are not free
-            np.testing.assert_allclose(J, Jn, rtol=1e-6, atol=1e-6 * np.abs(Jn).max())
+        check_wing_jacobian(Oscillator.from_design(d), rng)
 
 
 def _bare_flapper(design, **springs):
