@@ -621,6 +621,9 @@ def step_design_table(run: _Run) -> None:
                 elif isinstance(v, str):
                     page.store(key, v)
                     cells.append(f"<code>{esc(v)}</code>")
+                elif isinstance(v, tuple):  # a list of choices (aero.terms)
+                    page.store(key, list(v))
+                    cells.append(", ".join(f"<code>{esc(x)}</code>" for x in v))
                 else:
                     cells.append(page.num(key, v, "", scale=scale, sig=4))
             cells += [esc(pretty_unit(unit)), esc(_allowed(m, unit, scale)), esc(m.get("doc", ""))]
