@@ -384,3 +384,14 @@ def test_report_section_hook(design, tmp_path):
     assert s["weight_N"] == pytest.approx(0.2187, rel=1e-3)
     assert s["cases"]["paper_T"]["lift_to_weight"] == pytest.approx(1.33, abs=0.01)
     assert (tmp_path / "aero-models.png").is_file()
+
+
+def test_aero_terms_and_pitch_axis_round_trip_through_a_design_file(design, tmp_path):
+    d = _wing_design(design, "dickinson1999", ALL, x0=0.15)
+    p = flapmech.save_design(d, tmp_path / "d.toml")
+    assert 'terms = ["translation", "rotational_circulation", "rotational_damping", "added_mass"]' in p.read_text()
+    assert flapmech.load_design(p) == d
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[aero]\nmodel = "whitney2010"\nterms = ["translation", "wake_capture"]\n')
+    with pytest.raises(InputError, match="bad.toml: aero.terms: .*wake_capture"):
+        flapmech.load_design(bad)
