@@ -64,8 +64,6 @@ _PIO2 = 0.5 * math.pi
 _PIO4 = 0.25 * math.pi
 _MOREBITS = 6.123233995736765886130e-17  # pi/2 - fl(pi/2)
 
-TERMS = ("translation", "rotational_circulation", "rotational_damping", "added_mass")
-
 # Offsets in the aero block of a parameter vector: air density, coefficient model, translation
 # on (1/0), the chord point of the translational velocity behind the axis (fraction of c), the
 # normal force's arm behind the axis (fraction of c), C_rot, and the rotational-damping force
@@ -334,16 +332,16 @@ def aero_block(model: str, terms, rho: float, pitch_axis_chord_fraction: float =
 
 
 def strip_loads(strips, psi, theta_dot, psi_dot, rho=1.225, model="paper"):
-    """Per-strip normal and chordwise force, lift and drag (N) of the translation term, for analysis and plots."""
+    """Per-strip normal and chordwise force, lift and drag (N) of one model's translation term
+    (pitch axis at the leading edge), for analysis and plots."""
     mid = model_id(model)
-    out = np.array([wing_loads(np.array([r]), np.array([c]), np.array([w]), psi, theta_dot, psi_dot, rho, mid)
-                    for r, c, w in zip(strips.r_m, strips.chord_m, strips.width_m)])
     cps, sps = math.cos(psi), math.sin(psi)
-    lift, drag = out[:, 2], out[:, 3]
-    # invert lift = F_n sin - F_t cos, drag sign(theta_dot) = -(F_n cos + F_t sin)
-    horiz = -drag * np.sign(theta_dot)
-    return dict(normal_force_N=lift * sps + horiz * cps, chordwise_force_N=horiz * sps - lift * cps,
-                lift_N=lift, drag_N=drag)
+    xv = 0.75 if mid == 0 else 0.0  # Eq. (8)
+    f = np.array([_translation_strip(r, c, w, cps, sps, theta_dot, psi_dot, rho, mid, xv)
+                  for r, c, w in zip(strips.r_m, strips.chord_m, strips.width_m)])
+    fn, ft = f[:, 0], f[:, 1]
+    return dict(normal_force_N=fn, chordwise_force_N=ft, lift_N=fn * sps - ft * cps,
+                drag_N=-(fn * cps + ft * sps) * np.sign(theta_dot))
 
 
 @njit(_nrt=False, cache=True)
