@@ -26,6 +26,8 @@ import math
 import numpy as np
 from numba import njit
 
+from flapmech.errors import InputError
+
 MODEL_IDS = {"paper": 0, "dickinson1999": 1, "whitney2010": 2}
 
 _DEG = math.pi / 180.0
@@ -119,8 +121,6 @@ def chord_force_factors(u, w, alpha, model_id):
 
 def model_id(name: str) -> int:
     """Integer id of a coefficient model for the compiled kernel."""
-    from flapmech.errors import InputError
-
     try:
         return MODEL_IDS[name]
     except KeyError:
