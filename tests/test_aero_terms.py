@@ -248,6 +248,24 @@ def test_loads_along_a_steady_state_reproduce_its_lift_and_power(design):
     assert abs(L.means()["added_mass"]["mean_power_W"]) < 1e-2 * ss.mean_aero_power_W
     for k in ("lift_N", "drag_N", "power_W"):
         np.testing.assert_allclose(getattr(L, k), sum(h[k] for h in L.by_term.values()), rtol=1e-12, atol=1e-15)
+    ds = L.to_xarray()
+    assert ds["lift_N_by_term"].shape == (4, ss.t.size) and list(ds["term"].values) == list(ALL)
+    L.plot()
+
+
+def test_rotational_circulation_acts_like_the_papers_three_quarter_chord_velocity():
+    """Both stand for the pitch rate's share of the 3/4-chord normal velocity: pitching so as to
+    raise it raises the lift of a wing translating with its leading edge ahead, in either stroke."""
+    st = strips(Wing(span_m=R, chord_m=C), 20)
+    args = (st.r_m, st.chord_m, st.width_m)
+    for thd in (40.0, -40.0):
+        psi = -math.copysign(math.radians(60), thd)
+        psd = 30.0 * math.copysign(1.0, thd)  # same sign as r theta_dot cos(psi): raises |V_n|
+        paper = aero_block("paper", ("translation",), RHO)
+        ww_t = aero_block("whitney2010", ("translation",), RHO)
+        ww_rc = aero_block("whitney2010", ("translation", "rotational_circulation"), RHO)
+        assert loads(*args, psi, thd, psd, paper, 0)[2] > loads(*args, psi, thd, 0.0, paper, 0)[2] > 0
+        assert loads(*args, psi, thd, psd, ww_rc, 0)[2] > loads(*args, psi, thd, psd, ww_t, 0)[2] > 0
 
 
 def test_aero_terms_are_validated(design):

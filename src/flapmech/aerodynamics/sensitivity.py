@@ -157,7 +157,11 @@ def aero_sensitivity(design: Design, cases=DEFAULT_CASES, frequency_hz: float | 
         ss = steady_state(d, f)
         nan = math.nan
         ok = bool(ss.converged)
-        rows.append(ModelCase(model, d.aero.terms, ok, ss.message,
+        msg = ss.message
+        if not ok and model != "paper" and "rotational_damping" not in d.aero.terms:
+            msg += ("; without rotational_damping a measured model leaves the rotation undamped "
+                    "(the air can feed it, and the wing may flip past its lock)")
+        rows.append(ModelCase(model, d.aero.terms, ok, msg,
                               ss.flap_amplitude_deg if ok else nan, ss.rotation_max_deg if ok else nan,
                               ss.mean_lift_N if ok else nan, ss.mean_input_power_W if ok else nan,
                               ss.mean_aero_power_W if ok else nan))
