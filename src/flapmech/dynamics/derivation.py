@@ -11,7 +11,9 @@ z_o and then by psi about the spar y_w, so the wing's angular velocity in its ow
 With I_B of Eq. (13), T = 1/2 omega^T I_B omega + 1/2 J_h theta_d^2 (Eq. 12). The potential is
 Eq. (14) with the lock term left out (it is a switched force, added in springs.py with its own
 potential). The generalised aerodynamic forces follow from the virtual power of each strip's
-normal force at mid-chord (blade_element.py).
+forces (blade_element.py). The air's added mass (aero term ``added_mass``) needs no new derivation:
+its strip-wise kinetic energy is T of Eq. (12) with J_z, J_yz, J_y raised (blade_element.added_inertia;
+tests/test_aero_terms.py checks that identity symbolically), so M, C and G here hold with those inertias.
 """
 
 from __future__ import annotations
