@@ -227,6 +227,13 @@ def wing_jacobian_into(phi, y, p, r, c, dr, s, J, qa):
 
 
 @njit(_nrt=False, cache=True)
+def wing_aero(psi, theta_d, psi_d, p, r, c, dr):
+    """(Q_theta, Q_psi, lift, drag) of every aero term of the design in ``p`` (the added mass is in
+    the mass matrix); for drives that need one wing's lift."""
+    return loads(r, c, dr, psi, theta_d, psi_d, p, AERO_BLOCK)
+
+
+@njit(_nrt=False, cache=True)
 def sliding_ratio(phi, y, p, r, c, dr, s):
     """Lock torque needed to hold psi at +-psi* with psi_d = 0, as a fraction of K_r3 psi*.
 
@@ -245,7 +252,7 @@ def sliding_ratio(phi, y, p, r, c, dr, s):
     qa_th = 0.0
     qa_ps = 0.0
     if p[AERO_ON] != 0.0:
-        qa_th, qa_ps, _, _ = loads(r, c, dr, psi, th_d, 0.0, p, AERO_BLOCK)
+        qa_th, qa_ps, _, _ = wing_aero(psi, th_d, 0.0, p, r, c, dr)
     th_dd = (tau_f + qa_th - c1) / m11
     g2_free = p[MGZ] * math.sin(psi) + rotation_spring_torque(psi, p[KR1], p[KR2])
     lam = qa_ps - c2 - g2_free - m12 * th_dd
@@ -325,7 +332,7 @@ def instantaneous_outputs(t, y, p, r, c, dr, out):
     lift = 0.0
     drag = 0.0
     if p[AERO_ON] != 0.0:
-        qa_th, qa_ps, lift, drag = loads(r, c, dr, y[1], y[2], y[3], p, AERO_BLOCK)
+        qa_th, qa_ps, lift, drag = wing_aero(y[1], y[2], y[3], p, r, c, dr)
     out[0] = lift
     out[1] = drag
     out[2] = tau_f
