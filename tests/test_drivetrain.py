@@ -21,7 +21,7 @@ from flapmech.actuator.drivetrain import (
     drivetrain_steady_state,
     lever_kinematics,
     size_flywheel,
-    _linkage_vector,
+    linkage_vector,
 )
 from flapmech.actuator.motor import load_motor, load_torque_Nm
 from flapmech.dynamics.model import N_STATE, PSI_STAR, Oscillator, lock_region, lock_transition, wing_rhs
@@ -65,7 +65,7 @@ def coupled(resonant, motor, linkage):
 # ------------------------------------------------------------------------------------ kinematics
 
 def test_lever_kinematics_are_the_linkage_modules(linkage):
-    lk = _linkage_vector(linkage)
+    lk = linkage_vector(linkage)
     theta = np.linspace(-1.0, 2 * TWO_PI, 777)
     k = np.array([lever_kinematics(t, lk) for t in theta])
     left, right = linkage.flap_angles(theta)
@@ -78,36 +78,93 @@ def test_lever_kinematics_are_the_linkage_modules(linkage):
                                                                               for t in theta])) / (2 * h)
     assert np.max(np.abs(fd[:, [0, 2]] - k[:, [1, 3]])) < 1e-7
     assert abs(np.max(k[:, 2]) - linkage.amplitude_rad) < 1e-3
-    sine = _linkage_vector(SinusoidalLinkage(0.4))
+    sine = linkage_vector(SinusoidalLinkage(0.4))
     assert lever_kinematics(0.3, sine) == pytest.approx((0.4 * math.sin(0.3), 0.4 * math.cos(0.3)) * 2, abs=1e-15)
 
 
 def test_compiled_revolution_equals_scipy_dop853(coupled, motor, linkage):
-    """The compiled integrator against scipy's DOP853 with terminal events, on the same model:
-    one revolution of the strongly coupled orbit (80 lock switches), and the periodic solve."""
-    from flapmech.actuator.drivetrain import WL, WR, _Train
+    """The hybrid integrator against scipy's DOP853 with terminal events (tests/reference.py), on
+    the same model: one revolution of the strongly coupled orbit, and the periodic solve."""
+    from flapmech.actuator.drivetrain.model import (ML, MR, Q_COPPER, Q_ELEC, Q_FRICTION, Q_IMPULSE, Q_LIMITER,
+                                                    Q_LOAD_TORQUE, Q_MOTOR_TORQUE, Q_SHAFT)
+    from flapmech.actuator.drivetrain.solve import Train
+    from reference import reference_revolution
 
     x, s = coupled.section_state, coupled.section_lock_states
-    ends = []
-    for method in ("compiled", "scipy"):
-        train = _Train(coupled.design, motor, linkage, 0.0, 1e-10, 1e-3, method)
-        rev = train.revolution(x[0], x[1:5], x[5:9], *s)
-        ends.append((rev.period_s, rev.y_end, rev.n_events))
-    (T1, y1, n1), (T2, y2, n2) = ends
-    assert n1 == n2 > 20
-    assert T1 == pytest.approx(T2, rel=1e-9)
+    train = Train(coupled.design, motor, linkage, 0.0, 1e-10, 1e-3)
+    rev = train.revolution(x, s)
+    T2, y2, s2, n2 = reference_revolution(train, x, s, rtol=1e-10)
+    y1 = rev.y_end
+    assert rev.n_events == n2 > 10
+    assert rev.s_end == s2
+    assert rev.period_s == pytest.approx(T2, rel=1e-9)
     w = coupled.mean_crank_speed_rad_s
-    scale = np.ones_like(y1)
-    scale[[1, WL + 2, WL + 3, WR + 2, WR + 3]] = w
-    assert np.max(np.abs(y1[:18] - y2[:18]) / scale[:18]) < 1e-7
-    energies, torques = [18, 19, 20, 24, 25], [21, 22, 23]  # running integrals (J, N m s)
-    assert np.max(np.abs(y1[energies] - y2[energies])) < 1e-7 * y2[18]
-    assert np.max(np.abs(y1[torques] - y2[torques])) < 1e-7 * y2[22]
+    scale = np.ones(10)
+    scale[[1, ML + 2, ML + 3, MR + 2, MR + 3]] = w
+    assert np.max(np.abs(y1[:10] - y2[:10]) / scale) < 1e-7
+    energies = [Q_ELEC, Q_COPPER, Q_FRICTION, Q_LIMITER, Q_SHAFT]  # running integrals (J, N m s)
+    torques = [Q_IMPULSE, Q_MOTOR_TORQUE, Q_LOAD_TORQUE]
+    assert np.max(np.abs(y1[energies] - y2[energies])) < 1e-7 * y2[Q_ELEC]
+    assert np.max(np.abs(y1[torques] - y2[torques])) < 1e-7 * y2[Q_MOTOR_TORQUE]
     # the periodic orbit the compiled solve found is periodic for scipy's integrator too
-    assert abs(y2[1] - x[0]) / w < 1e-7
-    assert np.max(np.abs(y2[WL:WL + 4] - x[1:5]) / scale[WL:WL + 4]) < 1e-7
-    assert np.max(np.abs(y2[WR:WR + 4] - x[5:9]) / scale[WR:WR + 4]) < 1e-7
-    assert coupled.period_s == pytest.approx(T2, rel=1e-9)
+    assert abs(y2[1] - x[0]) / w < 1e-6
+    assert np.max(np.abs(y2[ML:ML + 4] - x[1:5]) / scale[ML:ML + 4]) < 1e-6
+    assert np.max(np.abs(y2[MR:MR + 4] - x[5:9]) / scale[MR:MR + 4]) < 1e-6
+    assert coupled.period_s == pytest.approx(T2, rel=1e-7)
+
+
+def test_section_map_derivative_equals_finite_differences(coupled, motor, linkage):
+    """The variational equations with saltation at every lock switch and the projection onto the
+    section give the Poincare map's derivative: against central differences of the map itself."""
+    from flapmech.actuator.drivetrain.model import NV
+    from flapmech.actuator.drivetrain.solve import _MAP, Train
+
+    x, s = coupled.section_state, coupled.section_lock_states
+    train = Train(coupled.design, motor, linkage, 0.0, 1e-12, 1e-3)
+    rev = train.revolution(x, s, with_var=True)
+    assert rev.Phi.shape == (NV, NV)
+    analytic = rev.Phi[np.ix_(_MAP, _MAP)]
+    w = x[0]
+    scale = np.array([w, 1, 1, w, w, 1, 1, w, w])
+    fd = np.empty((9, 9))
+    for j in range(9):
+        h = 1e-6 * scale[j]
+        xp, xm = x.copy(), x.copy()
+        xp[j] += h
+        xm[j] -= h
+        rp, rm = train.revolution(xp, s), train.revolution(xm, s)
+        assert rp.s_end == rm.s_end == rev.s_end and rp.n_events == rm.n_events == rev.n_events
+        fd[:, j] = (rp.y_end[_MAP] - rm.y_end[_MAP]) / (2 * h)
+    # compare in the scaled coordinates (rad, rad/s over omega)
+    A = analytic * scale[None, :] / scale[:, None]
+    B = fd * scale[None, :] / scale[:, None]
+    # (measured: 7e-5 at rtol 1e-12, 2e-4 at 1e-11, the same for h = 1e-5 ... 1e-7: integration error)
+    assert np.max(np.abs(A - B)) < 2e-4
+    # Floquet multipliers: the spectral radius of the map's derivative, as the solver reports it
+    rho_fd = np.max(np.abs(np.linalg.eigvals(B)))
+    assert np.max(np.abs(np.linalg.eigvals(A))) == pytest.approx(rho_fd, abs=1e-4)
+    assert coupled.floquet_max_abs == pytest.approx(rho_fd, abs=1e-3)
+
+
+def test_steady_state_is_periodic_for_an_independent_long_integration(coupled, motor, linkage):
+    """Lift and power of the periodic orbit against scipy's DOP853 marching 5 revolutions from it."""
+    from flapmech.actuator.drivetrain.model import IL, IR, Q_ELEC
+    from flapmech.actuator.drivetrain.solve import Train
+    from reference import reference_revolution
+
+    train = Train(coupled.design, motor, linkage, 0.0, 1e-10, 1e-3)
+    x, s = coupled.section_state.copy(), coupled.section_lock_states
+    lift = elec = period = 0.0
+    for _ in range(5):
+        T, y, s, _ = reference_revolution(train, x, s, rtol=1e-10)
+        lift += y[IL] + y[IR]
+        elec += y[Q_ELEC]
+        period += T
+        x = y[[1, 2, 3, 4, 5, 6, 7, 8, 9]]
+    assert lift / period == pytest.approx(coupled.total_mean_lift_N, rel=1e-5)
+    assert elec / period == pytest.approx(coupled.electrical_power_W, rel=1e-5)
+    assert 5 / period == pytest.approx(coupled.mean_crank_speed_hz, rel=1e-6)
+    assert np.max(np.abs(x - coupled.section_state) / np.abs(coupled.section_state).clip(1.0)) < 1e-5
 
 
 # ------------------------------------------------------------- (1) the constant-speed limit

@@ -10,12 +10,16 @@ The physics, one area per subpackage:
 - ``flapmech.actuator``: DC motor and gearbox (Eqs. 25-30), the double four-bar linkage.
 """
 
-from flapmech.design import Design, default_design, design_from_dict, load_design, save_design
-from flapmech.dynamics.model import Oscillator
-from flapmech.dynamics.simulate import Simulation, simulate
-from flapmech.errors import ConvergenceError, FlapmechError, InputError
-from flapmech.steady import (Continuation, FrequencyResponse, Shooting, SteadyState, frequency_response,
-                             steady_state)
+from flapmech._kernel_cache import ensure_consistent as _ensure_kernel_cache
+
+_ensure_kernel_cache()  # before any compiled kernel is loaded from numba's cache
+
+from flapmech.design import Design, default_design, design_from_dict, load_design, save_design  # noqa: E402
+from flapmech.dynamics.model import Oscillator  # noqa: E402
+from flapmech.dynamics.simulate import Simulation, simulate  # noqa: E402
+from flapmech.errors import ConvergenceError, FlapmechError, InputError  # noqa: E402
+from flapmech.steady import (Continuation, FrequencyResponse, Shooting, SteadyState,  # noqa: E402
+                             frequency_response, steady_state)
 
 __version__ = "0.1.0"
 

@@ -34,6 +34,7 @@ from enum import Enum
 from typing import Literal, NamedTuple
 
 import numpy as np
+from numba import njit
 
 from flapmech.errors import InputError, check_range
 
@@ -149,13 +150,14 @@ def grashof_class(crank_m: float, coupler_m: float, rocker_m: float, ground_m: f
             GrashofClass.ROCKER_CRANK, GrashofClass.DOUBLE_CRANK)[shortest]
 
 
-def _solve(crank_angle_rad, a, b, c, d, ground_angle_rad, sign):
-    """Circle intersection behind ``position``; returns (theta3, theta4, assembles).
+def circle_closure(t2, a, b, c, d, ground_angle_rad, sign):
+    """The loop closure: coupler and rocker angles (theta3, theta4) at crank angle ``t2`` (rad).
 
-    Where the linkage does not assemble the triangle is clipped flat (the continuous extension
-    an optimizer can step through) and ``assembles`` is False there.
+    The one copy of the closure, written with numpy ufuncs so that the same source serves numpy
+    arrays here and a compiled scalar in the drive train (``closure_scalar``). theta4 is not
+    wrapped. Also returns the triangle's three Heron factors and the distance s = |A - O4|
+    (m), from which ``_solve`` tells whether the linkage assembles.
     """
-    t2 = np.asarray(crank_angle_rad, dtype=float)
     # r = A - O4, with O2 at the origin.
     rx = a * np.cos(t2) - d * math.cos(ground_angle_rad)
     ry = a * np.sin(t2) - d * math.sin(ground_angle_rad)
@@ -166,17 +168,32 @@ def _solve(crank_angle_rad, a, b, c, d, ground_angle_rad, sign):
     f1 = s + c - b
     f2 = s - c + b
     f3 = -s + c + b
-    tol = _ASSEMBLY_RTOL * (a + b + c + d)
-    assembles = (f1 >= -tol) & (f2 >= -tol) & (f3 >= -tol) & (s > tol)
-    area4 = np.sqrt(np.clip(f1, 0.0, None) * np.clip(f2, 0.0, None) * np.clip(f3, 0.0, None)
+    area4 = np.sqrt(np.maximum(f1, 0.0) * np.maximum(f2, 0.0) * np.maximum(f3, 0.0)
                     * (s + c + b))  # 4 x triangle area
     gamma = np.arctan2(area4, c * c + s * s - b * b)
     # sin(theta4 - theta3) > 0 (open) puts B clockwise of O4->A, i.e. theta4 = alpha - gamma.
-    theta4 = wrap_angle(alpha - sign * gamma)
+    theta4 = alpha - sign * gamma
     bx = d * math.cos(ground_angle_rad) + c * np.cos(theta4)
     by = d * math.sin(ground_angle_rad) + c * np.sin(theta4)
     theta3 = np.arctan2(by - a * np.sin(t2), bx - a * np.cos(t2))
-    return theta3, theta4, assembles
+    return theta3, theta4, f1, f2, f3, s
+
+
+#: :func:`circle_closure` compiled for scalars (the drive train's kinematics kernel).
+closure_scalar = njit(cache=True)(circle_closure)
+
+
+def _solve(crank_angle_rad, a, b, c, d, ground_angle_rad, sign):
+    """Circle intersection behind ``position``; returns (theta3, theta4, assembles).
+
+    Where the linkage does not assemble the triangle is clipped flat (the continuous extension
+    an optimizer can step through) and ``assembles`` is False there.
+    """
+    t2 = np.asarray(crank_angle_rad, dtype=float)
+    theta3, theta4, f1, f2, f3, s = circle_closure(t2, a, b, c, d, ground_angle_rad, sign)
+    tol = _ASSEMBLY_RTOL * (a + b + c + d)
+    assembles = (f1 >= -tol) & (f2 >= -tol) & (f3 >= -tol) & (s > tol)
+    return theta3, wrap_angle(theta4), assembles
 
 
 def position(crank_angle_rad, crank_m: float, coupler_m: float, rocker_m: float, ground_m: float,

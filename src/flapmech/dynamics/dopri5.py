@@ -2,9 +2,8 @@
 
 Tableau (Dormand & Prince 1980), the quartic dense output of Shampine (1986) -- the coefficients
 scipy's RK45 uses -- and the pieces of a step that do not depend on the right-hand side: stage
-states, the 5th-order solution, the scaled error norm and the interpolant. The oscillator's
-integrator (``dynamics/integrator.py``) and the coupled drive train's (``actuator/drivetrain.py``)
-each wrap them around their own right-hand side and switching rules.
+states, the 5th-order solution, the scaled error norm and the interpolant, for the one integrator
+of every hybrid system (``flapmech/hybrid/integrator.py``).
 """
 
 from __future__ import annotations

@@ -8,12 +8,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flapmech.design import Design
-from flapmech.dynamics.integrator import STATUS_OK, integrate
-from flapmech.dynamics.model import N_STATE, OMEGA, PSI_STAR, Oscillator, outputs_along
+from flapmech.dynamics.model import AERO_ON, N_STATE, OMEGA, PSI_STAR, Oscillator, outputs_along
+from flapmech.dynamics.wing_system import KINKS
 from flapmech.errors import InputError, check_range
+from flapmech.hybrid.integrator import STATUS_OK, STATUS_TEXT, integrate
+from flapmech.hybrid.systems import WING
 
-_STATUS_TEXT = {0: "ok", 1: "maximum number of steps reached", 2: "step size underflow",
-                3: "state became non-finite"}
+_NO_ARRAY = np.zeros(0)
+_KINKS = np.array(KINKS, dtype=np.int64)
+_NO_KINKS = np.zeros(0, dtype=np.int64)
 
 
 @dataclass(frozen=True)
@@ -39,7 +42,7 @@ class Trajectory:
 
     @property
     def message(self) -> str:
-        return _STATUS_TEXT.get(self.status, "unknown")
+        return STATUS_TEXT.get(self.status, "unknown")
 
 
 def run(osc: Oscillator, y0, t0: float, t1: float, t_out=None, *, s0: int | None = None, rtol: float = 1e-10,
@@ -65,17 +68,23 @@ def run(osc: Oscillator, y0, t0: float, t1: float, t_out=None, *, s0: int | None
         h_max = period / 40.0
     t_out = np.array([t0, t1]) if t_out is None else np.ascontiguousarray(t_out, dtype=float)
     Y = np.full((t_out.size, N_STATE), np.nan)
-    S = np.zeros(t_out.size, dtype=np.int64)
+    S = np.zeros((t_out.size, 1), dtype=np.int64)
     ev_t = np.zeros(max_events)
+    ev_k = np.zeros(max_events, dtype=np.int64)
     ev_s = np.zeros(max_events, dtype=np.int64)
     scale = np.array([1.0, 1.0, w, w, 1.0, 1.0, 1.0, 1.0])
     atol_v = atol * scale
     # the running integrals are tiny in SI; give them an absolute floor relative to their size
     atol_v[4:] = atol * 1e-6
     Phi = np.eye(4)
-    y_end, s_end, status, n_steps, n_rej, n_ev, _, n_fev = integrate(
-        p, r, c, dr, y, int(s0), float(t0), float(t1), float(rtol), atol_v, period / 200.0, float(h_max),
-        t_out, Y, S, ev_t, ev_s, int(max_steps), float(capture), bool(monodromy), Phi)
+    s = np.array([int(s0)], dtype=np.int64)
+    P = (np.array(p), np.array(r), np.array(c), np.array(dr), _NO_ARRAY, _NO_ARRAY)
+    kinks = _KINKS if p[AERO_ON] != 0.0 else _NO_KINKS
+    y_end, _, status, n_steps, n_rej, n_ev, _, n_fev = integrate(
+        WING, P, y, s, float(t0), float(t1), float(rtol), atol_v, period / 200.0, float(h_max),
+        t_out, Y, S, ev_t, ev_k, ev_s, int(max_steps), float(capture), bool(monodromy), Phi, kinks)
+    s_end = s[0]
+    S = S[:, 0]
     n_ev = min(n_ev, max_events)
     return Trajectory(t_out, Y, S, y_end, int(s_end), int(status), int(n_steps), int(n_rej),
                       ev_t[:n_ev].copy(), ev_s[:n_ev].copy(), Phi if monodromy else None, int(n_fev))

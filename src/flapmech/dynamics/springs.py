@@ -23,6 +23,15 @@ from numba import njit
 
 LOCK_LAW_IDS = {"paper": 0, "hinge": 1}
 
+# Lock states s of a wing (Eq. 22 and the hold of docs/paper-discrepancies.md item 6): rotating
+# freely, pressing into the lock spring beyond +psi* / -psi*, or held at +psi* / -psi* by the air
+# (the sliding limit of the bounces). ``s + 2`` indexes arrays by state.
+FREE = 0
+LOCKED_POS = 1
+LOCKED_NEG = -1
+HELD_POS = 2
+HELD_NEG = -2
+
 
 # ``_nrt=False``: no allocation, so no reference counting (see dynamics/model.py).
 
@@ -61,6 +70,12 @@ def lock_state(psi, psi_star):
     if psi <= -psi_star:
         return -1
     return 0
+
+
+@njit(_nrt=False, cache=True)
+def is_held(s):
+    """Whether lock state ``s`` is a hold at the stop (psi = +-psi*, psi_dot = 0)."""
+    return s == HELD_POS or s == HELD_NEG
 
 
 @njit(_nrt=False, cache=True)

@@ -8,7 +8,7 @@ point of the half-period map composed with a sign flip:
 
 solved by Newton's method with dF/dy0 = Phi + I, where the monodromy Phi of the half-period map
 is integrated with the same Runge-Kutta stages as the orbit and carries the saltation matrices of
-the lock switches (dynamics/integrator.py). The section time t0 is taken where the wing rotates
+the lock switches (flapmech/hybrid/integrator.py). The section time t0 is taken where the wing rotates
 freely (no lock, no hold at the stop), so the map is smooth there. The full-period monodromy is
 (-Phi)^2 = Phi^2; its eigenvalues are the Floquet multipliers. ``symmetric=False`` shoots over
 the whole period instead (for orbits that break the symmetry).
@@ -26,6 +26,7 @@ from flapmech.dynamics.model import OMEGA, PSI_STAR, Oscillator, outputs_along
 from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import check_range
+from flapmech.steady.newton import MapEvaluation, Newton, newton
 
 
 #: A half period takes a few hundred steps; an iterate that needs this many has left the orbit's
@@ -248,7 +249,6 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     span = T / 2 if method.symmetric else T
     sign = -1.0 if method.symmetric else 1.0
     D = _scale(w)
-    msg = "converged"
     n_transient = 0
     if initial is None:
         t_g, y_g = harmonic_guess(osc)
@@ -262,71 +262,31 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     else:
         t0, x = float(initial[0]), np.asarray(initial[1], float).copy()
         s0 = int(lock_state(x[1], osc.params[PSI_STAR]))
-    res_hist = []
-    n_fev = n_transient
-    converged = False
-    fine = method.rtol
-    rtol = max(method.coarse_rtol, fine)
-    it = 0
-    tr = None
-    Phi = None  # monodromy of the latest iterate that carried one
-    with_var = True
     n_span = int(method.samples) // 2 if method.symmetric else int(method.samples)
-    for it in range(1, method.max_iter + 1):
-        t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
-        x_tr = x  # the start of the trajectory tr (the result's section state)
-        tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=with_var,
+    t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
+    held = s0 not in (-1, 0, 1)
+    n_fev = [n_transient]
+
+    def evaluate(z, with_var, fine):
+        x = z / D
+        s = s0 if held else int(lock_state(x[1], osc.params[PSI_STAR]))
+        rtol = method.rtol if fine else max(method.coarse_rtol, method.rtol)
+        tr = run(osc, x, t0, t0 + span, t_out, s0=s, rtol=rtol, atol=rtol * 1e-3, monodromy=with_var,
                  max_steps=MAX_STEPS_PER_HALF_PERIOD)
-        n_fev += tr.n_fev
+        n_fev[0] += tr.n_fev
         if not tr.ok:
-            msg = f"integration failed: {tr.message}"
-            break
-        F = tr.y_end[:4] - sign * x
-        res = float(np.max(np.abs(D * F)))
-        res_hist.append(res)
-        if res <= method.tol and rtol <= fine * 1.0001:
-            converged = True
-            if with_var:
-                Phi = tr.monodromy
-            break
-        if len(res_hist) > 8 and res > 0.5 * min(res_hist[:-5]):
-            msg = f"Newton stalled at residual {res:.2e} (no fixed point of the shooting map nearby)"
-            break
-        if not with_var:  # predicted to converge but did not: this iterate needs its own monodromy
-            tr = run(osc, x, t0, t0 + span, t_out, s0=s0, rtol=rtol, atol=rtol * 1e-3, monodromy=True,
-                     max_steps=MAX_STEPS_PER_HALF_PERIOD)
-            n_fev += tr.n_fev
-        Phi = tr.monodromy
-        Jm = Phi - sign * np.eye(4)
-        try:
-            dx = -np.linalg.solve(Jm, F)
-        except np.linalg.LinAlgError:
-            dx = -np.linalg.lstsq(Jm, F, rcond=None)[0]
-        step = float(np.max(np.abs(D * dx)))
-        if step > 0.5:  # keep Newton in the neighbourhood where the lock sequence holds
-            dx *= 0.5 / step
-        x = x + dx
-        s0 = int(lock_state(x[1], osc.params[PSI_STAR])) if s0 in (-1, 0, 1) else s0
-        # Tighten the integration once Newton is in its quadratic range. Past the last accurate
-        # step the next iterate is predicted (r_next ~ C r^2, C from the last two residuals) to
-        # meet the tolerance: it is then integrated without variational equations, and its
-        # Floquet multipliers are those of this iterate's monodromy: it is within 100 tol of
-        # the orbit, so they are too.
-        coarse = rtol > fine * 1.0001
-        if res < 0.1:
-            rtol = fine
-        with_var = True
-        if not coarse and len(res_hist) >= 2 and step < 0.5 and res < 100.0 * method.tol:
-            C = res / max(res_hist[-2], 1e-300) ** 2
-            with_var = C * res * res > 0.1 * method.tol
-    else:
-        msg = f"no convergence in {method.max_iter} Newton iterations (residual {res_hist[-1]:.2e})"
-    if tr is None or not tr.ok:
-        return _failed(osc, f, msg)
-    if not converged and msg == "converged":
-        msg = f"residual {res_hist[-1]:.2e} above tolerance {method.tol:.1e}"
-    out = _finish(osc, f, t0, x_tr, tr, Phi, method, converged, res_hist[-1], it, msg)
-    return replace(out, rhs_evaluations=n_fev, symmetric_orbit=bool(method.symmetric))
+            return None
+        J = D[:, None] * (tr.monodromy - sign * np.eye(4)) / D[None, :] if with_var else None
+        return MapEvaluation(D * (tr.y_end[:4] - sign * x), J, (x, tr))
+
+    nm = newton(evaluate, D * x, Newton(tol=method.tol, max_iter=method.max_iter),
+                fine_from_start=method.coarse_rtol <= method.rtol)
+    if nm.evaluation is None:
+        return replace(_failed(osc, f, nm.message), rhs_evaluations=n_fev[0])
+    x_tr, tr = nm.evaluation.payload
+    Phi = None if nm.jacobian is None else D[None, :] * nm.jacobian / D[:, None] + sign * np.eye(4)
+    out = _finish(osc, f, t0, x_tr, tr, Phi, method, nm.converged, nm.residual, nm.iterations, nm.message)
+    return replace(out, rhs_evaluations=n_fev[0], symmetric_orbit=bool(method.symmetric))
 
 
 def _finish(osc, f, t0, x, tr, Phi, method, converged, res, it, msg):

@@ -1,0 +1,136 @@
+"""Flywheel sizing: the inertia on the motor shaft that brings the crank-speed ripple to a target."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from flapmech.actuator.drivetrain.results import DriveTrainSteadyState
+from flapmech.actuator.drivetrain.solve import drivetrain_steady_state, resolve_parts
+from flapmech.design import Design
+from flapmech.errors import InputError, check_range
+
+
+@dataclass(frozen=True)
+class FlywheelSizing:
+    """The flywheel that brings the crank-speed ripple down to a target (paper, after Eq. 28).
+
+    Attributes
+    ----------
+    flywheel_inertia_kg_m2 : float
+        Flywheel inertia on the motor shaft (kg m^2); 0 when the ripple is already below target.
+    crank_inertia_kg_m2 : float
+        The resulting I_1 = n^2 (I_m + I_fw) + n_i^2 I_i + I_s (kg m^2), Eq. (26).
+    ripple, ripple_target : float
+        Speed ripple reached and asked for ((max - min) / mean crank speed).
+    converged : bool
+        Whether the ripple is within ``rtol`` of the target (or below it at no flywheel) and every
+        periodic solve converged.
+    evaluations : tuple of (float, float)
+        (flywheel inertia kg m^2, ripple) of every periodic solve, in order.
+    result : DriveTrainSteadyState
+        The periodic steady state with the sized flywheel.
+    """
+
+    flywheel_inertia_kg_m2: float
+    crank_inertia_kg_m2: float
+    ripple: float
+    ripple_target: float
+    converged: bool
+    evaluations: tuple
+    result: DriveTrainSteadyState = field(repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        return dict(flywheel_inertia_kg_m2=self.flywheel_inertia_kg_m2, crank_inertia_kg_m2=self.crank_inertia_kg_m2,
+                    ripple=self.ripple, ripple_target=self.ripple_target, converged=bool(self.converged),
+                    evaluations=[list(e) for e in self.evaluations])
+
+
+def size_flywheel(design: Design | None = None, motor=None, linkage=None, ripple_target: float = 0.05, *,
+                  rtol: float = 0.01, max_evaluations: int = 12, **solve_kwargs) -> FlywheelSizing:
+    """The flywheel inertia on the motor shaft that brings the crank-speed ripple to ``ripple_target``.
+
+    A bracketing root find (Illinois regula falsi) on u = log I_1 for log(ripple / target): the
+    ripple falls roughly as 1 / I_1 once inertia dominates, so this is nearly linear in u. Each
+    evaluation is a periodic solve warm-started from the nearest one already solved.
+
+    Parameters
+    ----------
+    design, motor, linkage
+        As in :func:`drivetrain_steady_state`.
+    ripple_target : float
+        Target (max - min) / mean crank speed, in (0, 10).
+    rtol : float
+        Accept when |ripple / target - 1| <= rtol.
+    max_evaluations : int
+        Periodic solves at most.
+    **solve_kwargs
+        Passed to :func:`drivetrain_steady_state` (not ``flywheel_inertia_kg_m2`` or ``initial``).
+
+    Returns
+    -------
+    FlywheelSizing
+    """
+    design, motor, linkage = resolve_parts(design, motor, linkage)
+    target = check_range(ripple_target, "ripple_target", 0.0, 10.0, lo_open=True, hi_open=True)
+    rtol = check_range(rtol, "rtol", 0.0, 0.5, lo_open=True)
+    max_evaluations = int(check_range(max_evaluations, "max_evaluations", 2, 1000))
+    for bad in ("flywheel_inertia_kg_m2", "initial"):
+        if bad in solve_kwargs:
+            raise InputError("is chosen by size_flywheel", key=bad)
+    n2 = motor.gear_ratio ** 2
+    i1_bare = motor.crank_inertia_kg_m2
+    solved: list[tuple[float, DriveTrainSteadyState]] = []  # (u, result)
+
+    def solve(u):
+        fw = max(math.exp(u) - i1_bare, 0.0) / n2
+        warm = min(solved, key=lambda item: abs(item[0] - u))[1] if solved else None
+        res = drivetrain_steady_state(design, motor, linkage, flywheel_inertia_kg_m2=fw, initial=warm, **solve_kwargs)
+        solved.append((u, res))
+        return math.log(res.speed_ripple / target), res
+
+    def finish(res, ok):
+        return FlywheelSizing(
+            flywheel_inertia_kg_m2=res.flywheel_inertia_kg_m2, crank_inertia_kg_m2=res.crank_inertia_kg_m2,
+            ripple=res.speed_ripple, ripple_target=target,
+            converged=bool(ok and all(r.converged for _, r in solved)),
+            evaluations=tuple((r.flywheel_inertia_kg_m2, r.speed_ripple) for _, r in solved), result=res)
+
+    if i1_bare <= 0.0:
+        raise InputError("the bare crank inertia (Eq. 26) is 0; give the motor an inertia", key="crank_inertia_kg_m2")
+    tol_g = math.log1p(rtol)
+    u_lo = math.log(i1_bare)
+    g_lo, r_lo = solve(u_lo)
+    if g_lo <= tol_g:
+        return finish(r_lo, True)  # no flywheel needed
+    # first guess: ripple ~ 1 / I_1
+    u_hi = u_lo + g_lo
+    g_hi, r_hi = solve(u_hi)
+    while g_hi > 0.0:
+        if abs(g_hi) <= tol_g:
+            return finish(r_hi, True)
+        if len(solved) >= max_evaluations:
+            return finish(r_hi, False)
+        u_lo, g_lo, r_lo = u_hi, g_hi, r_hi
+        u_hi = u_hi + 1.5 * g_hi
+        g_hi, r_hi = solve(u_hi)
+    side = 0
+    best = min(((g_lo, r_lo), (g_hi, r_hi)), key=lambda item: abs(item[0]))
+    while abs(best[0]) > tol_g and len(solved) < max_evaluations:
+        u = (u_lo * g_hi - u_hi * g_lo) / (g_hi - g_lo)
+        g, r = solve(u)
+        if abs(g) < abs(best[0]):
+            best = (g, r)
+        if g > 0.0:
+            u_lo, g_lo = u, g
+            if side == 1:
+                g_hi *= 0.5
+            side = 1
+        else:
+            u_hi, g_hi = u, g
+            if side == -1:
+                g_lo *= 0.5
+            side = -1
+    return finish(best[1], abs(best[0]) <= tol_g)
+

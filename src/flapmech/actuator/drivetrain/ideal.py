@@ -1,0 +1,127 @@
+"""The coupled drive train against the paper's ideal drive at the same mean crank speed."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from flapmech.actuator.drivetrain.results import DriveTrainSteadyState
+from flapmech.actuator.drivetrain.solve import drivetrain_steady_state, resolve_parts
+from flapmech.design import Design
+from flapmech.errors import ConvergenceError, check_range
+
+
+@dataclass(frozen=True)
+class IdealDriveComparison:
+    """The coupled drive train against the paper's ideal drive at the same mean crank speed.
+
+    The ideal drive is Sec. III's: both wings driven by ``Phi_o sin(omega t)`` at the constant
+    crank speed ``frequency_hz`` (the coupled solution's mean), Phi_o the linkage's amplitude.
+    Differences are coupled minus ideal; relative ones are divided by the ideal value.
+
+    Attributes
+    ----------
+    frequency_hz : float
+        The coupled solution's mean crank speed (Hz), at which the ideal drive runs.
+    ideal_flap_amplitude_deg, ideal_rotation_max_deg : float
+        The ideal drive's wing amplitude and largest rotation (deg).
+    ideal_total_mean_lift_N, ideal_wing_input_power_W : float
+        Both wings' mean lift (N) and input power (W), Eqs. (23)-(24).
+    ideal_method : str
+        How the ideal cycle was found (``flapmech.steady_state`` or ``flapmech.simulate``).
+    flap_amplitude_difference_deg : float
+        Mean of the coupled wings' amplitudes minus the ideal amplitude (deg).
+    lift_difference_N, lift_relative_difference : float
+    wing_input_power_difference_W, wing_input_power_relative_difference : float
+    drivetrain : DriveTrainSteadyState
+    """
+
+    frequency_hz: float
+    ideal_flap_amplitude_deg: float
+    ideal_rotation_max_deg: float
+    ideal_total_mean_lift_N: float
+    ideal_wing_input_power_W: float
+    ideal_method: str
+    flap_amplitude_difference_deg: float
+    lift_difference_N: float
+    lift_relative_difference: float
+    wing_input_power_difference_W: float
+    wing_input_power_relative_difference: float
+    drivetrain: DriveTrainSteadyState = field(repr=False)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The comparison's scalars (SI, keys with units); the coupled result is not included."""
+        return {k: getattr(self, k) for k in (
+            "frequency_hz", "ideal_flap_amplitude_deg", "ideal_rotation_max_deg", "ideal_total_mean_lift_N",
+            "ideal_wing_input_power_W", "ideal_method", "flap_amplitude_difference_deg", "lift_difference_N",
+            "lift_relative_difference", "wing_input_power_difference_W", "wing_input_power_relative_difference")}
+
+
+def _ideal_wing_cycle(design: Design, frequency_hz: float, cycles: float):
+    """(amplitude deg, rotation deg, lift N, input power W, method) of one wing on the ideal drive.
+
+    The periodic solver where it converges, else a ``flapmech.simulate`` transient of ``cycles``.
+    """
+    from flapmech.dynamics.simulate import simulate
+    from flapmech.steady.shooting import steady_state
+
+    ss = steady_state(design, frequency_hz)
+    values = (float(ss.flap_amplitude_deg), float(ss.rotation_max_deg), float(ss.mean_lift_N),
+              float(ss.mean_input_power_W))
+    if ss.converged and all(math.isfinite(v) for v in values):
+        return (*values, "flapmech.steady_state")
+    sim = simulate(design, frequency_hz, cycles)
+    if not sim.solver_ok:
+        raise ConvergenceError(f"the ideal-drive simulation at {frequency_hz:.4g} Hz failed ({sim.solver_message})")
+    return (sim.flap_amplitude_deg, sim.rotation_max_deg, sim.mean_lift_N, sim.mean_input_power_W,
+            f"flapmech.simulate ({cycles:g} cycles from rest, change of the last cycle "
+            f"{sim.cycle_to_cycle_change:.1e})")
+
+
+def compare_with_ideal_drive(design: Design | None = None, motor=None, linkage=None, *,
+                             result: DriveTrainSteadyState | None = None, cycles: float = 60,
+                             **solve_kwargs) -> IdealDriveComparison:
+    """Compare the coupled drive train with the ideal sinusoidal drive at its mean crank speed.
+
+    Parameters
+    ----------
+    design, motor, linkage
+        As in :func:`drivetrain_steady_state` (defaults: default design, ``kp00``, the 30 deg
+        double four-bar). The linkage's amplitude replaces ``design.drive.amplitude_rad``.
+    result : DriveTrainSteadyState, optional
+        An already solved coupled state of these parts (skips the solve); parts not given are
+        taken from it.
+    cycles : float
+        Cycles from rest that ``flapmech.simulate`` runs for the ideal drive where
+        ``flapmech.steady_state`` does not converge.
+    **solve_kwargs
+        Passed to :func:`drivetrain_steady_state` (e.g. ``flywheel_inertia_kg_m2``).
+
+    Returns
+    -------
+    IdealDriveComparison
+    """
+    if result is not None:  # the parts it was solved with, unless given
+        design = result.design if design is None else design
+        motor = result.motor if motor is None else motor
+        linkage = result.linkage if linkage is None else linkage
+    design, motor, linkage = resolve_parts(design, motor, linkage)
+    if result is None:
+        result = drivetrain_steady_state(design, motor, linkage, **solve_kwargs)
+    cycles = check_range(cycles, "cycles", 1, 1e5)
+    ideal_design = design.replace(drive=dict(amplitude_rad=float(linkage.amplitude_rad)))
+    f = result.mean_crank_speed_hz
+    amp, rot, lift, power, method = _ideal_wing_cycle(ideal_design, f, cycles)
+    coupled_amp = 0.5 * (result.left.flap_amplitude_deg + result.right.flap_amplitude_deg)
+    lift2, power2 = 2.0 * lift, 2.0 * power
+    return IdealDriveComparison(
+        frequency_hz=f, ideal_flap_amplitude_deg=amp, ideal_rotation_max_deg=rot, ideal_total_mean_lift_N=lift2,
+        ideal_wing_input_power_W=power2, ideal_method=method, flap_amplitude_difference_deg=coupled_amp - amp,
+        lift_difference_N=result.total_mean_lift_N - lift2,
+        lift_relative_difference=(result.total_mean_lift_N - lift2) / lift2 if lift2 else math.nan,
+        wing_input_power_difference_W=result.wing_input_power_W - power2,
+        wing_input_power_relative_difference=(result.wing_input_power_W - power2) / power2 if power2 else math.nan,
+        drivetrain=result)
+
+

@@ -1,0 +1,673 @@
+"""Periodic steady state of the coupled drive train: ``drivetrain_steady_state``.
+
+The system is autonomous: its period is one crank revolution at the mean speed the motor settles
+at, unknown beforehand. The orbit is a fixed point of the Poincare map of the section theta_1 = 0
+(mod 2 pi): it takes (omega_1, both wings' (theta, psi, theta_dot, psi_dot)) at the section to
+their values one revolution later. One revolution is one call of the hybrid integrator
+(``flapmech.hybrid``) ending on the section; its variational equations, with the saltation
+matrices of every lock switch and the projection onto the section, give the map's derivative, and
+the one periodic-orbit Newton (``steady/newton.py``) finds the fixed point. The eigenvalues of
+the map's derivative are the orbit's nontrivial Floquet multipliers.
+
+Where to start matters: the default vehicle has two stable operating points at 3.3 V
+(docs/paper-discrepancies.md, the constant-speed assumption). ``start`` says which one is sought:
+
+- ``"resonant"``: the constant-speed estimate -- the lowest crank speed where the motor's output
+  power (Eq. 30) falls to what both wings absorb on the ideal drive -- then Newton;
+- ``"rest"``: switched on from rest at full voltage, integrated revolution by revolution until it
+  settles, then Newton from there;
+- ``"ramp"``: the supply voltage raised from 0 in equal steps, one per revolution, over
+  ``ramp_revolutions`` revolutions (a slow ramp), then as ``"rest"``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+
+from flapmech.actuator.drivetrain.kinematics import TWO_PI, lever_kinematics, linkage_vector
+from flapmech.actuator.drivetrain.model import (IL, IR, KINKS, ML, MR, MV, N_TRAIN, NV, Q_COPPER, Q_ELEC,
+                                                Q_FRICTION, Q_IMPULSE, Q_LIMITER, Q_LOAD_TORQUE,
+                                                Q_MOTOR_TORQUE, Q_SHAFT, TH1, W1, MINV_I1, motor_current, motor_vector,
+                                                outputs_along)
+from flapmech.actuator.drivetrain.results import DriveTrainSteadyState, WingCycle
+from flapmech.design import Design
+from flapmech.dynamics.model import AERO_ON, PSI_STAR, Oscillator
+from flapmech.dynamics.springs import is_held, lock_state
+from flapmech.errors import ConvergenceError, InputError, check_range
+from flapmech.hybrid.integrator import STATUS_OK, STATUS_TEXT, integrate
+from flapmech.hybrid.systems import TRAIN
+from flapmech.steady.newton import MapEvaluation, Newton, newton
+
+STARTS = ("resonant", "rest", "ramp")
+_MAP = np.array([W1, ML, ML + 1, ML + 2, ML + 3, MR, MR + 1, MR + 2, MR + 3])  # section unknowns in y
+_KINK_IDX = np.array(KINKS, dtype=np.int64)
+
+
+@dataclass
+class Revolution:
+    """One revolution from the section: its period, end state and lock states, and the map derivative."""
+
+    period_s: float
+    y_end: np.ndarray
+    s_end: tuple[int, int]
+    Phi: np.ndarray | None
+    n_fev: int
+    n_events: int
+    samples: np.ndarray | None = None
+    t: np.ndarray | None = None  # the sample times
+
+
+class Train:
+    """A drive train resolved into kernel arrays, with one revolution of the hybrid integrator."""
+
+    def __init__(self, design: Design, motor, linkage, flywheel_inertia_kg_m2: float, rtol: float,
+                 capture: float):
+        self.design = design.replace(drive=dict(amplitude_rad=float(linkage.amplitude_rad)))
+        self.osc = Oscillator.from_design(self.design)
+        self.motor = motor
+        self.linkage = linkage
+        self.flywheel_inertia_kg_m2 = flywheel_inertia_kg_m2
+        self.crank_inertia_kg_m2 = motor.crank_inertia_kg_m2 + motor.gear_ratio ** 2 * flywheel_inertia_kg_m2
+        self.mp = motor_vector(motor, flywheel_inertia_kg_m2)
+        self.lk = linkage_vector(linkage)
+        p, r, c, dr = self.osc.kernel_args
+        self.P = (np.array(p), np.array(r), np.array(c), np.array(dr), self.mp, self.lk)
+        self.rtol = rtol
+        self.capture = capture
+        self.psi_star = float(p[PSI_STAR])
+        self.kinks = _KINK_IDX if self.osc.params[AERO_ON] != 0.0 else np.zeros(0, dtype=np.int64)
+        _, self.b = motor.load_line
+
+    def with_voltage(self, voltage_V: float) -> "Train":
+        out = object.__new__(Train)
+        out.__dict__.update(self.__dict__)
+        out.motor = self.motor.with_voltage(voltage_V)
+        out.mp = self.mp.copy()
+        out.mp[MV] = voltage_V
+        out.P = self.P[:4] + (out.mp, self.lk)
+        return out
+
+    def atol(self, w_ref: float, rtol: float) -> np.ndarray:
+        a = np.full(N_TRAIN, rtol * 1e-9)  # running integrals: relative control
+        a[TH1] = 1e-3 * rtol
+        a[W1] = 1e-3 * rtol * w_ref
+        for o in (ML, MR):
+            a[o:o + 4] = 1e-3 * rtol * np.array([1.0, 1.0, w_ref, w_ref])
+        return a
+
+    def start_state(self, x):
+        y = np.zeros(N_TRAIN)
+        y[_MAP] = x
+        return y
+
+    def revolution(self, x, s, *, with_var: bool = False, rtol: float | None = None, t_out=None,
+                   t_max: float | None = None) -> Revolution:
+        """Integrate from the section theta_1 = 0 with section state ``x`` to theta_1 = 2 pi."""
+        rtol = self.rtol if rtol is None else rtol
+        y0 = self.start_state(x)
+        w_ref = max(abs(float(x[0])), 1.0)
+        period = TWO_PI / w_ref
+        if t_max is None:
+            t_max = 20.0 * period
+        t_out = np.zeros(0) if t_out is None else np.ascontiguousarray(t_out, dtype=float)
+        Y = np.full((t_out.size, N_TRAIN), np.nan)
+        S = np.zeros((t_out.size, 2), dtype=np.int64)
+        ev = np.zeros(0)
+        evi = np.zeros(0, dtype=np.int64)
+        sv = np.array(s, dtype=np.int64)
+        Phi = np.eye(NV)
+        y_end, t_end, status, n_steps, n_rej, n_ev, _, n_fev = integrate(
+            TRAIN, self.P, y0, sv, 0.0, float(t_max), float(rtol), self.atol(w_ref, rtol), period / 200.0,
+            period / 40.0, t_out, Y, S, ev, evi, evi, 5_000_000, float(self.capture), bool(with_var), Phi,
+            self.kinks)
+        if status != STATUS_OK:
+            raise ConvergenceError(f"drive train: the integration of a revolution failed "
+                                   f"({STATUS_TEXT.get(int(status), 'unknown')} at t = {t_end:.4g} s)")
+        return Revolution(float(t_end), y_end, (int(sv[0]), int(sv[1])), Phi if with_var else None, int(n_fev),
+                          int(n_ev), Y)
+
+    def periodic_samples(self, x, s, n: int):
+        """The revolution from section state ``x`` with ``n`` equally spaced samples in [0, T)."""
+        rev = self.revolution(x, s)
+        t = rev.period_s * np.arange(n) / n
+        # the integrator is deterministic: the second pass retraces the first and samples it
+        rev = self.revolution(x, s, t_out=t, t_max=2.0 * rev.period_s)
+        Y = rev.samples
+        if not np.all(np.isfinite(Y)):
+            raise ConvergenceError("drive train: sampling the periodic revolution failed")
+        out = np.empty((n, 6))
+        outputs_along(Y, self.P, out)
+        return rev, t, Y, out
+
+
+class TrainMap:
+    """The section map as a period map of ``steady/newton.py``.
+
+    Unknowns (scaled): omega_1 / w_ref and, per wing, theta, psi, theta_d / w_ref, psi_d / w_ref,
+    with psi and psi_d left out for a wing held at its stop (pinned there). Residual: the speed
+    equation and each wing's state differences over one revolution. The speed equation is
+    (omega_1(T) - omega_1(0)) / w_ref when the crank's own time constant is shorter than a
+    revolution, else the crank's angular impulse over the revolution divided by 2 pi b (b: the
+    slope of Eq. 29), which stays well conditioned as I_1 -> infinity (exactly: the mean net torque).
+    """
+
+    def __init__(self, train: Train, s, w_ref: float, coarse_rtol: float, samples: int = 0):
+        self.train = train
+        self.samples = samples
+        self.period_guess = TWO_PI / w_ref
+        self.s = tuple(int(v) for v in s)
+        self.w_ref = w_ref
+        self.coarse_rtol = coarse_rtol
+        self.sc = np.array([1.0 / w_ref, 1.0, 1.0, 1.0 / w_ref, 1.0 / w_ref, 1.0, 1.0, 1.0 / w_ref, 1.0 / w_ref])
+        m = np.ones(9, dtype=bool)
+        for k, o in ((0, 1), (1, 5)):
+            if is_held(self.s[k]):
+                m[o + 1] = m[o + 3] = False  # psi, psi_d of a held wing
+        self.mask = m
+        self.use_impulse = train.crank_inertia_kg_m2 >= TWO_PI / w_ref * train.b
+        self.n_fev = 0
+        self.x_template = None
+        self.last_var_rev = None
+
+    def to_z(self, x):
+        self.x_template = np.array(x, dtype=float)
+        return (x * self.sc)[self.mask]
+
+    def to_x(self, z):
+        full = self.x_template * self.sc
+        full[self.mask] = z
+        return full / self.sc
+
+    def residual_and_jacobian(self, x, rev):
+        y = rev.y_end
+        d = y[_MAP] - x
+        if self.use_impulse:
+            d[0] = y[Q_IMPULSE] * self.w_ref / (TWO_PI * self.train.b)
+        F = (d * self.sc)[self.mask]
+        if rev.Phi is None:
+            return F, None
+        Phi = rev.Phi
+        dx = Phi[np.ix_(_MAP, _MAP)] - np.eye(9)
+        if self.use_impulse:
+            dx[0] = Phi[Q_IMPULSE, _MAP] * self.w_ref / (TWO_PI * self.train.b)
+        Jz = self.sc[:, None] * dx / self.sc[None, :]
+        return F, Jz[np.ix_(self.mask, self.mask)]
+
+    def __call__(self, z, with_var, fine):
+        x = self.to_x(z)
+        if not (np.all(np.isfinite(x)) and x[0] > 0.0):
+            return None
+        rtol = self.train.rtol if fine else max(self.coarse_rtol, self.train.rtol)
+        # sampled as it goes, at the last iterate's period: the converged iterate is the result
+        t_out = self.period_guess * np.arange(self.samples) / max(self.samples, 1)
+        try:
+            rev = self.train.revolution(x, self.s, with_var=with_var, rtol=rtol, t_out=t_out)
+        except ConvergenceError:
+            return None
+        self.n_fev += rev.n_fev
+        rev.t = t_out
+        self.period_guess = rev.period_s
+        if with_var:
+            self.last_var_rev = rev
+        if rev.s_end != self.s:
+            return None  # the lock states at the section changed: not this map's orbit
+        F, J = self.residual_and_jacobian(x, rev)
+        return MapEvaluation(F, J, (x, rev))
+
+    def multipliers(self, rev):
+        """Floquet multipliers: eigenvalues of the section map's derivative (free coordinates)."""
+        M = rev.Phi[np.ix_(_MAP, _MAP)][np.ix_(self.mask, self.mask)]
+        return np.linalg.eigvals(M)
+
+
+def next_state(train: Train, x, rev: Revolution):
+    """The section state one revolution later (the fixed-point iteration's step)."""
+    y = rev.y_end
+    x_new = y[_MAP].copy()
+    if train.mp[MINV_I1] == 0.0:  # an infinite flywheel: the speed moves by the mean net torque
+        x_new[0] = x[0] + y[Q_IMPULSE] / rev.period_s / train.b
+    return x_new
+
+
+@lru_cache(maxsize=1)
+def _default_motor():
+    from flapmech.actuator.motor import load_motor
+
+    return load_motor("kp00")
+
+
+@lru_cache(maxsize=1)
+def _default_linkage():
+    from flapmech.actuator.linkage import synthesize_double_fourbar
+
+    return synthesize_double_fourbar()
+
+
+def resolve_parts(design, motor, linkage):
+    """The defaults (default design, ``kp00``, the 30 deg double four-bar) and type checks."""
+    from flapmech.actuator.motor import MotorGearbox, load_motor
+    from flapmech.design import default_design
+
+    design = default_design() if design is None else design
+    if not isinstance(design, Design):
+        raise InputError(f"must be a Design, got {type(design).__name__}", key="design")
+    motor = _default_motor() if motor is None else motor
+    if isinstance(motor, str):
+        motor = load_motor(motor)
+    if not isinstance(motor, MotorGearbox):
+        raise InputError(f"must be a MotorGearbox or a preset name, got {type(motor).__name__}", key="motor")
+    linkage = _default_linkage() if linkage is None else linkage
+    linkage_vector(linkage)  # validates
+    return design, motor, linkage
+
+
+#: The constant-speed guess needs the wings' power to ~1e-4, not to the orbit's accuracy.
+_GUESS_SHOOTING = dict(rtol=1e-5, coarse_rtol=1e-5, tol=1e-4, samples=16)
+
+
+def _ideal_wing_state(design: Design, frequency_hz: float, warm, phase: float = 0.0):
+    """One wing on the ideal drive at ``frequency_hz``: (mean input power W, state at drive phase
+    ``phase`` (rad), warm)."""
+    from flapmech.dynamics.simulate import run, simulate
+    from flapmech.steady.shooting import Shooting, steady_state
+
+    method = Shooting(**_GUESS_SHOOTING)
+    ss = steady_state(design, frequency_hz, initial=warm, method=method)
+    if not ss.converged and warm is not None:
+        ss = steady_state(design, frequency_hz, method=method)
+    if ss.converged:
+        osc = Oscillator.from_design(design, frequency_hz=frequency_hz)
+        T = 1.0 / frequency_hz
+        t0 = float(ss.section_time_s)
+        t1 = T * (math.ceil(t0 / T - phase / TWO_PI - 1e-9) + phase / TWO_PI)
+        y = np.asarray(ss.section_state, dtype=float)[:4]
+        if t1 > t0:
+            tr = run(osc, y, t0, t1, rtol=1e-7)
+            y = tr.y_end[:4] if tr.ok else np.full(4, np.nan)
+        if np.all(np.isfinite(y)):
+            return float(ss.mean_input_power_W), np.array(y), (t0, np.asarray(ss.section_state)[:4].copy())
+    y0 = None if warm is None else warm[1]
+    cycles = (20 if y0 is None else 12) + phase / TWO_PI
+    sim = simulate(design, frequency_hz, cycles, y0=y0, samples_per_cycle=16)
+    y = np.array([sim.theta_rad[-1], sim.psi_rad[-1], sim.theta_dot_rad_s[-1], sim.psi_dot_rad_s[-1]])
+    if not np.all(np.isfinite(y)):
+        raise ConvergenceError(f"the constant-speed guess at {frequency_hz:.4g} Hz failed ({sim.solver_message})")
+    return float(sim.mean_input_power_W), y, (0.0, y)
+
+
+def _harmonic(train: Train, f_hz: float):
+    """(t0, y0, mean input power W of one wing) on the ideal drive at f_hz by one-harmonic balance."""
+    from flapmech.dynamics.model import KF1, PHI0
+    from flapmech.steady.shooting import harmonic_guess
+
+    osc = train.osc.at_frequency(f_hz)
+    t0, y0 = harmonic_guess(osc)
+    w = TWO_PI * f_hz
+    lag = w * t0 - 0.5 * math.pi  # theta = A sin(omega t - lag): P = K_f1 A Phi_o omega sin(lag) / 2
+    return t0, y0, 0.5 * osc.params[KF1] * y0[0] * osc.params[PHI0] * w * math.sin(lag)
+
+
+def harmonic_crossing_hz(train: Train) -> float | None:
+    """The lowest crank speed (Hz) where the motor's output power (Eq. 30) falls to what both wings
+    absorb by one-harmonic balance (``shooting.harmonic_guess``): a seed for the resonant orbit
+    that costs no integration. None where there is no crossing below the no-load speed."""
+    from flapmech.actuator.motor import crank_speed_for_load_rad_s, output_power_W
+
+    def surplus(f):
+        return float(output_power_W(train.motor, TWO_PI * f)) - 2.0 * _harmonic(train, f)[2]
+
+    f_nl = crank_speed_for_load_rad_s(train.motor, 0.0) / TWO_PI
+    lo = 0.0
+    for f in f_nl * np.arange(1, 33) / 32.0:
+        if surplus(f) <= 0.0:
+            hi = f
+            break
+        lo = f
+    else:
+        return None
+    for _ in range(30):  # bisection to 1e-9 of the bracket
+        mid = 0.5 * (lo + hi)
+        if surplus(mid) > 0.0:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def section_phase(train: Train) -> float:
+    """The ideal drive's phase (rad, in [0, 2 pi)) that the lever has at the section theta_1 = 0:
+    phi = Phi_o sin(tau) and d phi / d theta_1 = Phi_o cos(tau) for the sinusoid, the closest
+    sinusoid for the four-bar."""
+    phi_l, g_l, _, _ = lever_kinematics(0.0, train.lk)
+    return math.atan2(phi_l, g_l) % TWO_PI
+
+
+def harmonic_wing_state(train: Train, f_hz: float):
+    """A wing state at the section's drive phase from one-harmonic balance, after two periods of
+    the ideal drive at rtol 1e-5."""
+    from flapmech.dynamics.simulate import run
+
+    t0, y0, _ = _harmonic(train, f_hz)
+    T = 1.0 / f_hz
+    t1 = T * (math.ceil(t0 / T - 1e-9) + 2 + section_phase(train) / TWO_PI)
+    tr = run(train.osc.at_frequency(f_hz), y0, t0, t1, rtol=1e-5, atol=1e-8)
+    return tr.y_end[:4] if tr.ok else y0
+
+
+def constant_speed_guess(train: Train, f_guess_hz: float | None):
+    """Crank speed (Hz) and wing state (theta, psi, theta_d, psi_d) at theta_1 = 0 from the ideal drive.
+
+    The wings run on the ideal sinusoid at the linkage's amplitude and a constant speed. Without
+    ``f_guess_hz`` the speed is where the motor's output power (Eq. 30) first falls to what both
+    wings absorb, sweeping up from low speed with warm starts and refined by regula falsi to 1e-3
+    (a guess: Newton on the coupled map does the rest).
+    """
+    from flapmech.actuator.motor import crank_speed_for_load_rad_s, output_power_W
+
+    design, motor = train.design, train.motor
+    phase = section_phase(train)
+
+    def surplus(f, warm):
+        pw, y, warm = _ideal_wing_state(design, f, warm, phase)
+        return float(output_power_W(motor, TWO_PI * f)) - 2.0 * pw, y, warm
+
+    if f_guess_hz is not None:
+        _, y, _ = _ideal_wing_state(design, f_guess_hz, None, phase)
+        return f_guess_hz, y
+    f_nl = crank_speed_for_load_rad_s(motor, 0.0) / TWO_PI
+    grid = f_nl * np.arange(1, 17) / 16.0
+    prev = None
+    warm = None
+    for f in grid:
+        s_k, y_k, w_k = surplus(f, warm)
+        if s_k <= 0.0:
+            if prev is None:  # the wings absorb more than the motor gives even at low speed
+                lo, s_lo, w_lo = 0.0, float(output_power_W(motor, 0.0)), None
+            else:
+                lo, s_lo, w_lo = prev
+            hi, s_hi, w_hi, y_hi = f, s_k, w_k, y_k
+            break
+        prev = (f, s_k, w_k)
+        warm = w_k
+    else:  # cannot happen: at the no-load speed the motor gives nothing
+        return grid[-1], y_k
+    side = 0
+    f_best, s_best, y_best = hi, s_hi, y_hi
+    p_scale = float(output_power_W(motor, TWO_PI * hi)) + 2.0 * abs(s_hi)
+    for _ in range(8):  # Illinois regula falsi on the power balance
+        f = (lo * s_hi - hi * s_lo) / (s_hi - s_lo)
+        near = w_lo if (f - lo) < (hi - f) and w_lo is not None else w_hi
+        s_f, y_f, w_f = surplus(f, near)
+        if abs(s_f) < abs(s_best):
+            f_best, s_best, y_best = f, s_f, y_f
+        if abs(s_f) <= 1e-3 * p_scale or hi - lo <= 1e-3 * hi:
+            break
+        if s_f > 0.0:
+            lo, s_lo, w_lo = f, s_f, w_f
+            if side == 1:
+                s_hi *= 0.5
+            side = 1
+        else:
+            hi, s_hi, w_hi = f, s_f, w_f
+            if side == -1:
+                s_lo *= 0.5
+            side = -1
+    return f_best, y_best
+
+
+def settle(train: Train, x, s, revolutions: int, *, ramp_revolutions: int = 0, rtol: float = 1e-6,
+           change_tol: float = 1e-5):
+    """March the train revolution by revolution from section state ``x``; stop once it settles.
+
+    With ``ramp_revolutions`` the supply voltage rises in equal steps from V / ramp_revolutions
+    to V, one step per revolution, first. Returns (x, s, revolutions integrated).
+    """
+    V = train.motor.voltage_V
+    n = 0
+    for k in range(ramp_revolutions):
+        tr = train.with_voltage(V * (k + 1) / ramp_revolutions)
+        rev = tr.revolution(x, s, rtol=rtol)
+        x, s = next_state(tr, x, rev), rev.s_end
+        n += 1
+    for _ in range(revolutions):
+        rev = train.revolution(x, s, rtol=rtol)
+        x_new = next_state(train, x, rev)
+        n += 1
+        change = abs(x_new[0] - x[0]) / max(abs(x_new[0]), 1.0)
+        x, s = x_new, rev.s_end
+        if change < change_tol:
+            break
+    return x, s, n
+
+
+def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rtol: float = 1e-5,
+                  restarts: int = 8, samples: int = 0):
+    """Newton on the section map from (x, s); where the lock states at the section change, march
+    one revolution and start again. Returns (x, s, NewtonResult, TrainMap, revolutions)."""
+    n_rev = 0
+    nm = tm = None
+    for _ in range(restarts):
+        tm = TrainMap(train, s, max(float(x[0]), 1.0), coarse_rtol, samples)
+        nm = newton(tm, tm.to_z(x), Newton(tol=tol, max_iter=max_iterations, backtrack=True, coarse_until=3e-2))
+        n_rev += nm.evaluations
+        if nm.converged:
+            return tm.to_x(nm.z), s, nm, tm, n_rev
+        # march one revolution from the best point and try again with the lock states it has there
+        x0 = tm.to_x(nm.z) if nm.evaluation is not None else x
+        try:
+            rev = train.revolution(x0, s)
+        except ConvergenceError:
+            break
+        n_rev += 1
+        x, s = next_state(train, x0, rev), rev.s_end
+    return (tm.to_x(nm.z) if nm is not None else x), s, nm, tm, n_rev
+
+
+def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=None, *,
+                            flywheel_inertia_kg_m2: float = 0.0, start: str = "resonant",
+                            initial: DriveTrainSteadyState | None = None,
+                            initial_crank_speed_hz: float | None = None, transient_revolutions: int = 3,
+                            settle_revolutions: int = 400, ramp_revolutions: int = 200,
+                            rtol: float = 1e-7, tol: float = 1e-6, max_iterations: int = 25,
+                            samples: int = 720, capture: float = 1e-3) -> DriveTrainSteadyState:
+    """Periodic steady state of motor, crank, double four-bar and both wings, coupled.
+
+    Parameters
+    ----------
+    design : Design, optional
+        One wing (both wings are identical mirror images). Default ``flapmech.default_design()``.
+        Its ``drive.amplitude_rad`` is replaced by the linkage's rocker amplitude
+        (``linkage.amplitude_rad``) and ``drive.frequency_hz`` is not used: the crank speed is
+        whatever the motor settles at.
+    motor : MotorGearbox or str, optional
+        Motor and gearbox (or a preset name). Default ``load_motor('kp00')``.
+    linkage : DoubleFourBar or SinusoidalLinkage, optional
+        Crank-to-lever kinematics. Default ``synthesize_double_fourbar()`` (30 deg).
+    flywheel_inertia_kg_m2 : float
+        Flywheel on the motor shaft (kg m^2), >= 0; adds n^2 I_fw to I_1 (Eq. 26). ``math.inf``
+        holds the crank speed constant at the speed where the mean torques balance.
+    start : {"resonant", "rest", "ramp"}
+        Which operating point to seek (module docstring): the constant-speed estimate near the
+        wings' resonance, where a start from rest at full voltage settles, or where a slow voltage
+        ramp settles.
+    initial : DriveTrainSteadyState, optional
+        Warm start from a solved state (skips ``start``).
+    initial_crank_speed_hz : float, optional
+        With ``start="resonant"``: the constant-speed guess at this crank speed (Hz) instead of
+        the power balance; picks another periodic orbit where there are several.
+    transient_revolutions : int
+        Revolutions of the coupled model integrated after the constant-speed guess, >= 0.
+    settle_revolutions, ramp_revolutions : int
+        For ``start="rest"|"ramp"``: revolutions at most to settle, and revolutions of the ramp.
+    rtol : float
+        Relative tolerance of the integrator on the converged orbit.
+    tol : float
+        Convergence tolerance on the infinity norm of the scaled section residual.
+    max_iterations : int
+        Newton iterations at most (per restart).
+    samples : int
+        Time-history samples over the period.
+    capture : float
+        Bounce-capture threshold of the paper-law lock, as a fraction of psi* (``model.lock_transition``).
+
+    Returns
+    -------
+    DriveTrainSteadyState
+        ``converged`` says whether the residual reached ``tol``; a non-converged result is still
+        returned (the caller decides; the CLI raises ``ConvergenceError`` unless ``--json``).
+
+    Raises
+    ------
+    InputError
+        Bad arguments.
+    ConvergenceError
+        The integration itself failed (e.g. the crank stalls and never completes a revolution).
+    """
+    t_start = time.perf_counter()
+    design, motor, linkage = resolve_parts(design, motor, linkage)
+    fw = float(flywheel_inertia_kg_m2) if isinstance(flywheel_inertia_kg_m2, (int, float)) else flywheel_inertia_kg_m2
+    if not (isinstance(fw, float) and math.isinf(fw) and fw > 0):
+        fw = check_range(fw, "flywheel_inertia_kg_m2", 0.0, unit="kg m^2")
+    if start not in STARTS:
+        raise InputError(f"must be one of {', '.join(STARTS)}, got {start!r}", key="start")
+    rtol = check_range(rtol, "rtol", 1e-13, 1e-3)
+    tol = check_range(tol, "tol", 0.0, 1.0, lo_open=True)
+    max_iterations = int(check_range(max_iterations, "max_iterations", 1, 1000))
+    transient_revolutions = int(check_range(transient_revolutions, "transient_revolutions", 0, 10000))
+    settle_revolutions = int(check_range(settle_revolutions, "settle_revolutions", 0, 1e6))
+    ramp_revolutions = int(check_range(ramp_revolutions, "ramp_revolutions", 1, 1e6))
+    samples = int(check_range(samples, "samples", 16, 1e6))
+    capture = check_range(capture, "capture", 0.0, 1.0)
+    if motor.crank_inertia_kg_m2 + motor.gear_ratio ** 2 * fw <= 0.0:
+        raise InputError("the crank inertia I_1 (Eq. 26) is 0; give the motor an inertia or a flywheel",
+                         key="crank_inertia_kg_m2")
+    train = Train(design, motor, linkage, fw, rtol, capture)
+    n_rev = 0
+    if initial is not None:
+        if not isinstance(initial, DriveTrainSteadyState):
+            raise InputError(f"must be a DriveTrainSteadyState, got {type(initial).__name__}", key="initial")
+        x = np.array(initial.section_state, dtype=float)
+        s = tuple(initial.section_lock_states)
+        start_label = initial.start
+    elif start == "resonant":
+        if initial_crank_speed_hz is not None:
+            initial_crank_speed_hz = check_range(initial_crank_speed_hz, "initial_crank_speed_hz", 0.0, 1000.0,
+                                                 lo_open=True, unit="Hz")
+        start_label = start
+        f_h = harmonic_crossing_hz(train) if initial_crank_speed_hz is None else None
+        if f_h is not None:
+            # the cheap seed: one-harmonic balance of the wings; kept where Newton lands near it
+            x = np.concatenate([[TWO_PI * f_h], *(2 * [harmonic_wing_state(train, f_h)])])
+            s = (int(lock_state(x[2], train.psi_star)),) * 2
+            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples, restarts=1)
+            n_rev += n_newton
+            if nm is not None and nm.converged and abs(x1[0] / TWO_PI - f_h) < 0.25 * f_h:
+                return _result(train, x1, s1, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start,
+                               start_label)
+        f0, y0 = constant_speed_guess(train, initial_crank_speed_hz)
+        x = np.concatenate([[TWO_PI * f0], y0, y0])
+        s = (int(lock_state(y0[1], train.psi_star)),) * 2
+        for _ in range(transient_revolutions):
+            rev = train.revolution(x, s, rtol=1e-6)
+            x, s = next_state(train, x, rev), rev.s_end
+            n_rev += 1
+    else:
+        # from rest: crank at theta_1 = 0 with a small speed (the section needs omega > 0), wings still
+        x = np.zeros(9)
+        x[0] = 1e-3
+        s = (0, 0)
+        x, s, n = settle(train, x, s, settle_revolutions,
+                         ramp_revolutions=ramp_revolutions if start == "ramp" else 0)
+        n_rev += n
+        start_label = start
+    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples)  # noqa: E501
+    n_rev += n_newton
+    return _result(train, x, s, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start, start_label)
+
+
+def _inputs(train: Train) -> dict:
+    """What an independent check needs, SI, free of internal conventions (the --json contract)."""
+    m = train.motor
+    theta = TWO_PI * np.arange(360) / 360
+    lev = np.array([lever_kinematics(t, train.lk) for t in theta])
+    lim = m.current_limit_A
+    return dict(
+        model=train.osc.model_dict(),
+        drive=dict(voltage_V=m.voltage_V, resistance_ohm=m.total_resistance_ohm,
+                   torque_constant_Nm_per_A=m.torque_constant_Nm_per_A,
+                   back_emf_constant_V_s_per_rad=m.back_emf_constant_V_s_per_rad, gear_ratio=m.gear_ratio,
+                   crank_inertia_kg_m2=train.crank_inertia_kg_m2,
+                   crank_friction_Nms_per_rad=m.crank_friction_Nms_per_rad,
+                   current_limit_A=None if math.isinf(lim) else lim),
+        lever=dict(crank_angle_rad=theta.tolist(), left_drive_angle_rad=lev[:, 0].tolist(),
+                   right_drive_angle_rad=lev[:, 2].tolist()))
+
+
+def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start) -> DriveTrainSteadyState:
+    rev = nm.evaluation.payload[1] if (nm is not None and nm.evaluation is not None) else None
+    if rev is None or rev.samples is None or not np.all(np.isfinite(rev.samples)):
+        rev, t, Y, out = train.periodic_samples(x, s, samples)
+    else:
+        t, Y = rev.t, rev.samples
+        out = np.empty((samples, 6))
+        outputs_along(Y, train.P, out)
+    # the multipliers of the last iterate that carried the variational equations (within 100 tol)
+    J_rev = tm.last_var_rev if tm is not None and tm.last_var_rev is not None else train.revolution(
+        x, s, with_var=True)
+    mu = tm.multipliers(J_rev) if tm is not None else np.full(1, np.nan)
+    mu_max = float(np.max(np.abs(mu)))
+    converged = bool(nm is not None and nm.converged)
+    T = rev.period_s
+    y = rev.y_end
+    w = Y[:, W1]
+    w_max = _extreme(w, 1.0)
+    w_min = -_extreme(w, -1.0)
+    wings = []
+    for o, i in ((ML, IL), (MR, IR)):
+        amp = max(_extreme(Y[:, o], 1.0), _extreme(Y[:, o], -1.0))
+        rot = max(_extreme(Y[:, o + 1], 1.0), _extreme(Y[:, o + 1], -1.0))
+        wings.append(WingCycle(
+            flap_amplitude_deg=math.degrees(amp), rotation_max_deg=math.degrees(rot),
+            mean_lift_N=float(y[i] / T), input_power_W=float(y[i + 1] / T),
+            aero_power_W=float(y[i + 2] / T), loss_power_W=float(y[i + 3] / T)))
+    mp = train.mp
+    yv = [float(v) for v in y]
+    mean_w = TWO_PI / T
+    i_peak = max(float(np.max(out[:, 0])), motor_current(w_min, mp)[0])
+    msg = (nm.message if nm is not None else "not solved") + f" (start: {start})"
+    return DriveTrainSteadyState(
+        mean_crank_speed_hz=1.0 / T, period_s=T, speed_ripple=(w_max - w_min) / mean_w,
+        min_crank_speed_hz=w_min / TWO_PI, max_crank_speed_hz=w_max / TWO_PI,
+        mean_current_A=yv[Q_ELEC] / (mp[MV] * T), peak_current_A=i_peak,
+        electrical_power_W=yv[Q_ELEC] / T, copper_loss_W=yv[Q_COPPER] / T, friction_loss_W=yv[Q_FRICTION] / T,
+        current_limiter_loss_W=yv[Q_LIMITER] / T, motor_shaft_power_W=yv[Q_SHAFT] / T,
+        wing_input_power_W=wings[0].input_power_W + wings[1].input_power_W,
+        mean_motor_torque_Nm=yv[Q_MOTOR_TORQUE] / T, mean_load_torque_Nm=yv[Q_LOAD_TORQUE] / T,
+        total_mean_lift_N=wings[0].mean_lift_N + wings[1].mean_lift_N, left=wings[0], right=wings[1],
+        crank_inertia_kg_m2=train.crank_inertia_kg_m2, flywheel_inertia_kg_m2=train.flywheel_inertia_kg_m2,
+        converged=converged, residual=float(nm.residual) if nm is not None else math.nan,
+        iterations=int(nm.iterations) if nm is not None else 0, revolutions=int(n_rev), solve_time_s=float(run_time),
+        stable=bool(converged and mu_max < 1.0), floquet_max_abs=mu_max, message=msg,
+        time_s=t, crank_angle_rad=Y[:, TH1], crank_speed_rad_s=w, current_A=out[:, 0], load_torque_Nm=out[:, 1],
+        phi_left_rad=out[:, 2], phi_right_rad=out[:, 3], theta_left_rad=Y[:, ML], psi_left_rad=Y[:, ML + 1],
+        theta_right_rad=Y[:, MR], psi_right_rad=Y[:, MR + 1], lift_left_N=out[:, 4], lift_right_N=out[:, 5],
+        section_state=np.array(x, dtype=float), section_lock_states=(int(s[0]), int(s[1])),
+        design=train.design, motor=train.motor, linkage=train.linkage, floquet_multipliers=mu, start=start,
+        inputs=_inputs(train))
+
+
+def _extreme(v, sign):
+    """max of sign * v over a sampled periodic signal, refined by a parabola through the largest sample."""
+    v = sign * v
+    n = v.size
+    i = int(np.argmax(v))
+    a, b, c = v[i - 1], v[i], v[(i + 1) % n]
+    den = a - 2.0 * b + c
+    if den >= 0.0:
+        return float(b)
+    return float(b - 0.125 * (c - a) ** 2 / den)
