@@ -34,6 +34,7 @@ test: $(STAMP) chromium
 # Every benchmark, each printing medians and ratios against its baseline or target (~2 minutes)
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
+	$(PY) benchmarks/drivetrain_bench.py
 	$(PY) benchmarks/explore_bench.py
 	$(PY) benchmarks/optimize_bench.py --repeats 1
 	$(PY) benchmarks/report_bench.py

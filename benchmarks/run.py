@@ -3,7 +3,11 @@
 (a) one periodic steady state of the default design at its operating frequency, against a naive
     reference: scipy solve_ivp (DOP853) on a numpy right-hand side of the same model and strip
     count, marching from rest until successive cycles agree to 1e-6;
-(b) a 200-point frequency response of the default design.
+(b) a 200-point frequency response of the default design, against one cold steady state measured in
+    the same run.
+
+Targets: (a) <= 5 ms and >= 300x the baseline (issue 3), >= 2000x (issue 11); (b) <= 1 s (issue 3),
+<= 50 cold steady states (issue 11). The drive train's targets: benchmarks/drivetrain_bench.py.
 
 First-call compile time (numba) is reported separately. Machines are shared and noisy: medians.
 """
@@ -149,12 +153,12 @@ def main():
     rel = abs(ss.mean_lift_N - ref_lift) / abs(ref_lift)
     print(f"(a) steady state at {ss.frequency_hz} Hz: median {t_ss*1e3:.1f} ms (target <= 5 ms); "
           f"reference scipy DOP853 + numpy rhs marching {ref_cycles} cycles: {t_ref:.2f} s; "
-          f"ratio {t_ref/t_ss:.0f}x (target >= 300x); mean lift agrees to {rel:.1e} (target 1e-4)")
+          f"ratio {t_ref/t_ss:.0f}x (targets >= 300x, >= 2000x); mean lift agrees to {rel:.1e} (target 1e-4)")
     f = np.linspace(7.0, 12.0, 200)
     t_fr = median_time(lambda: flapmech.frequency_response(design, f), 3)
     fr = flapmech.frequency_response(design, f)
-    print(f"(b) 200-point frequency response: median {t_fr:.2f} s (target <= 1 s); "
-          f"peak {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz; "
+    print(f"(b) 200-point frequency response: median {t_fr:.2f} s (target <= 1 s) = {t_fr/t_ss:.0f} cold steady "
+          f"states (target <= 50); peak {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz; "
           f"per point {t_fr/200*1e3:.1f} ms")
 
 

@@ -31,6 +31,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.model_cmd",
     "flapmech.cli.steady_cmd",
     "flapmech.cli.drivetrain_cmd",
+    "flapmech.cli.drivetrain_sweep_cmd",
     "flapmech.cli.animate_cmd",
     "flapmech.cli.explore_cmd",
     "flapmech.cli.optimize_cmd",

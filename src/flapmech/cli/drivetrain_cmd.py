@@ -61,12 +61,22 @@ def drivetrain_command(
         "--plot", metavar="FILE.png",
         help="Also write crank speed, motor current and both wings' flapping angle over one period "
              "against crank angle to this image file. Default: no figure.")] = None,
+    start: Annotated[str, typer.Option(
+        "--start", metavar="resonant|rest|ramp",
+        help="Which operating point to seek (the default vehicle has two stable ones at 3.3 V): 'resonant', "
+             "near the wings' resonance from the constant-speed estimate; 'rest', where the vehicle settles "
+             "when switched on from rest at full voltage; 'ramp', where it settles when the voltage is raised "
+             "slowly from 0 (in 200 steps, one per revolution). Default: resonant.")] = "resonant",
 ) -> None:
     """Periodic steady state of the coupled drive train (see ``_HELP``)."""
     from flapmech.actuator.drivetrain import compare_with_ideal_drive, drivetrain_steady_state, size_flywheel
     from flapmech.actuator.motor import load_motor
     from flapmech.design import default_design, load_design
 
+    from flapmech.actuator.drivetrain.solve import STARTS
+
+    if start not in STARTS:
+        raise InputError(f"must be one of {', '.join(STARTS)}, got {start!r}", key="--start")
     if flywheel is not None and ripple_target is not None:
         raise InputError("give either --flywheel or --ripple-target, not both", key="--ripple-target")
     wing = default_design() if design is None else load_design(design)
@@ -74,11 +84,11 @@ def drivetrain_command(
     sizing = None
     if ripple_target is not None:
         target = check_range(ripple_target, "--ripple-target", 0.0, 10.0, lo_open=True, hi_open=True)
-        sizing = size_flywheel(wing, model, None, target)
+        sizing = size_flywheel(wing, model, None, target, start=start)
         result = sizing.result
     else:
         fw = 0.0 if flywheel is None else _parse_inertia(flywheel)
-        result = drivetrain_steady_state(wing, model, None, flywheel_inertia_kg_m2=fw)
+        result = drivetrain_steady_state(wing, model, None, flywheel_inertia_kg_m2=fw, start=start)
     if not as_json and not result.converged:
         raise ConvergenceError(
             f"the periodic solve stopped at residual {result.residual:.2e} after {result.iterations} iterations; "
@@ -133,6 +143,7 @@ def _print_table(wing, model, res, ideal, sizing, plot) -> None:
         ("flywheel on the motor shaft", f"{res.flywheel_inertia_kg_m2:.3g}", "", "kg m^2"),
         ("crank inertia I_1 (Eq. 26)", f"{res.crank_inertia_kg_m2:.3g}", "", "kg m^2"),
         ("shooting residual", f"{res.residual:.1e}", "", ""),
+        ("stable (max |Floquet multiplier|)", f"{'yes' if res.stable else 'NO'} ({res.floquet_max_abs:.3g})", "", ""),
     ]
     for row in rows:
         table.add_row(*row)
@@ -141,7 +152,8 @@ def _print_table(wing, model, res, ideal, sizing, plot) -> None:
     if sizing is not None:
         console.print(f"flywheel sized for {100 * sizing.ripple_target:.3g} % ripple in "
                       f"{len(sizing.evaluations)} solves")
-    console.print(f"solved in {res.solve_time_s:.2f} s ({res.revolutions} revolutions); "
+    console.print(f"operating point sought from the '{res.start}' start; "
+                  f"solved in {res.solve_time_s:.2f} s ({res.revolutions} revolutions); "
                   f"ideal drive: {ideal.ideal_method}")
     if plot is not None:
         console.print(f"wrote {plot}")

@@ -27,7 +27,8 @@ _PUBLIC = {
     "compare_with_ideal_drive": "ideal",
     "FlywheelSizing": "flywheel",
     "size_flywheel": "flywheel",
-    "VoltageSweep": "continuation",
+    "DriveTrainContinuation": "continuation",
+    "DriveTrainSweep": "continuation",
     "drivetrain_continuation": "continuation",
 }
 

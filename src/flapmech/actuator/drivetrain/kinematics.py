@@ -25,7 +25,8 @@ TWO_PI = 2.0 * math.pi
 LK_KIND, LK_AMP = 0, 1  # kind: 0 ideal sinusoid (amplitude LK_AMP), 1 double four-bar
 LK_LEFT, LK_RIGHT = 2, 12  # per side: a, b, c, d, ground angle, branch sign, crank phase,
 LK_SIDE = 10  # wrap reference, mean rocker angle, flap sign
-N_LINKAGE = 2 + 2 * LK_SIDE
+LK_STOP = 2 + 2 * LK_SIDE  # the crank angle that ends a revolution (the section + 2 pi), set by the solver
+N_LINKAGE = LK_STOP + 1
 
 
 @dataclass(frozen=True)
@@ -72,6 +73,7 @@ def linkage_vector(linkage) -> np.ndarray:
     from flapmech.actuator.linkage import CYCLE_SAMPLES, DoubleFourBar
 
     lk = np.zeros(N_LINKAGE)
+    lk[LK_STOP] = TWO_PI
     if isinstance(linkage, SinusoidalLinkage):
         lk[LK_KIND] = 0.0
         lk[LK_AMP] = linkage.amplitude_rad

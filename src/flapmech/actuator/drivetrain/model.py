@@ -20,7 +20,8 @@ angle and speed, each wing's (theta, psi, theta_dot, psi_dot), the crank's angul
 int (n K_m I - B_1 omega_1 - tau_l) dt (I_1 times the speed change; a coordinate so that the
 periodicity of an arbitrarily heavy crank stays well conditioned), then the running integrals:
 each wing's lift, input, aero and loss energy (``model.py``'s last four) and the drive train's
-energies and torque impulses. Regions: the two wings' lock states. Stop surface: theta_1 = 2 pi.
+energies and torque impulses. Regions: the two wings' lock states. Stop surface: the section's
+crank angle plus 2 pi (``kinematics.LK_STOP``; theta_1 = 2 pi for the section theta_1 = 0).
 
 Sign conventions: crank speed positive in the direction the motor drives under +V (CCW seen from
 the front, ``flapmech.actuator.linkage``); ``tau_l`` positive opposing that rotation; the current
@@ -34,7 +35,7 @@ import math
 import numpy as np
 from numba import njit
 
-from flapmech.actuator.drivetrain.kinematics import TWO_PI, lever_curvature, lever_kinematics
+from flapmech.actuator.drivetrain.kinematics import LK_STOP, lever_curvature, lever_kinematics
 from flapmech.aerodynamics.blade_element import wing_loads
 from flapmech.dynamics.model import AERO, AERO_ON, KF1, KF2, PSI_STAR, RHO, lock_region, lock_transition, wing_rhs
 from flapmech.dynamics.model import wing_jacobian_into
@@ -143,7 +144,7 @@ def train_rhs(y, P, s, dy, ws):
 def train_event(k, y, P, s, ws):
     """>= 0 inside: wing ``k``'s lock region (k = 0 left, 1 right), or before the section (k = 2)."""
     if k == 2:
-        return TWO_PI - y[TH1]
+        return P[5][LK_STOP] - y[TH1]
     p, r, c, dr, mp, lk = P
     o, i = WINGS[k]
     w8 = ws[0][2]
@@ -158,7 +159,7 @@ def train_event(k, y, P, s, ws):
 def train_surface(k, y, P, s):
     """(component, boundary) of event ``k``'s switching surface, or (-1, 0) for a smooth exit."""
     if k == 2:
-        return TH1, TWO_PI
+        return TH1, P[5][LK_STOP]
     if is_held(s[k]):
         return -1, 0.0
     o = WINGS[k][0]

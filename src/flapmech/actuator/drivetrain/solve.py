@@ -29,7 +29,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from flapmech.actuator.drivetrain.kinematics import TWO_PI, lever_kinematics, linkage_vector
+from flapmech.actuator.drivetrain.kinematics import LK_STOP, TWO_PI, lever_kinematics, linkage_vector
 from flapmech.actuator.drivetrain.model import (IL, IR, KINKS, ML, MR, MV, N_TRAIN, NV, Q_COPPER, Q_ELEC,
                                                 Q_FRICTION, Q_IMPULSE, Q_LIMITER, Q_LOAD_TORQUE,
                                                 Q_MOTOR_TORQUE, Q_SHAFT, TH1, W1, MINV_I1, motor_current, motor_vector,
@@ -60,6 +60,7 @@ class Revolution:
     n_events: int
     samples: np.ndarray | None = None
     t: np.ndarray | None = None  # the sample times
+    lock_samples: np.ndarray | None = None  # (left, right) lock states at the sample times
 
 
 class Train:
@@ -77,11 +78,22 @@ class Train:
         self.lk = linkage_vector(linkage)
         p, r, c, dr = self.osc.kernel_args
         self.P = (np.array(p), np.array(r), np.array(c), np.array(dr), self.mp, self.lk)
+        self.section_angle_rad = 0.0
         self.rtol = rtol
         self.capture = capture
         self.psi_star = float(p[PSI_STAR])
         self.kinks = _KINK_IDX if self.osc.params[AERO_ON] != 0.0 else np.zeros(0, dtype=np.int64)
         _, self.b = motor.load_line
+
+    def with_section(self, crank_angle_rad: float) -> "Train":
+        """The same train with its section at ``crank_angle_rad`` (revolutions start and end there)."""
+        out = object.__new__(Train)
+        out.__dict__.update(self.__dict__)
+        out.lk = self.lk.copy()
+        out.lk[LK_STOP] = crank_angle_rad + TWO_PI
+        out.P = self.P[:5] + (out.lk,)
+        out.section_angle_rad = float(crank_angle_rad)
+        return out
 
     def with_voltage(self, voltage_V: float) -> "Train":
         out = object.__new__(Train)
@@ -103,6 +115,7 @@ class Train:
     def start_state(self, x):
         y = np.zeros(N_TRAIN)
         y[_MAP] = x
+        y[TH1] = self.section_angle_rad
         return y
 
     def revolution(self, x, s, *, with_var: bool = False, rtol: float | None = None, t_out=None,
@@ -129,7 +142,7 @@ class Train:
             raise ConvergenceError(f"drive train: the integration of a revolution failed "
                                    f"({STATUS_TEXT.get(int(status), 'unknown')} at t = {t_end:.4g} s)")
         return Revolution(float(t_end), y_end, (int(sv[0]), int(sv[1])), Phi if with_var else None, int(n_fev),
-                          int(n_ev), Y)
+                          int(n_ev), Y, lock_samples=S)
 
     def periodic_samples(self, x, s, n: int):
         """The revolution from section state ``x`` with ``n`` equally spaced samples in [0, T)."""
@@ -446,14 +459,15 @@ def settle(train: Train, x, s, revolutions: int, *, ramp_revolutions: int = 0, r
 
 
 def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rtol: float = 1e-5,
-                  restarts: int = 8, samples: int = 0):
+                  restarts: int = 8, samples: int = 0, warm: bool = False):
     """Newton on the section map from (x, s); where the lock states at the section change, march
     one revolution and start again. Returns (x, s, NewtonResult, TrainMap, revolutions)."""
     n_rev = 0
     nm = tm = None
     for _ in range(restarts):
         tm = TrainMap(train, s, max(float(x[0]), 1.0), coarse_rtol, samples)
-        nm = newton(tm, tm.to_z(x), Newton(tol=tol, max_iter=max_iterations, backtrack=True, coarse_until=3e-2))
+        nm = newton(tm, tm.to_z(x), Newton(tol=tol, max_iter=max_iterations, backtrack=True, coarse_until=3e-2),
+                    fine_from_start=warm)
         n_rev += nm.evaluations
         if nm.converged:
             return tm.to_x(nm.z), s, nm, tm, n_rev
@@ -585,7 +599,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                          ramp_revolutions=ramp_revolutions if start == "ramp" else 0)
         n_rev += n
         start_label = start
-    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples)  # noqa: E501
+    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples,
+                                           warm=initial is not None)
     n_rev += n_newton
     return _result(train, x, s, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start, start_label)
 

@@ -1,0 +1,82 @@
+"""Drive-train benchmark (``make bench``): the coupled steady state against a cold wing steady state.
+
+Targets (issue 11), ratios measured in this run on the same machine:
+- a cold drive-train steady state of the default vehicle (motor kp00 at 3.3 V, the 30 deg double
+  four-bar, both wings; start "resonant") <= 10 cold wing steady states (``flapmech.steady_state``
+  of the default design at 9.2 Hz), with its total lift agreeing with a long transient from the same
+  orbit (40 revolutions of the hybrid integrator at rtol 1e-10) to 1e-5;
+- a warm-started one (a continuation step: 3.31 V from the 3.3 V orbit) <= 3 cold wing steady states.
+Also printed: the start from rest, the slow ramp, and a voltage continuation over 3.25-3.6 V.
+Medians; the machine is shared and noisy.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+
+def median_time(fn, n):
+    ts = []
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        ts.append(time.perf_counter() - t0)
+    return statistics.median(ts)
+
+
+def main():
+    import flapmech
+    from flapmech.actuator.drivetrain import drivetrain_continuation, drivetrain_steady_state
+    from flapmech.actuator.drivetrain.model import IL, IR
+    from flapmech.actuator.drivetrain.solve import Train, next_state
+
+    design = flapmech.default_design()
+    flapmech.steady_state(design)  # compile / load the kernel
+    res = drivetrain_steady_state()
+    t_wing = median_time(lambda: flapmech.steady_state(design), 21)
+    t_cold = median_time(lambda: drivetrain_steady_state(), 9)
+    m33 = res.motor.with_voltage(3.31)
+    t_warm = median_time(lambda: drivetrain_steady_state(motor=m33, initial=res), 9)
+    # a long transient from the same orbit, independently of the Newton solve
+    train = Train(res.design, res.motor, res.linkage, 0.0, 1e-10, 1e-3)
+    x, s = res.section_state.copy(), res.section_lock_states
+    lift = period = 0.0
+    n_rev = 40
+    for _ in range(n_rev):
+        rev = train.revolution(x, s)
+        lift += rev.y_end[IL] + rev.y_end[IR]
+        period += rev.period_s
+        x, s = next_state(train, x, rev), rev.s_end
+    rel = abs(lift / period - res.total_mean_lift_N) / res.total_mean_lift_N
+    print(f"cold wing steady state (default design, 9.2 Hz): median {t_wing*1e3:.2f} ms")
+    print(f"(c) cold drive-train steady state (start resonant): median {t_cold*1e3:.1f} ms = {t_cold/t_wing:.1f} "
+          f"wing steady states (target <= 10); {res.iterations} Newton iterations, {res.revolutions} revolutions; "
+          f"{res.mean_crank_speed_hz:.4f} Hz, lift {res.total_mean_lift_N*1e3:.3f} mN, stable={res.stable} "
+          f"(|mu| {res.floquet_max_abs:.3f}); lift vs a {n_rev}-revolution transient from the orbit: {rel:.1e} "
+          f"(target 1e-5)")
+    print(f"(d) warm-started drive-train steady state (3.31 V from 3.3 V): median {t_warm*1e3:.1f} ms = "
+          f"{t_warm/t_wing:.1f} wing steady states (target <= 3)")
+    for start in ("rest", "ramp"):
+        t0 = time.perf_counter()
+        r = drivetrain_steady_state(start=start)
+        dt = time.perf_counter() - t0
+        print(f"    start {start!r}: {dt*1e3:.0f} ms, {r.mean_crank_speed_hz:.4f} Hz, lift {r.total_mean_lift_N*1e3:.2f} mN,"
+              f" stable={r.stable}, {r.revolutions} revolutions")
+    t0 = time.perf_counter()
+    sw = drivetrain_continuation(value_range=(3.25, 3.6))
+    dt = time.perf_counter() - t0
+    at = sw.states_at(3.3)
+    print(f"    voltage continuation 3.25-3.6 V: {dt:.1f} s, {sw.parameter_value.size} points, folds at "
+          f"{np.round(sw.fold_values, 4).tolist()} V; at 3.3 V: "
+          + ", ".join(f"{r['mean_crank_speed_hz']:.3f} Hz ({'stable' if r['stable'] else 'unstable'})" for r in at))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,499 @@
+"""Operating points of the coupled drive train against a parameter: ``drivetrain_continuation``.
+
+The paper runs the motor at a constant crank speed (Sec. IV). Coupled to a resonant load the
+motor does not: as the supply voltage rises, the crank speed is held near the wings' resonance
+(the resonance absorbs the extra power), until that branch folds and the speed jumps to a fast
+branch on which the wings barely flap (the Sommerfeld effect, docs/paper-discrepancies.md).
+Between the folds both branches are stable, joined by an unstable one.
+
+Pseudo-arclength continuation of the periodic orbit of ``solve.py`` in one parameter lambda
+(``voltage_V`` by default, or any field of the motor by name, or ``flywheel_inertia_kg_m2``):
+unknowns u = (z, lambda / lambda_ref), z the section unknowns of ``solve.TrainMap``; tangent =
+null vector of [F_z | F_lambda] (F_z from the variational equations, F_lambda by a forward
+difference of the map, the one finite difference here: the parameter enters the kernel's
+vectors, not the state), oriented along the previous tangent; the corrector is the one Newton of
+``steady/newton.py`` on F = 0 bordered by t . (u - u_pred) = 0. Folds are where the tangent's
+lambda component changes sign; each point is labelled stable when its Floquet multipliers (the
+section map's eigenvalues) lie inside the unit circle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from flapmech.actuator.drivetrain.solve import Train, TrainMap, drivetrain_steady_state, resolve_parts
+from flapmech.errors import InputError, check_range
+from flapmech.steady.newton import MapEvaluation, Newton, newton
+
+
+@dataclass(frozen=True)
+class DriveTrainContinuation:
+    """Settings of the drive-train continuation (an immutable strategy object).
+
+    max_step, min_step : arclength step bounds in the scaled unknowns (rad, rad/s over omega_ref,
+    lambda / lambda_ref).  first_step : the first step.  max_points : points at most.
+    tol : corrector tolerance (scaled residual).  max_corrector : Newton iterations per point.
+    rtol : integration tolerance.
+    """
+
+    max_step: float = 0.08
+    min_step: float = 1e-4
+    first_step: float = 0.01
+    max_points: int = 400
+    tol: float = 1e-6
+    max_corrector: int = 8
+    rtol: float = 1e-7
+
+
+_FIELDS = ("parameter_value", "mean_crank_speed_hz", "total_mean_lift_N", "electrical_power_W", "speed_ripple",
+           "flap_amplitude_deg", "floquet_max_abs", "stable", "branch")
+
+
+@dataclass(frozen=True, eq=False)
+class DriveTrainSweep:
+    """The drive train's periodic operating points along a parameter, in arclength order (SI).
+
+    Attributes
+    ----------
+    parameter : str
+        The parameter's name (``voltage_V``, a motor field, or ``flywheel_inertia_kg_m2``).
+    parameter_value : ndarray
+        Its value at each point (its unit: the name's).
+    mean_crank_speed_hz, total_mean_lift_N, electrical_power_W, speed_ripple : ndarray
+        Mean crank speed (Hz), both wings' mean lift (N), mean V I (W), (max - min) / mean speed.
+    flap_amplitude_deg : ndarray
+        Mean of the two wings' flapping amplitudes (deg).
+    floquet_max_abs : ndarray
+        Largest Floquet multiplier modulus; ``stable`` = < 1.
+    branch : ndarray of int
+        Which traced curve a point is on (one per start and direction, in the order traced).
+    fold_values : ndarray
+        Parameter values of the folds passed (the tangent's parameter component changes sign).
+    converged : bool
+        Whether the continuation reached the end of the range.
+    message : str
+    """
+
+    parameter: str
+    parameter_value: np.ndarray
+    mean_crank_speed_hz: np.ndarray
+    total_mean_lift_N: np.ndarray
+    electrical_power_W: np.ndarray
+    speed_ripple: np.ndarray
+    flap_amplitude_deg: np.ndarray
+    floquet_max_abs: np.ndarray
+    stable: np.ndarray
+    branch: np.ndarray
+    fold_values: np.ndarray
+    converged: bool
+    message: str
+    points: list = field(default_factory=list, repr=False)  # (u, s) per point, for warm starts
+
+    def __repr__(self) -> str:
+        n_st = int(np.sum(self.stable))
+        return (f"DriveTrainSweep({self.parameter}: {self.parameter_value.size} points, {n_st} stable, "
+                f"folds at {np.round(self.fold_values, 4).tolist()}, converged={self.converged}, "
+                f"message={self.message!r})")
+
+    def states_at(self, value: float) -> list[dict]:
+        """The operating points where the curve crosses ``value`` (linear between neighbours)."""
+        v = self.parameter_value
+        out = []
+        for i in range(v.size - 1):
+            a, b = v[i] - value, v[i + 1] - value
+            if a == 0.0 or a * b < 0.0:
+                w = 0.0 if a == 0.0 else a / (a - b)
+                if self.branch[i] != self.branch[i + 1]:
+                    continue
+                row = {k: float(getattr(self, k)[i] + w * (getattr(self, k)[i + 1] - getattr(self, k)[i]))
+                       for k in _FIELDS[1:-2]}
+                row["stable"] = bool(self.stable[i] and self.stable[i + 1])
+                out.append(row)
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"parameter": self.parameter}
+        for k in _FIELDS:
+            out[k] = getattr(self, k).tolist()
+        out.update(fold_values=self.fold_values.tolist(), converged=bool(self.converged), message=self.message)
+        return out
+
+    def to_xarray(self):
+        import xarray as xr
+
+        data = {k: ("point", getattr(self, k)) for k in _FIELDS}
+        return xr.Dataset(data, attrs=dict(parameter=self.parameter, converged=int(self.converged),
+                                           message=self.message, fold_values=self.fold_values))
+
+    def plot(self, axes=None):
+        """Mean crank speed, total lift and electrical power against the parameter; unstable dashed."""
+        if axes is None:
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
+            fig = Figure(figsize=(7, 7.5), layout="constrained")
+            FigureCanvasAgg(fig)
+            axes = fig.subplots(3, 1, sharex=True)
+        fig = axes[0].figure
+        v = self.parameter_value
+        rows = ((self.mean_crank_speed_hz, "mean crank speed (Hz)"),
+                (1e3 * self.total_mean_lift_N, "total mean lift (mN)"),
+                (self.electrical_power_W, "electrical power (W)"))
+        for ax, (y, label) in zip(axes, rows):
+            for i in range(v.size - 1):
+                if self.branch[i] != self.branch[i + 1]:
+                    continue
+                st = bool(self.stable[i] and self.stable[i + 1])
+                ax.plot(v[i:i + 2], y[i:i + 2], color="C0" if st else "C3", ls="-" if st else "--", lw=1.8)
+            for fv in self.fold_values:
+                ax.axvline(fv, color="0.6", lw=0.8, ls=":")
+            ax.set_ylabel(label)
+            ax.grid(alpha=0.3)
+        axes[0].plot([], [], color="C0", label="stable")
+        axes[0].plot([], [], color="C3", ls="--", label="unstable")
+        axes[0].plot([], [], color="0.6", ls=":", label="fold")
+        axes[0].legend(loc="best", frameon=False, fontsize="small")
+        axes[-1].set_xlabel(self.parameter)
+        axes[0].set_title("coupled drive train: periodic operating points" + ("" if self.converged
+                                                                              else " (stopped early)"))
+        return fig
+
+
+class _Curve:
+    """The section map at parameter lambda = mu * lambda_ref, for fixed lock states at the section."""
+
+    def __init__(self, design, motor, linkage, flywheel, parameter, lam_ref, s, w_ref, rtol, x_template,
+                 section_rad):
+        self.parts = (design, motor, linkage, flywheel)
+        self.section_rad = section_rad
+        self.parameter = parameter
+        self.lam_ref = lam_ref
+        self.s = s
+        self.w_ref = w_ref
+        self.rtol = rtol
+        self.x_template = x_template
+        self.period_guess = None
+        self._trains = {}
+
+    def train(self, mu):
+        key = float(mu)
+        tr = self._trains.get(key)
+        if tr is None:
+            design, motor, linkage, fw = self.parts
+            lam = mu * self.lam_ref
+            if self.parameter == "flywheel_inertia_kg_m2":
+                fw = lam
+            elif self.parameter == "voltage_V":
+                motor = motor.with_voltage(lam)
+            else:
+                motor = replace(motor, **{self.parameter: lam})
+            tr = Train(design, motor, linkage, fw, self.rtol, 1e-3).with_section(self.section_rad)
+            if len(self._trains) > 8:
+                self._trains.clear()
+            self._trains[key] = tr
+        return tr
+
+    def map(self, mu) -> TrainMap:
+        tm = TrainMap(self.train(mu), self.s, self.w_ref, self.rtol, samples=256)
+        tm.x_template = self.x_template.copy()
+        if self.period_guess is not None:
+            tm.period_guess = self.period_guess
+        return tm
+
+    def evaluate(self, u, with_var=True):
+        """(TrainMap, MapEvaluation) at u, or None; sampled at the last evaluation's period."""
+        tm = self.map(u[-1])
+        ev = tm(u[:-1], with_var, True)
+        if ev is None:
+            return None
+        self.period_guess = ev.payload[1].period_s
+        return tm, ev
+
+    def f_mu(self, u, F0):
+        """dF / d mu by a forward difference of the map (one revolution without variational equations)."""
+        d = 1e-6 * max(abs(u[-1]), 1.0)
+        out = self.evaluate(np.concatenate([u[:-1], [u[-1] + d]]), with_var=False)
+        if out is None:
+            return None
+        return (out[1].F - F0) / d
+
+
+def _natural_step(cur, u, t, method):
+    """From u, a point of the curve at mu + d (d along the tangent's parameter direction, 1 %..4 % of
+    the reference value) by Newton at fixed parameter -- marching revolutions where it fails --
+    with the same lock states at the section. Returns (u, TrainMap, MapEvaluation, F_mu) or None."""
+    from flapmech.actuator.drivetrain.solve import solve_section
+
+    sign = 1.0 if t[-1] >= 0.0 else -1.0
+    x = cur.map(u[-1]).to_x(u[:-1])
+    for d in (0.01, 0.02, 0.04):
+        mu = u[-1] + sign * d
+        x_new, s_new, nm, _, _ = solve_section(cur.train(mu), x, cur.s, method.tol, 12)
+        if nm is None or not nm.converged or tuple(s_new) != tuple(cur.s):
+            continue
+        tm = cur.map(mu)
+        v = np.concatenate([tm.to_z(x_new), [mu]])
+        out = cur.evaluate(v)
+        if out is None:
+            continue
+        tm, ev = out
+        Fm = cur.f_mu(v, ev.F)
+        if Fm is not None:
+            return v, tm, ev, Fm
+    return None
+
+
+def _robust_section(res, rtol):
+    """A section crank angle far from every lock switch of both wings, and the orbit's state there.
+
+    The section map keeps the lock states it has at the section; along a continuation they must
+    not change there. The crank angle whose sample is farthest (cyclically) from the nearest
+    change of either wing's lock state is the most robust choice. Returns (angle, x, s), with x
+    refined by Newton on that section's map.
+    """
+    from flapmech.actuator.drivetrain.solve import _MAP, solve_section
+
+    train = Train(res.design, res.motor, res.linkage, res.flywheel_inertia_kg_m2, rtol, 1e-3)
+    n = 512
+    rev = train.revolution(res.section_state, res.section_lock_states, t_out=res.period_s * np.arange(n) / n)
+    S = rev.lock_samples
+    change = np.any(S != np.roll(S, 1, axis=0), axis=1)
+    if not np.any(change):
+        return 0.0, res.section_state, tuple(res.section_lock_states)
+    idx = np.flatnonzero(change)
+    k = np.arange(n)
+    d = np.min(np.abs(((k[:, None] - idx[None, :]) + n // 2) % n - n // 2), axis=1)  # cyclic distance
+    i = int(np.argmax(d))
+    angle = float(rev.samples[i, 0])
+    x, s = rev.samples[i, _MAP], (int(S[i, 0]), int(S[i, 1]))
+    x, s, nm, _, _ = solve_section(train.with_section(angle), x, s, 1e-8, 12)
+    return angle, x, tuple(s)
+
+
+def _tangent(Jz, Fm, t_prev):
+    A = np.column_stack([Jz, Fm])
+    _, _, vt = np.linalg.svd(A)
+    t = vt[-1]
+    t /= np.linalg.norm(t)
+    if t_prev is not None and t @ t_prev < 0.0:
+        t = -t
+    return t
+
+
+def _point_row(tm, x, rev, value):
+    T = rev.period_s
+    from flapmech.actuator.drivetrain.model import IL, IR, ML, MR, Q_ELEC, W1
+
+    y = rev.y_end
+    mu = tm.multipliers(rev)
+    Y = rev.samples  # 256 samples over (about) one period
+    w = Y[:, W1]
+    amp = [math.degrees(float(np.nanmax(np.abs(Y[:, o])))) for o in (ML, MR)]
+    mu_max = float(np.max(np.abs(mu)))
+    return dict(parameter_value=value, mean_crank_speed_hz=1.0 / T, total_mean_lift_N=(y[IL] + y[IR]) / T,
+                electrical_power_W=y[Q_ELEC] / T, speed_ripple=(np.nanmax(w) - np.nanmin(w)) / (2 * math.pi / T),
+                flap_amplitude_deg=0.5 * (amp[0] + amp[1]), floquet_max_abs=mu_max, stable=mu_max < 1.0)
+
+
+def drivetrain_continuation(design=None, motor=None, linkage=None, *, parameter: str = "voltage_V",
+                            value_range: tuple[float, float] | None = None,
+                            flywheel_inertia_kg_m2: float = 0.0, start=("resonant", "rest"),
+                            method: DriveTrainContinuation = DriveTrainContinuation(),
+                            progress=None) -> DriveTrainSweep:
+    """Follow the drive train's periodic operating point in ``parameter``, through folds.
+
+    Parameters
+    ----------
+    design, motor, linkage, flywheel_inertia_kg_m2
+        As in :func:`drivetrain_steady_state`; the curve starts at the motor's (or flywheel's)
+        own value of ``parameter``, on the operating point that ``start`` seeks.
+    parameter : str
+        ``"voltage_V"``, another numeric field of the motor (e.g. ``"gear_ratio"``), or
+        ``"flywheel_inertia_kg_m2"``.
+    value_range : (float, float)
+        The range of the parameter. From each start's operating point (at the motor's own value of
+        the parameter, which must lie in the range) the curve is followed up and down until it
+        leaves the range -- through as many folds as it meets.
+    start : str or sequence of str
+        The operating points to start from (``drivetrain_steady_state``'s ``start``): by default
+        the resonant one and the one a start from rest reaches; a start that reaches an operating
+        point already traced is skipped.
+    method : DriveTrainContinuation
+    progress : callable, optional
+        Called with (points so far, current parameter value).
+
+    Returns
+    -------
+    DriveTrainSweep
+    """
+    from flapmech.actuator.motor import MotorGearbox
+
+    design, motor, linkage = resolve_parts(design, motor, linkage)
+    if parameter == "flywheel_inertia_kg_m2":
+        lam0 = float(flywheel_inertia_kg_m2)
+    elif parameter in MotorGearbox.__dataclass_fields__ and isinstance(getattr(motor, parameter), (int, float)):
+        lam0 = float(getattr(motor, parameter))
+    else:
+        names = sorted(k for k in MotorGearbox.__dataclass_fields__ if isinstance(getattr(motor, k), (int, float)))
+        raise InputError(f"must be flywheel_inertia_kg_m2 or a numeric motor field ({', '.join(names)}), "
+                         f"got {parameter!r}", key="parameter")
+    if value_range is None or len(value_range) != 2:
+        raise InputError("is needed: (lowest, highest) value of the parameter", key="value_range")
+    lo, hi = (check_range(v, "value_range", 0.0, lo_open=True) for v in value_range)
+    if not lo <= lam0 <= hi or hi <= lo:
+        raise InputError(f"must contain the start value {lam0:.6g} and not be empty, got ({lo:.6g}, {hi:.6g})",
+                         key="value_range")
+    starts = (start,) if isinstance(start, str) else tuple(start)
+    lam_ref = lam0 if lam0 > 0 else 1.0
+    rows_all, folds_all, pts_all, notes, seen = [], [], [], [], []
+    all_done = True
+    for branch, st in enumerate(starts):
+        first = drivetrain_steady_state(design, motor, linkage, flywheel_inertia_kg_m2=flywheel_inertia_kg_m2,
+                                        start=st, rtol=method.rtol)
+        if not first.converged:
+            notes.append(f"start {st!r}: no periodic operating point ({first.message})")
+            all_done = False
+            continue
+        if any(abs(first.mean_crank_speed_hz - f) <= 1e-4 * f for f in seen):
+            notes.append(f"start {st!r} reaches the same operating point as an earlier start")
+            continue
+        seen.append(first.mean_crank_speed_hz)
+        section, x0, s0 = _robust_section(first, method.rtol)
+        cur = _Curve(design, motor, linkage, flywheel_inertia_kg_m2, parameter, lam_ref, s0, x0[0], method.rtol,
+                     x0, section)
+        for direction in (1.0, -1.0):
+            end = hi if direction > 0 else lo
+            if abs(end - lam0) <= 1e-12 * max(abs(lam0), 1.0):
+                continue
+            others = np.array([(r["parameter_value"], r["mean_crank_speed_hz"]) for r in rows_all]).reshape(-1, 2)
+            rows, folds, done, msg, pts = _trace(cur, x0, lam0, lam_ref, direction, lo, hi, method, progress,
+                                                 parameter, others)
+            key = len(pts_all)
+            for r in rows:
+                r["branch"] = key
+            rows_all += rows
+            folds_all += folds
+            pts_all.append(pts)
+            all_done &= done
+            notes.append(f"from the {st} start {'up' if direction > 0 else 'down'}: {msg}")
+    folds = []
+    for fv in sorted(folds_all):  # the same fold met by two traces
+        if not folds or abs(fv - folds[-1]) > 1e-3 * lam_ref:
+            folds.append(fv)
+    return _sweep(parameter, rows_all, folds, all_done, "; ".join(notes), pts_all)
+
+
+def _trace(cur, x0, lam0, lam_ref, direction, lo, hi, method, progress, parameter, others):
+    """One continuation from the orbit at x0 (parameter lam0) in ``direction``, until it leaves [lo, hi]."""
+    tm = cur.map(lam0 / lam_ref)
+    u = np.concatenate([tm.to_z(x0), [lam0 / lam_ref]])
+    out = cur.evaluate(u)
+    if out is None:
+        return [], [], False, "the start point could not be re-evaluated", []
+    tm, ev = out
+    Fm = cur.f_mu(u, ev.F)
+    e = np.zeros(u.size)
+    e[-1] = direction
+    t = _tangent(ev.J, Fm, e)
+    rows = [_point_row(tm, tm.to_x(u[:-1]), ev.payload[1], lam0)]
+    pts = [u.copy()]
+    folds: list[float] = []
+    h = method.first_step
+    skipping, skips, kinks = False, [], []
+    msg = "reached the end of the range"
+    done = False
+    while len(rows) < method.max_points:
+        u_pred = u + h * t
+        Fm_pred = Fm
+
+        def evaluate(v, with_var, fine, u_pred=u_pred, t=t, Fm_pred=Fm_pred):
+            res = cur.evaluate(v, with_var=True)
+            if res is None:
+                return None
+            _, evp = res
+            F = np.concatenate([evp.F, [t @ (v - u_pred)]])
+            J = np.vstack([np.column_stack([evp.J, Fm_pred]), t])  # the parameter column frozen (a chord)
+            return MapEvaluation(F, J, res)
+
+        nm = newton(evaluate, u_pred, Newton(tol=method.tol, max_iter=method.max_corrector, max_step=max(h, 0.05),
+                                             coarse_until=0.0, skip_last_variational=False), fine_from_start=True)
+        ok = nm.converged and np.linalg.norm(nm.z - u_pred) <= max(0.5 * h, 10 * method.tol)
+        if ok:
+            tm_new, ev_new = nm.evaluation.payload
+            Fm_new = cur.f_mu(nm.z, ev_new.F)
+            ok = Fm_new is not None
+        if ok:
+            t_new = _tangent(ev_new.J, Fm_new, t)
+            ok = t_new @ t > 0.5  # turned by more than 60 deg in one step: it jumped to another branch
+        if not ok:
+            if skipping:
+                if skips:
+                    h = skips.pop(0)
+                    continue
+                # cross the kink by a natural step in the parameter: Newton at fixed parameter, with
+                # the fall-back of marching revolutions (which converge onto a stable orbit)
+                nat = _natural_step(cur, u, t, method)
+                if nat is None:
+                    msg = (f"stopped at {parameter} = {u[-1] * lam_ref:.6g}: the corrector fails on both sides "
+                           "of a kink of the section map (a lock graze) that it cannot step over")
+                    break
+                u, tm_new, ev_new, Fm_new = nat
+                t = _tangent(ev_new.J, Fm_new, t)
+                Fm = Fm_new
+                kinks.append(float(u[-1] * lam_ref))
+                skipping = False
+                h = method.first_step
+                rows.append(_point_row(tm_new, tm_new.to_x(u[:-1]), ev_new.payload[1], float(u[-1] * lam_ref)))
+                pts.append(u.copy())
+                continue
+            h *= 0.5
+            if h < method.min_step:
+                # a kink of the map (the wing grazes its lock: the bounce sequence changes): the
+                # corrector cannot converge across it in small steps; step over it from further on
+                skipping, skips = True, [4 * method.min_step * 2 ** k for k in range(1, 8)]
+                h = skips.pop(0)
+            continue
+        after_kink = skipping
+        if skipping:
+            kinks.append(float(u[-1] * lam_ref))
+            skipping = False
+        if t_new[-1] * t[-1] < 0.0 and not after_kink:  # the parameter turned back: a fold between the points
+            w = t[-1] / (t[-1] - t_new[-1])
+            folds.append(float((u[-1] + w * (nm.z[-1] - u[-1])) * lam_ref))
+        u, t, Fm = nm.z, t_new, Fm_new
+        lam = float(u[-1] * lam_ref)
+        rows.append(_point_row(tm_new, tm_new.to_x(u[:-1]), ev_new.payload[1], lam))
+        pts.append(u.copy())
+        if progress is not None:
+            progress(len(rows), lam)
+        if lam > hi * (1 + 1e-12) or lam < lo * (1 - 1e-12):
+            done = True
+            break
+        if len(rows) > 5 and others.size:
+            r = rows[-1]
+            gap = np.min(np.abs(others[:, 0] - lam) / lam_ref
+                         + np.abs(others[:, 1] - r["mean_crank_speed_hz"]) / r["mean_crank_speed_hz"])
+            if gap < 2e-3:
+                done = True
+                msg = f"joined a curve traced before at {parameter} = {lam:.5g}"
+                break
+        h = min(h * (1.5 if nm.iterations <= 3 else 0.8), method.max_step)
+    else:
+        msg = f"stopped after {method.max_points} points"
+    if kinks:
+        msg += (f"; stepped over {len(kinks)} kink(s) of the section map (lock grazes) near {parameter} = "
+                + ", ".join(f"{k:.5g}" for k in kinks))
+    return rows, folds, done, msg, pts
+
+
+
+
+def _sweep(parameter, rows, folds, converged, msg, pts) -> DriveTrainSweep:
+    types = {"stable": bool, "branch": int}
+    cols = {k: np.array([r[k] for r in rows], dtype=types.get(k, float)) for k in _FIELDS}
+    return DriveTrainSweep(parameter=parameter, fold_values=np.array(folds, dtype=float), converged=bool(converged),
+                           message=msg, points=pts, **cols)

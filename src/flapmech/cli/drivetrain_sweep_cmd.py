@@ -1,0 +1,108 @@
+"""``flapmech drivetrain-sweep``: the drive train's operating points against supply voltage (or any parameter)."""
+
+# No ``from __future__ import annotations``: typer reads the annotations at runtime.
+import sys
+from pathlib import Path
+from typing import Annotated, Optional
+
+import typer
+
+from flapmech.cli.app import app, emit_json
+from flapmech.errors import InputError
+
+_HELP = (
+    "Periodic operating points of the coupled drive train (motor, crank, double four-bar, both wings) "
+    "against the supply voltage, or another motor parameter, by pseudo-arclength continuation through "
+    "folds, each point labelled stable or unstable from its Floquet multipliers.\n\n"
+    "It starts from the resonant operating point and from the one a start from rest reaches, at the motor's "
+    "own voltage, and follows each up and down until it leaves the range. Where two stable points exist at "
+    "one voltage (between the folds), which one the vehicle runs on depends on how it was started."
+)
+
+
+@app.command("drivetrain-sweep", help=_HELP)
+def drivetrain_sweep_command(
+    design: Annotated[Optional[Path], typer.Argument(
+        metavar="[DESIGN]", show_default=False,
+        help="Design TOML file of one wing. Default: the embedded paper vehicle.")] = None,
+    motor: Annotated[str, typer.Option(
+        "--motor", metavar="PRESET|FILE", help="Motor + gearbox preset or TOML file. Default: kp00.")] = "kp00",
+    voltage_min: Annotated[Optional[float], typer.Option(
+        "--voltage-min", metavar="V", help="Lowest supply voltage (V), > 0, at most the motor's. "
+                                           "Default: 0.6 x the motor's voltage.")] = None,
+    voltage_max: Annotated[Optional[float], typer.Option(
+        "--voltage-max", metavar="V", help="Highest supply voltage (V), at least the motor's. "
+                                           "Default: 1.4 x the motor's voltage.")] = None,
+    parameter: Annotated[str, typer.Option(
+        "--parameter", metavar="NAME",
+        help="Continue in this motor field instead of the voltage (e.g. gear_ratio), with --min/--max.")]
+        = "voltage_V",
+    value_min: Annotated[Optional[float], typer.Option(
+        "--min", metavar="X", help="With --parameter: the lowest value (its unit). Default: 0.6 x the motor's.")]
+        = None,
+    value_max: Annotated[Optional[float], typer.Option(
+        "--max", metavar="X", help="With --parameter: the highest value. Default: 1.4 x the motor's.")] = None,
+    out: Annotated[Optional[Path], typer.Option(
+        "--out", metavar="FILE.csv|FILE.nc", help="Write the points (one row each) as CSV or NetCDF.")] = None,
+    plot: Annotated[Optional[Path], typer.Option(
+        "--plot", metavar="FILE.png", help="Write crank speed, lift and electrical power against the "
+                                           "parameter; unstable points dashed, folds marked.")] = None,
+    as_json: Annotated[bool, typer.Option("--json", help="Print the points as one JSON object (SI).")] = False,
+) -> None:
+    from flapmech.actuator.drivetrain import drivetrain_continuation
+    from flapmech.actuator.motor import load_motor
+    from flapmech.design import default_design, load_design
+
+    wing = default_design() if design is None else load_design(design)
+    model = load_motor(motor)
+    if parameter == "voltage_V":
+        lo_v, hi_v = voltage_min, voltage_max
+        if value_min is not None or value_max is not None:
+            raise InputError("--min/--max go with --parameter; for the voltage use --voltage-min/--voltage-max",
+                             key="--min")
+    else:
+        lo_v, hi_v = value_min, value_max
+        if voltage_min is not None or voltage_max is not None:
+            raise InputError("--voltage-min/--voltage-max go with the voltage; with --parameter use --min/--max",
+                             key="--voltage-min")
+    if parameter != "flywheel_inertia_kg_m2" and not isinstance(getattr(model, parameter, None), (int, float)):
+        raise InputError(f"is not a numeric field of the motor: {parameter!r}", key="--parameter")
+    base = 0.0 if parameter == "flywheel_inertia_kg_m2" else float(getattr(model, parameter))
+    lo_v = 0.6 * base if lo_v is None else lo_v
+    hi_v = 1.4 * base if hi_v is None else hi_v
+    if out is not None and out.suffix.lower() not in (".csv", ".nc"):
+        raise InputError(f"{out}: must end in .csv or .nc", key="--out")
+
+    progress = None
+    if sys.stderr.isatty() and not as_json:
+        def progress(n, value):
+            sys.stderr.write(f"\rflapmech: continuation, {n} points, {parameter} = {value:.4g}   ")
+            sys.stderr.flush()
+
+    sweep = drivetrain_continuation(wing, model, None, parameter=parameter, value_range=(lo_v, hi_v),
+                                    progress=progress)
+    if progress is not None:
+        sys.stderr.write("\n")
+    if out is not None:
+        if out.suffix.lower() == ".nc":
+            sweep.to_xarray().to_netcdf(out)
+        else:
+            sweep.to_xarray().to_dataframe().to_csv(out, index=False)
+    if plot is not None:
+        sweep.plot().savefig(plot, dpi=150)
+    if as_json:
+        emit_json(sweep.to_dict())
+        return
+    from rich.console import Console
+
+    console = Console(file=sys.stdout)
+    console.print(f"{wing.name} on {model.name}: {sweep.parameter_value.size} operating points, "
+                  f"{int(sweep.stable.sum())} stable; folds at {', '.join(f'{v:.4g}' for v in sweep.fold_values)}")
+    for row in sweep.states_at(base) if lo_v <= base <= hi_v else []:
+        console.print(f"  at {parameter} = {base:.4g}: crank {row['mean_crank_speed_hz']:.4g} Hz, lift "
+                      f"{1e3 * row['total_mean_lift_N']:.4g} mN, {row['electrical_power_W']:.3g} W, "
+                      f"{'stable' if row['stable'] else 'unstable'}")
+    console.print(sweep.message)
+    for path in (out, plot):
+        if path is not None:
+            console.print(f"wrote {path}")

@@ -1,0 +1,136 @@
+"""The default vehicle's two stable operating points at 3.3 V, how each is reached, and the
+voltage continuation through the folds between them (the Sommerfeld effect).
+
+The paper's constant-speed drive has one operating point per voltage; the coupled drive train of
+the default vehicle has two stable ones at the KP-00's 3.3 V: near the wings' resonance (about
+9.4 Hz, the wings flapping +-70 deg) and a fast one (about 17.6 Hz, the wings barely flapping).
+"""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from flapmech.actuator.drivetrain import DriveTrainSweep, drivetrain_continuation, drivetrain_steady_state
+from flapmech.errors import InputError
+
+
+@pytest.fixture(scope="module")
+def resonant():
+    res = drivetrain_steady_state(start="resonant")
+    assert res.converged and res.stable, res.message
+    return res
+
+
+@pytest.fixture(scope="module")
+def from_rest():
+    res = drivetrain_steady_state(start="rest")
+    assert res.converged and res.stable, res.message
+    return res
+
+
+def test_two_stable_operating_points_at_3v3(resonant, from_rest):
+    assert 9.0 < resonant.mean_crank_speed_hz < 10.0
+    assert from_rest.mean_crank_speed_hz > 15.0
+    assert resonant.left.flap_amplitude_deg > 60.0 and from_rest.left.flap_amplitude_deg < 20.0
+    # the resonant one carries the vehicle's weight (22.3 gf), the fast one does not
+    weight_N = 22.3e-3 * 9.81
+    assert resonant.total_mean_lift_N > weight_N > 5 * from_rest.total_mean_lift_N
+    for r in (resonant, from_rest):
+        assert r.floquet_max_abs < 1.0
+        assert abs(r.energy_balance_error) < 1e-6  # K_m = K_b: the electrical power is all spent
+
+
+def test_a_start_from_rest_settles_on_the_fast_point_by_an_independent_integration(from_rest):
+    """scipy's DOP853 (tests/reference.py) marching the coupled equations from rest at full voltage."""
+    from flapmech.actuator.drivetrain.solve import Train
+    from reference import reference_revolution
+
+    train = Train(from_rest.design, from_rest.motor, from_rest.linkage, 0.0, 1e-7, 1e-3)
+    x = np.zeros(9)
+    x[0] = 1e-3  # the crank just starting to turn
+    s = (0, 0)
+    speeds = []
+    for _ in range(14):
+        T, y, s, _ = reference_revolution(train, x, s, rtol=1e-7)
+        speeds.append(1.0 / T)
+        x = y[[1, 2, 3, 4, 5, 6, 7, 8, 9]]
+    assert speeds[-1] == pytest.approx(from_rest.mean_crank_speed_hz, rel=1e-4)
+    assert abs(speeds[-1] - speeds[-2]) < 1e-4 * speeds[-1]  # settled
+
+
+def test_a_slow_voltage_ramp_reaches_the_resonant_point(resonant):
+    ramp = drivetrain_steady_state(start="ramp")
+    assert ramp.converged and ramp.start == "ramp"
+    assert ramp.mean_crank_speed_hz == pytest.approx(resonant.mean_crank_speed_hz, rel=1e-6)
+    assert ramp.total_mean_lift_N == pytest.approx(resonant.total_mean_lift_N, rel=1e-5)
+
+
+def test_warm_start_reproduces_and_json_contract(resonant):
+    warm = drivetrain_steady_state(initial=resonant)
+    assert warm.converged and warm.iterations <= 2
+    assert warm.total_mean_lift_N == pytest.approx(resonant.total_mean_lift_N, rel=1e-7)
+    d = json.loads(json.dumps(resonant.to_dict(), allow_nan=False))
+    drive = d["drive"]
+    m = resonant.motor
+    assert drive["voltage_V"] == m.voltage_V and drive["gear_ratio"] == m.gear_ratio
+    assert drive["crank_inertia_kg_m2"] == pytest.approx(m.crank_inertia_kg_m2)
+    assert drive["current_limit_A"] is None or drive["current_limit_A"] > 0
+    lev = d["lever"]
+    assert len(lev["left_drive_angle_rad"]) == len(lev["right_drive_angle_rad"]) == 360
+    phi_l, _ = resonant.linkage.flap_angles(np.array(lev["crank_angle_rad"]))
+    assert np.allclose(lev["left_drive_angle_rad"], phi_l, atol=1e-12)
+    assert d["model"]["drive_amplitude_rad"] == pytest.approx(resonant.linkage.amplitude_rad)
+    sec = d["section_state"]
+    assert sec["crank_speed_rad_s"] == resonant.section_state[0]
+    assert sec["left"]["psi_rad"] == resonant.section_state[2]
+    assert d["stable"] is True and d["floquet_max_abs"] < 1.0
+
+
+@pytest.fixture(scope="module")
+def sweep():
+    return drivetrain_continuation(value_range=(3.25, 3.6))
+
+
+def test_voltage_continuation_passes_the_fold_and_finds_both_stable_branches(sweep, resonant, from_rest):
+    assert isinstance(sweep, DriveTrainSweep)
+    # the resonant branch folds back above 3.3 V (the speed cannot climb past the resonance)
+    assert np.any((sweep.fold_values > 3.4) & (sweep.fold_values < 3.6))
+    at = sweep.states_at(3.3)
+    stable = sorted(r["mean_crank_speed_hz"] for r in at if r["stable"])
+    assert len(stable) >= 2
+    assert stable[0] == pytest.approx(resonant.mean_crank_speed_hz, rel=1e-3)
+    assert stable[-1] == pytest.approx(from_rest.mean_crank_speed_hz, rel=1e-3)
+    # and an unstable operating point between them
+    assert any(not r["stable"] and stable[0] < r["mean_crank_speed_hz"] < stable[-1] for r in at)
+    # stability changes at the fold: the multiplier passes through +1 there
+    i = int(np.argmin(np.abs(sweep.parameter_value - sweep.fold_values[-1])))
+    assert abs(sweep.floquet_max_abs[i] - 1.0) < 0.2
+    ds = sweep.to_xarray()
+    assert ds.sizes["point"] == sweep.parameter_value.size
+    fig = sweep.plot()
+    assert len(fig.axes) == 3
+
+
+def test_continuation_bad_input():
+    with pytest.raises(InputError, match="value_range"):
+        drivetrain_continuation(value_range=(3.5, 4.0))  # does not contain the motor's 3.3 V
+    with pytest.raises(InputError, match="parameter"):
+        drivetrain_continuation(parameter="colour", value_range=(1, 2))
+    with pytest.raises(InputError, match="start"):
+        drivetrain_steady_state(start="sideways")
+
+
+def test_cli_start_and_sweep(tmp_path):
+    from flapmech.cli import main
+
+    assert main(["drivetrain", "--start", "sideways"]) == 2
+    out = tmp_path / "sweep.csv"
+    png = tmp_path / "sweep.png"
+    assert main(["drivetrain-sweep", "--voltage-min", "3.25", "--voltage-max", "3.4", "--out", str(out),
+                 "--plot", str(png)]) == 0
+    rows = out.read_text().splitlines()
+    assert rows[0].startswith("parameter_value") and len(rows) > 10
+    assert png.read_bytes()[:4] == b"\x89PNG"
+    assert main(["drivetrain-sweep", "--voltage-min", "3.4", "--voltage-max", "3.6"]) == 2
