@@ -32,6 +32,7 @@ from flapmech.dynamics.model import PSI_STAR, Oscillator
 from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import InputError, check_range
+from flapmech.steady.newton import MapEvaluation, Newton, newton
 from flapmech.steady.shooting import MAX_STEPS_PER_HALF_PERIOD, Shooting, _peak, steady_state
 
 
@@ -356,40 +357,35 @@ class _Tracer:
         return cur
 
     def natural(self, lam, phase, z_guess, requested=True, branch=1):
-        """Newton in the state at fixed lambda: a _Point, or None."""
-        u = np.concatenate([z_guess, [lam]])
+        """Newton in the state at fixed lambda (``steady/newton.py``): a _Point, or None.
+
+        Within SKIP_VAR_RESIDUAL of the curve an iterate is integrated without variational
+        equations (a chord step); Newton from that close lands within ~its residual squared, so
+        the last monodromy stands for the point's (stability, fold test) to ~SKIP_VAR_RESIDUAL.
+        """
         cur = self.curve(phase)
-        prev = None  # (G_z, mu) of the last iterate, when it is within SKIP_VAR_RESIDUAL of the curve
-        for _ in range(self.m.max_corrector):
-            ev = cur.eval(u, with_f=False, with_var=prev is None)
+        w = np.array([1.0, 1.0, 1.0 / lam, 1.0 / lam])  # the residual as steady_state measures it
+        last = {}
+
+        def evaluate(z, with_var, fine):
+            ev = cur.eval(np.concatenate([z, [lam]]), with_f=False, with_var=with_var)
             if ev is None:
                 return None
             G, Jx, _, info = ev
-            if prev is not None:
-                # Newton from an iterate this close lands within ~its residual squared: its
-                # monodromy stands for this point's (stability, fold test) to ~SKIP_VAR_RESIDUAL
-                Jx = prev[0]
-                info["mu"] = prev[1]
-            if info["residual"] <= self.m.tol:
-                return _Point(phase, u, info, float(np.linalg.det(Jx)), _gap(Jx), branch, requested)
-            if prev is not None:  # it did not converge after all: this iterate needs its own
-                ev = cur.eval(u, with_f=False)
-                if ev is None:
-                    return None
-                G, Jx, _, info = ev
-            prev = (Jx, info["mu"]) if info["residual"] <= SKIP_VAR_RESIDUAL else None
-            try:
-                dz = np.linalg.solve(Jx, G)
-            except np.linalg.LinAlgError:
-                return None
-            if not np.all(np.isfinite(dz)):
-                return None
-            step = float(np.max(np.abs(dz)))
-            if step > 0.5:  # keep Newton near where the lock sequence holds, as steady_state does
-                dz *= 0.5 / step
-            u = u.copy()
-            u[:4] -= dz
-        return None
+            if with_var:
+                last.update(Jx=Jx, mu=info["mu"])
+            return MapEvaluation(w * G, None if Jx is None else w[:, None] * Jx, info)
+
+        nm = newton(evaluate, z_guess, Newton(tol=self.m.tol, max_iter=self.m.max_corrector, max_step=0.5,
+                                              skip_last_variational=False, reuse_below=SKIP_VAR_RESIDUAL),
+                    fine_from_start=True)
+        if not nm.converged or "Jx" not in last:
+            return None
+        info = nm.evaluation.payload
+        info["mu"] = last["mu"]
+        Jx = last["Jx"]
+        return _Point(phase, np.concatenate([nm.z, [lam]]), info, float(np.linalg.det(Jx)), _gap(Jx), branch,
+                      requested)
 
     def fresh(self, lam, requested=True):
         """A shooting solve from scratch at lambda, then the same corrector at its section."""
@@ -427,39 +423,45 @@ class _Tracer:
         return out
 
     def arc_step(self, p: _Point, t, h):
-        """Pseudo-arclength predictor-corrector from p along t by h: (_Point with tangent, iterations) or None."""
+        """Pseudo-arclength predictor-corrector from p along t by h: (_Point with tangent, iterations) or None.
+
+        The corrector is ``steady/newton.py``'s Newton on G = 0 bordered by t . (u - u_pred) = 0,
+        the frequency column G_f frozen after the first iterate (a chord in f); it fails where it
+        leaves the predictor's neighbourhood (another branch, or a kink of the map).
+        """
         cur = self.curve(p.phase)
         u_pred = p.u + h * t
-        u = u_pred.copy()
-        Jf = None
-        for it in range(1, self.m.max_corrector + 1):
-            ev = cur.eval(u, with_f=False)
+        frozen = {}
+
+        def evaluate(v, with_var, fine):
+            ev = cur.eval(v, with_f=False)
             if ev is None:
                 return None
             G, Jx, _, info = ev
-            if info["residual"] <= self.m.tol:
-                Jf = cur.jac_f(u, G)
-                if Jf is None:
+            if "Jf" not in frozen:
+                frozen["Jf"] = cur.jac_f(v, G)
+                if frozen["Jf"] is None:
                     return None
-                tan = _null_vector(Jx, Jf, t)
-                if tan @ t < 0.5:  # turned by more than 60 deg in one step: it jumped to another branch
-                    return None
-                return _Point(p.phase, u, info, float(np.linalg.det(Jx)), _gap(Jx), 1 if tan[4] >= 0 else -1, False,
-                              tan), it
-            if Jf is None:  # the f column is frozen after the first iteration (a chord in f)
-                Jf = cur.jac_f(u, G)
-                if Jf is None:
-                    return None
-            A = np.vstack([np.column_stack([Jx, Jf]), t])
-            r = np.concatenate([G, [t @ (u - u_pred)]])
-            try:
-                du = np.linalg.solve(A, -r)
-            except np.linalg.LinAlgError:
-                return None
-            u = u + du
-            if not np.all(np.isfinite(u)) or np.linalg.norm(u - u_pred) > max(0.5 * h, 10 * self.m.tol):
-                return None  # the corrector leaves the neighbourhood of the predictor: shorten the step
-        return None
+            wr = np.array([1.0, 1.0, 1.0 / v[4], 1.0 / v[4]])  # the residual as steady_state measures it
+            F = np.concatenate([wr * G, [t @ (v - u_pred)]])
+            J = np.vstack([np.column_stack([wr[:, None] * Jx, wr * frozen["Jf"]]), t])
+            return MapEvaluation(F, J, (G, Jx, info))
+
+        nm = newton(evaluate, u_pred, Newton(tol=self.m.tol, max_iter=self.m.max_corrector, max_step=np.inf,
+                                             skip_last_variational=False,
+                                             radius=max(0.5 * h, 10 * self.m.tol)), fine_from_start=True)
+        if not nm.converged:
+            return None
+        u = nm.z
+        G, Jx, info = nm.evaluation.payload
+        Jf = cur.jac_f(u, G)
+        if Jf is None:
+            return None
+        tan = _null_vector(Jx, Jf, t)
+        if tan @ t < 0.5:  # turned by more than 60 deg in one step: it jumped to another branch
+            return None
+        return _Point(p.phase, u, info, float(np.linalg.det(Jx)), _gap(Jx), 1 if tan[4] >= 0 else -1, False,
+                      tan), nm.iterations
 
     def tangent_at(self, p: _Point, direction):
         """Unit tangent at a natural point, oriented to go in ``direction`` (+1 up in frequency)."""
