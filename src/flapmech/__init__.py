@@ -7,7 +7,10 @@ The physics, one area per subpackage:
 - ``flapmech.wing``: planform, strips, mass and inertia (Eq. 13).
 - ``flapmech.dynamics``: spring laws (Eqs. 14, 22), the oscillator (Eqs. 12-21) and its symbolic
   derivation, the compiled integrator, time simulation (Fig. 6).
-- ``flapmech.actuator``: DC motor and gearbox (Eqs. 25-30), the double four-bar linkage.
+- ``flapmech.actuator``: DC motor and gearbox (Eqs. 25-30), the double four-bar linkage, and the
+  coupled drive train (``flapmech.drivetrain_steady_state``: motor, crank, linkage, both wings).
+- ``flapmech.hybrid``: the one compiled integrator of every hybrid system; ``flapmech.steady``:
+  the one periodic-orbit Newton, shooting and continuation.
 """
 
 from flapmech._kernel_cache import ensure_consistent as _ensure_kernel_cache
@@ -20,12 +23,17 @@ from flapmech.dynamics.simulate import Simulation, simulate  # noqa: E402
 from flapmech.errors import ConvergenceError, FlapmechError, InputError  # noqa: E402
 from flapmech.steady import (Continuation, FrequencyResponse, Shooting, SteadyState,  # noqa: E402
                              frequency_response, steady_state)
+from flapmech.actuator.drivetrain import (DriveTrainSteadyState, drivetrain_continuation,  # noqa: E402
+                                          drivetrain_steady_state)
 
 __version__ = "0.1.0"
 
 __all__ = [
     "Continuation",
     "ConvergenceError",
+    "DriveTrainSteadyState",
+    "drivetrain_continuation",
+    "drivetrain_steady_state",
     "FrequencyResponse",
     "Shooting",
     "SteadyState",

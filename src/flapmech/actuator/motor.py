@@ -30,6 +30,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from flapmech.errors import InputError, check_range
 
@@ -351,6 +352,20 @@ class MotorGearbox:
 # Steady state (Eqs. 28-30)
 # --------------------------------------------------------------------------------------------
 
+def eq28_current(voltage_V, n_kb, resistance_ohm, limit_A, crank_speed_rad_s):
+    """(I, I_free): the current of Eq. (28) clipped to +-limit, and unclipped (A).
+
+    I = (V - n K_b omega_1) / R. The one copy of Eq. (28): numpy arrays here, a compiled scalar
+    in the drive train's kernel (``eq28_current_scalar``).
+    """
+    i_free = (voltage_V - n_kb * crank_speed_rad_s) / resistance_ohm  # Eq. (28)
+    return np.minimum(np.maximum(i_free, -limit_A), limit_A), i_free
+
+
+#: :func:`eq28_current` compiled for scalars (``actuator/drivetrain/model.py``).
+eq28_current_scalar = njit(_nrt=False, cache=True)(eq28_current)
+
+
 def motor_current_A(motor: MotorGearbox, crank_speed_rad_s):
     """Motor current I (A) at crank speed omega_1 (rad/s), Eq. (28), clipped to the current limit.
 
@@ -358,9 +373,9 @@ def motor_current_A(motor: MotorGearbox, crank_speed_rad_s):
     delivers power. Scalars give a float, arrays an array of the same shape.
     """
     w = np.asarray(crank_speed_rad_s, dtype=float)
-    i = (motor.voltage_V - motor.gear_ratio * motor.back_emf_constant_V_s_per_rad * w) / motor.total_resistance_ohm  # Eq. (28)
-    lim = motor.current_limit_A
-    return _out(np.clip(i, -lim, lim))
+    i, _ = eq28_current(motor.voltage_V, motor.gear_ratio * motor.back_emf_constant_V_s_per_rad,
+                        motor.total_resistance_ohm, motor.current_limit_A, w)
+    return _out(i)
 
 
 def load_torque_Nm(motor: MotorGearbox, crank_speed_rad_s):

@@ -36,6 +36,7 @@ import numpy as np
 from numba import njit
 
 from flapmech.actuator.drivetrain.kinematics import LK_STOP, lever_curvature, lever_kinematics
+from flapmech.actuator.motor import eq28_current_scalar
 from flapmech.aerodynamics.blade_element import wing_loads
 from flapmech.dynamics.model import AERO, AERO_ON, KF1, KF2, PSI_STAR, RHO, lock_region, lock_transition, wing_rhs
 from flapmech.dynamics.model import wing_jacobian_into
@@ -82,9 +83,7 @@ def motor_vector(motor, flywheel_inertia_kg_m2: float) -> np.ndarray:
 @njit(_nrt=False, cache=True)
 def motor_current(w, mp):
     """(I, I_free): motor current (A) at crank speed ``w`` (rad/s), Eq. (28), clipped to the limit, and unclipped."""
-    i_free = (mp[MV] - mp[MNKB] * w) / mp[MR_OHM]  # Eq. (28)
-    lim = mp[MILIM]
-    return min(max(i_free, -lim), lim), i_free
+    return eq28_current_scalar(mp[MV], mp[MNKB], mp[MR_OHM], mp[MILIM], w)
 
 
 @njit(_nrt=False, cache=True)
