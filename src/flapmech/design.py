@@ -221,7 +221,13 @@ def load_design(path) -> Design:
     if not p.is_file():
         raise InputError("not a file (a design is a TOML file)", source=str(p))
     try:
-        data = tomllib.loads(p.read_text())
+        text = p.read_bytes().decode("utf-8")
+    except UnicodeDecodeError:
+        raise InputError("not a text file (a design is a UTF-8 TOML file)", source=str(p)) from None
+    if not text.strip():
+        raise InputError("empty file (a design is a TOML file of sections: [wing], [springs], ...)", source=str(p))
+    try:
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise InputError(f"malformed TOML ({err})", source=str(p)) from None
     design = design_from_dict(data, source=str(p))
