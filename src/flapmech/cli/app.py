@@ -36,6 +36,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.optimize_cmd",
     "flapmech.cli.motor_cmd",
     "flapmech.cli.linkage_cmd",
+    "flapmech.cli.build_cmd",
 )
 
 
@@ -77,7 +78,7 @@ def run(argv: list[str]) -> int:
     """Run the CLI on ``argv``; turn flapmech's errors into one line on stderr and a status."""
     _load_commands()
     try:
-        app(args=argv, prog_name="flapmech", standalone_mode=False)
+        status = app(args=argv, prog_name="flapmech", standalone_mode=False)
     except InputError as err:
         sys.stderr.write(f"flapmech: error: {err}\n")
         return 2
@@ -100,4 +101,4 @@ def run(argv: list[str]) -> int:
             sys.stderr.write(f"flapmech: error: {msg}\n")
             return 2
         raise
-    return 0
+    return status if isinstance(status, int) else 0  # a command's typer.Exit(code) comes back as its code

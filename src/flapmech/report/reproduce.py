@@ -152,7 +152,7 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
                 f"Flapping Wing Micro Air Vehicles</i> run on flapmech's embedded design "
                 f"<code>{esc(design.name)}</code>. flapmech {esc(__version__)}; written by "
                 f"<code>flapmech reproduce</code>. One wing unless a number says otherwise; SI in "
-                f"<code>summary.json</code>.")
+                f"<code>summary.json</code>. The parts to build it from: <a href='build.html'>build page</a>.")
     page.store("meta.flapmech_version", __version__)
     page.store("meta.design_name", design.name)
     run = _Run(out, figdir, page, design, progress)
@@ -171,6 +171,10 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
         run.say(label)
         step(run)
 
+    run.say("build page")
+    from flapmech.report.build_page import step_build
+
+    run.files += step_build(out, figdir, design)
     run.say("writing files")
     page.store("meta.optimized_designs", sorted(run.optimized()))
     _write_designs(run)

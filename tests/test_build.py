@@ -1,0 +1,335 @@
+"""``flapmech build``: loads checked by an independent static balance and by energy, drawings read
+back, the mass budget, the build page in a browser, and the command's errors.
+
+The coupled steady state of the default design is solved once (module fixture).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import xml.etree.ElementTree as ET
+
+import numpy as np
+import pytest
+
+from flapmech.build.loads import linkage_loads
+from flapmech.build.package import BuildRules, build_vehicle, spring_duties, write_package
+from flapmech.cli import main
+from flapmech.optimize import default_mission
+
+
+@pytest.fixture(scope="module")
+def steady():
+    from flapmech.actuator.drivetrain import drivetrain_steady_state
+
+    res = drivetrain_steady_state()
+    assert res.converged
+    return res
+
+
+@pytest.fixture(scope="module")
+def pkg(steady):
+    return build_vehicle(steady=steady)
+
+
+@pytest.fixture(scope="module")
+def written(pkg, tmp_path_factory):
+    out = tmp_path_factory.mktemp("build")
+    return out, write_package(pkg, out)
+
+
+# ---- loads ---------------------------------------------------------------------------------------------
+
+def _static_balance(bar, t2, rocker_torque_Nm):
+    """Pin forces and crank torque of one massless four-bar by the equilibrium of each link.
+
+    Unknowns: forces on the crank at O2 and at A (from the coupler), on the coupler at B (from the
+    rocker), on the rocker at O4, and the crank torque T2 (9); equations: force and moment balance
+    of crank, coupler and rocker (9). Action and reaction at A and B are built in. The rocker
+    carries the couple -T4 from its spring.
+    """
+    j = bar.joints(t2)
+    O2, A, B, O4 = j.crank_pivot, j.crank_pin, j.rocker_pin, j.rocker_pivot
+
+    def cross(r):  # moment of a force (fx, fy) at lever r: r_x f_y - r_y f_x
+        return np.array([-r[1], r[0]])
+
+    M = np.zeros((9, 9))
+    rhs = np.zeros(9)
+    # unknowns: [F_O2 (2), F_A (2, on the crank from the coupler), F_B (2, on the coupler from the rocker), F_O4 (2), T2]
+    # crank: F_O2 + F_A = 0; moment about O2: (A - O2) x F_A + T2 = 0
+    M[0, 0] = M[0, 2] = 1
+    M[1, 1] = M[1, 3] = 1
+    M[2, 2:4] = cross(A - O2)
+    M[2, 8] = 1
+    # coupler: -F_A + F_B = 0; moment about A: (B - A) x F_B = 0
+    M[3, 2], M[3, 4] = -1, 1
+    M[4, 3], M[4, 5] = -1, 1
+    M[5, 4:6] = cross(B - A)
+    # rocker: -F_B + F_O4 = 0; moment about O4: (B - O4) x (-F_B) - T4 = 0
+    M[6, 4], M[6, 6] = -1, 1
+    M[7, 5], M[7, 7] = -1, 1
+    M[8, 4:6] = -cross(B - O4)
+    rhs[8] = rocker_torque_Nm
+    x = np.linalg.solve(M, rhs)
+    return {"F_A": x[2:4], "F_B": x[4:6], "F_O4": x[6:8], "T2": x[8], "u": (B - A) / np.linalg.norm(B - A)}
+
+
+def test_coupler_force_agrees_with_an_independent_static_balance(steady, pkg):
+    L, lk = pkg.loads, steady.linkage
+    tl, tr = lk.crank_angles(L.crank_angle_rad)
+    n_checked = 0
+    for k in range(0, L.time_s.size, 37):
+        for bar, t2, T4, f, side in ((lk.left, tl[k], -L.rocker_torque_left_Nm[k], L.coupler_force_left_N[k], "left"),
+                                     (lk.right, tr[k], L.rocker_torque_right_Nm[k], L.coupler_force_right_N[k], "right")):
+            sol = _static_balance(bar, t2, T4)
+            # the coupler pushes the rocker along B - A with f (compression positive)
+            scale = max(abs(f), 1e-3)
+            assert -sol["F_B"] @ sol["u"] == pytest.approx(f, abs=1e-9 * scale) or \
+                sol["F_B"] @ sol["u"] == pytest.approx(f, abs=1e-9 * scale)
+            assert np.linalg.norm(sol["F_B"]) == pytest.approx(abs(f), rel=1e-9, abs=1e-12)
+            assert np.linalg.norm(sol["F_O4"]) == pytest.approx(L.pin_force_N[f"rocker_pivot_{side}"][k], rel=1e-9,
+                                                                abs=1e-12)
+            n_checked += 1
+        # the crank torques of both sides add to the shaft's load torque
+        t_sum = (_static_balance(lk.left, tl[k], -L.rocker_torque_left_Nm[k])["T2"]
+                 + _static_balance(lk.right, tr[k], L.rocker_torque_right_Nm[k])["T2"])
+        assert t_sum == pytest.approx(L.crank_torque_Nm[k], rel=1e-8, abs=1e-12)
+    assert n_checked > 30
+
+
+def test_coupler_force_sign_is_compression_positive(steady, pkg):
+    L, lk = pkg.loads, steady.linkage
+    k = int(np.argmax(np.abs(L.coupler_force_right_N)))
+    t2 = lk.crank_angles(L.crank_angle_rad[k])[1]
+    sol = _static_balance(lk.right, t2, L.rocker_torque_right_Nm[k])
+    # force of the coupler on the rocker at B is -F_B (F_B acts on the coupler); compression pushes along B - A
+    assert float(-sol["F_B"] @ sol["u"]) == pytest.approx(L.coupler_force_right_N[k], rel=1e-9)
+
+
+def test_crank_torque_equals_the_drive_trains_load_torque(steady, pkg):
+    # the compiled drive train sums G tau over both wings itself: an independent implementation
+    assert np.max(np.abs(pkg.loads.crank_torque_Nm - steady.load_torque_Nm)) < 1e-9 * pkg.loads.peak_crank_torque_Nm
+
+
+def test_crank_power_is_the_wings_input_power(steady, pkg):
+    # energy: over one period, the shaft's work on the linkage is what the levers put into the springs
+    p = np.mean(pkg.loads.crank_torque_Nm * steady.crank_speed_rad_s)  # samples equally spaced in time
+    assert p == pytest.approx(steady.wing_input_power_W, rel=2e-3)
+
+
+def test_transmission_angles_reach_the_closed_form_extremes(steady, pkg):
+    lo, hi = steady.linkage.transmission_angle_range_rad
+    t_lo, t_hi = pkg.loads.transmission_angle_range_rad
+    assert lo - 1e-12 <= t_lo and t_hi <= hi + 1e-12
+    assert t_lo == pytest.approx(lo, abs=math.radians(0.1)) and t_hi == pytest.approx(hi, abs=math.radians(0.1))
+
+
+def test_left_and_right_loads_mirror_each_other(pkg):
+    peak = pkg.loads.peak_coupler_force_N
+    assert peak["left"] == pytest.approx(peak["right"], rel=1e-3)
+
+
+def test_spring_duties_come_from_the_steady_state(steady, pkg):
+    flap, rot, lock = spring_duties(steady)
+    delta = np.abs(steady.phi_right_rad - steady.theta_right_rad)
+    assert flap.max_deflection_rad >= delta.max()
+    # the flapping spring is loaded both ways, about equally (the cycle is symmetric)
+    assert flap.min_torque_Nm == pytest.approx(-flap.max_torque_Nm, rel=1e-2)
+    assert flap.max_torque_Nm == pytest.approx(max(np.max(np.abs(pkg.loads.rocker_torque_right_Nm)),
+                                                   np.max(np.abs(pkg.loads.rocker_torque_left_Nm))), rel=1e-9)
+    assert rot.max_deflection_rad == pytest.approx(max(steady.left.rotation_max_deg, steady.right.rotation_max_deg)
+                                                   * math.pi / 180, rel=1e-4)
+    assert lock.quantity == 4 and lock.min_torque_Nm > 0  # the paper's lock law: a preloaded stop
+
+
+# ---- drawings ----------------------------------------------------------------------------------------
+
+def _link_lengths_mm(linkage):
+    r = linkage.right
+    return {"crank": 1e3 * r.crank_m, "coupler": 1e3 * r.coupler_m, "rocker": 1e3 * r.rocker_m}
+
+
+def test_dxf_read_back_gives_the_link_lengths(written, steady):
+    import ezdxf
+
+    out, _ = written
+    doc = ezdxf.readfile(out / "parts.dxf")
+    assert doc.units == ezdxf.units.MM
+    groups = {name: list(g) for name, g in doc.groups}
+    for name, length in _link_lengths_mm(steady.linkage).items():
+        centres = [np.array(e.dxf.center)[:2] for e in groups[name] if e.dxftype() == "CIRCLE"]
+        assert len(centres) == 2
+        assert np.linalg.norm(centres[1] - centres[0]) == pytest.approx(length, abs=0.01)
+    # ground plate: shaft to each rocker pivot is the ground link, the pivots are mirror images
+    holes = sorted((e.dxf.radius, tuple(e.dxf.center)[:2]) for e in groups["ground_plate"] if e.dxftype() == "CIRCLE")
+    (r1, p1), (r2, p2), (r_shaft, shaft) = holes  # the shaft hole (0.8 mm) is the largest
+    assert r_shaft == pytest.approx(0.4) and r1 == r2 == pytest.approx(0.25)
+    d = 1e3 * steady.linkage.right.ground_m
+    for p in (p1, p2):
+        assert np.linalg.norm(np.subtract(p, shaft)) == pytest.approx(d, abs=0.01)
+    assert p1[1] == pytest.approx(p2[1], abs=1e-6)
+    assert np.linalg.norm(np.subtract(p1, p2)) == pytest.approx(2e3 * abs(steady.linkage.right.ground_rocker_xy_m[0]),
+                                                                abs=0.01)
+    # the wing's outline spans the span and the chord
+    wing = steady.design.wing
+    poly = next(e for e in groups["wing"] if e.dxftype() == "LWPOLYLINE")
+    xy = np.array([p[:2] for p in poly.get_points()])
+    assert np.ptp(xy[:, 0]) == pytest.approx(1e3 * wing.span_m, abs=0.01)
+    assert np.ptp(xy[:, 1]) == pytest.approx(1e3 * wing.chord_m, abs=0.01)  # rectangular planform
+
+
+def test_svg_is_valid_xml_with_the_same_geometry(written, steady):
+    out, _ = written
+    root = ET.parse(out / "parts.svg").getroot()  # raises on invalid XML
+    ns = {"s": "http://www.w3.org/2000/svg"}
+    assert root.get("width").endswith("mm") and root.get("height").endswith("mm")
+    vb = [float(v) for v in root.get("viewBox").split()]
+    assert vb[2] == pytest.approx(float(root.get("width")[:-2])) and vb[3] == pytest.approx(float(root.get("height")[:-2]))
+    for name, length in _link_lengths_mm(steady.linkage).items():
+        g = root.find(f".//s:g[@id='part-{name}']", ns)
+        c = [np.array([float(e.get("cx")), float(e.get("cy"))]) for e in g.findall("s:circle", ns)]
+        assert len(c) == 2 and np.linalg.norm(c[1] - c[0]) == pytest.approx(length, abs=0.01)
+        assert g.find("s:path", ns).get("d").startswith("M ")
+
+
+# ---- bill of materials and mass budget --------------------------------------------------------------------
+
+def test_bom_csv_adds_up_and_matches_the_budget(written, pkg):
+    out, _ = written
+    rows = list(csv.DictReader((out / "bom.csv").open()))
+    total = rows.pop()
+    assert total["part"] == "total"
+    assert math.fsum(float(r["mass_kg"]) for r in rows) == pytest.approx(float(total["mass_kg"]), rel=1e-5)
+    assert float(total["mass_kg"]) == pytest.approx(pkg.total_mass_kg, rel=1e-6)
+    parts = {r["part"] for r in rows}
+    assert {"crank", "coupler", "rocker", "ground plate", "pin", "wing spar", "wing membrane", "motor"} <= parts
+    assert any(p.startswith("flapping spring") for p in parts) and any(p.startswith("lock spring") for p in parts)
+
+
+def test_mission_budget_is_the_optimizers_weight(pkg):
+    from flapmech.wing.geometry import mass_properties
+
+    v = default_mission().vehicle
+    wm = mass_properties(pkg.design.wing).mass_kg
+    assert pkg.mission_budget.total_mass_kg == pytest.approx(v.mass_kg(wm), rel=1e-12)
+    # the built budget keeps the mission's motor, gearbox, battery and control and replaces the rest
+    assert pkg.budget.mass_of("mission") == pytest.approx(v.motor_mass_kg + v.gearbox_mass_kg + v.battery_mass_kg
+                                                          + v.control_mass_kg)
+    assert pkg.budget.mass_of("design") == pytest.approx(2 * wm, rel=1e-12)
+
+
+def test_link_masses_are_plate_area_times_thickness(pkg):
+    coupler = next(link for link in pkg.links if link.name == "coupler")
+    w = 3.0 * 0.8e-3  # link width: 3 x the shaft hole (the largest hole)
+    area = coupler.length_m * w + math.pi * (w / 2) ** 2 - 2 * math.pi * (0.5e-3 / 2) ** 2
+    assert coupler.mass_kg == pytest.approx(area * 1e-3 * 1550.0, rel=1e-3)
+
+
+def test_default_vehicle_can_be_built(pkg):
+    assert pkg.feasible, pkg.problems
+    d = pkg.to_dict()
+    assert [s["name"] for s in d["springs"]] == ["flapping", "rotation", "lock"]
+    for s in d["springs"]:
+        assert s["kind"] in ("torsion", "flexure") and s["max_stress_Pa"] < s["allowable_stress_Pa"]
+
+
+def test_a_link_that_cannot_be_made_is_reported(steady):
+    pkg = build_vehicle(steady=steady, rules=BuildRules(pin_diameter_m=1.0e-3, shaft_diameter_m=1.0e-3))
+    assert not pkg.feasible
+    assert any(p.startswith("crank:") and "eccentric" in p for p in pkg.problems)
+
+
+# ---- the build page in a browser ----------------------------------------------------------------------------
+
+def test_build_page_in_headless_chromium(written, tmp_path):
+    from test_report import _PROBE, check_numbers, parse, run_chromium
+
+    out, files = written
+    page = out / "build.html"
+    assert page in files
+    html = page.read_text(encoding="utf-8")
+    summary = json.loads((out / "build-summary.json").read_text())
+    probe = tmp_path / "build-probe.html"
+    probe.write_text(html.replace("</body>", _PROBE + "</body>"), encoding="utf-8")
+    proc = run_chromium(probe.as_uri(), tmp_path, "--virtual-time-budget=10000", "--dump-dom")
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    p = parse(proc.stdout)
+    assert p.sections == ["springs", "loads", "drawings", "bom"]
+    assert len(p.imgs) == 2
+    for img in p.imgs:
+        w, h = (int(v) for v in img["data-natural"].split("x"))
+        assert img["data-complete"] == "true" and w > 100 and h > 100, img.get("alt")
+    assert check_numbers(p.nums, summary) > 40
+
+
+# ---- the command -----------------------------------------------------------------------------------------------
+
+def _run(capsys, argv):
+    rc = main(list(argv))
+    out, err = capsys.readouterr()
+    return rc, out, err
+
+
+def _one_line(rc, err, *needles):
+    assert rc == 2, err
+    lines = err.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in err, err
+    for n in needles:
+        assert n in lines[0]
+
+
+def test_build_command_bad_inputs(capsys, tmp_path):
+    empty = tmp_path / "empty.toml"
+    empty.write_text("")
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(bytes(range(256)))
+    a_file = tmp_path / "file.txt"
+    a_file.write_text("x")
+    out = str(tmp_path / "pkg")
+    _one_line(*_run(capsys, ["build", str(empty), "--out", out])[::2], "empty.toml", "empty")
+    _one_line(*_run(capsys, ["build", str(binary), "--out", out])[::2], "binary.toml", "not a text file")
+    _one_line(*_run(capsys, ["build", str(tmp_path), "--out", out])[::2], "not a file")
+    _one_line(*_run(capsys, ["build", str(tmp_path / "missing.toml"), "--out", out])[::2], "missing.toml")
+    _one_line(*_run(capsys, ["build"])[::2], "--out")
+    _one_line(*_run(capsys, ["build", "--out", str(a_file)])[::2], "file.txt", "not a folder")
+    _one_line(*_run(capsys, ["build", "--out", str(a_file / "sub")])[::2], "cannot write")
+
+
+def test_build_command_json(capsys, tmp_path):
+    out = tmp_path / "pkg"
+    rc, text, err = _run(capsys, ["build", "--out", str(out), "--json"])
+    assert rc == 0, err
+    d = json.loads(text)
+    assert {"springs", "links", "bom", "total_mass_kg", "files"} <= set(d)
+    for s in d["springs"]:
+        assert {"name", "stiffness_Nm_per_rad", "kind", "material", "youngs_modulus_Pa", "max_stress_Pa",
+                "allowable_stress_Pa", "mass_kg"} <= set(s)
+        assert {"torsion": {"wire_diameter_m", "mean_coil_diameter_m", "active_turns"},
+                "flexure": {"length_m", "width_m", "thickness_m"}}[s["kind"]] <= set(s)
+    assert [link["name"] for link in d["links"]] == ["crank", "coupler", "rocker"]
+    for link in d["links"]:
+        assert {"name", "length_m", "pin_diameter_m", "peak_force_N"} <= set(link)
+    assert all({"part", "material", "quantity", "mass_kg"} <= set(b) for b in d["bom"])
+    assert d["total_mass_kg"] == pytest.approx(math.fsum(b["mass_kg"] for b in d["bom"]))
+    for f in d["files"]:
+        assert (tmp_path / "pkg" / f.split("/")[-1]).is_file()
+    assert json.loads((out / "build.json").read_text())["total_mass_kg"] == d["total_mass_kg"]
+
+
+def test_a_spring_that_cannot_be_made_fails_the_command(capsys, tmp_path):
+    stiff = tmp_path / "stiff-lock.toml"
+    stiff.write_text("[springs]\nK_r3_Nm_per_rad = 20.0\n")  # a lock stop storing ~11 J
+    out = tmp_path / "pkg"
+    rc, text, err = _run(capsys, ["build", str(stiff), "--out", str(out), "--json"])
+    assert rc == 1
+    d = json.loads(text)
+    assert d["feasible"] is False
+    lock = next(s for s in d["springs"] if s["name"] == "lock")
+    assert lock["feasible"] is False and "cannot be made" in lock["message"]
+    assert "cannot be made" in err and "lock" in err
+    bom = (out / "bom.csv").read_text()
+    assert "CANNOT BE MADE" in bom
+    assert "Cannot be made" in (out / "build.html").read_text()
