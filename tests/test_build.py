@@ -117,7 +117,7 @@ def test_crank_torque_equals_the_drive_trains_load_torque(steady, pkg):
 def test_crank_power_is_the_wings_input_power(steady, pkg):
     # energy: over one period, the shaft's work on the linkage is what the levers put into the springs
     p = np.mean(pkg.loads.crank_torque_Nm * steady.crank_speed_rad_s)  # samples equally spaced in time
-    assert p == pytest.approx(steady.wing_input_power_W, rel=2e-3)
+    assert p == pytest.approx(steady.wing_input_power_W, rel=1e-6)  # measured 5e-9
 
 
 def test_transmission_angles_reach_the_closed_form_extremes(steady, pkg):
