@@ -16,7 +16,6 @@ import pytest
 
 from flapmech.build.loads import linkage_loads
 from flapmech.build.package import BuildRules, build_vehicle, spring_duties, write_package
-from flapmech.cli import main
 from flapmech.optimize import default_mission
 
 
@@ -125,6 +124,17 @@ def test_transmission_angles_reach_the_closed_form_extremes(steady, pkg):
     t_lo, t_hi = pkg.loads.transmission_angle_range_rad
     assert lo - 1e-12 <= t_lo and t_hi <= hi + 1e-12
     assert t_lo == pytest.approx(lo, abs=math.radians(0.1)) and t_hi == pytest.approx(hi, abs=math.radians(0.1))
+
+
+def test_loads_export_and_plot(pkg):
+    ds = pkg.loads.to_xarray()
+    assert ds.sizes["time_s"] == pkg.loads.time_s.size and "pin_force_shaft_N" in ds
+    fig = pkg.loads.plot()
+    assert len(fig.axes) == 4
+    d = pkg.loads.to_dict()
+    assert set(d["pins"]) == set(pkg.loads.pin_force_N)
+    assert d["pins"]["shaft"]["bearing_stress_Pa"] == pytest.approx(
+        d["pins"]["shaft"]["peak_force_N"] / (0.8e-3 * 1e-3))
 
 
 def test_left_and_right_loads_mirror_each_other(pkg):
@@ -268,17 +278,15 @@ def test_build_page_in_headless_chromium(written, tmp_path):
 # ---- the command -----------------------------------------------------------------------------------------------
 
 def _run(capsys, argv):
-    rc = main(list(argv))
-    out, err = capsys.readouterr()
-    return rc, out, err
+    from test_cli_help import run
+
+    return run(capsys, argv)
 
 
 def _one_line(rc, err, *needles):
-    assert rc == 2, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "Traceback" not in err, err
-    for n in needles:
-        assert n in lines[0]
+    from test_cli_help import assert_one_line_error
+
+    assert_one_line_error(rc, err, *needles)
 
 
 def test_build_command_bad_inputs(capsys, tmp_path):
