@@ -168,6 +168,7 @@ def test_dxf_read_back_gives_the_link_lengths(written, steady):
     out, _ = written
     doc = ezdxf.readfile(out / "parts.dxf")
     assert doc.units == ezdxf.units.MM
+    assert not doc.audit().has_errors
     groups = {name: list(g) for name, g in doc.groups}
     for name, length in _link_lengths_mm(steady.linkage).items():
         centres = [np.array(e.dxf.center)[:2] for e in groups[name] if e.dxftype() == "CIRCLE"]
@@ -189,6 +190,20 @@ def test_dxf_read_back_gives_the_link_lengths(written, steady):
     xy = np.array([p[:2] for p in poly.get_points()])
     assert np.ptp(xy[:, 0]) == pytest.approx(1e3 * wing.span_m, abs=0.01)
     assert np.ptp(xy[:, 1]) == pytest.approx(1e3 * wing.chord_m, abs=0.01)  # rectangular planform
+
+
+def test_flexure_leaves_are_drawn_to_size(written, pkg):
+    import ezdxf
+
+    out, _ = written
+    groups = {name: list(g) for name, g in ezdxf.readfile(out / "parts.dxf").groups}
+    for s in pkg.springs:
+        if s.kind != "flexure":
+            continue
+        poly = next(e for e in groups[f"{s.name}_spring_leaf"] if e.dxftype() == "LWPOLYLINE")
+        xy = np.array([p[:2] for p in poly.get_points()])
+        assert np.ptp(xy[:, 0]) == pytest.approx(1e3 * s.length_m, abs=0.01)
+        assert np.ptp(xy[:, 1]) == pytest.approx(1e3 * s.width_m, abs=0.01)
 
 
 def test_svg_is_valid_xml_with_the_same_geometry(written, steady):
@@ -340,4 +355,7 @@ def test_a_spring_that_cannot_be_made_fails_the_command(capsys, tmp_path):
     assert "cannot be made" in err and "lock" in err
     bom = (out / "bom.csv").read_text()
     assert "CANNOT BE MADE" in bom
+    svg = (out / "parts.svg").read_text()
+    assert "NOT DRAWN: lock spring" in svg and "part-lock_spring_leaf" not in svg
+    assert "NOT DRAWN: lock spring" in (out / "parts.dxf").read_text()
     assert "Cannot be made" in (out / "build.html").read_text()
