@@ -319,13 +319,16 @@ def test_build_command_bad_inputs(capsys, tmp_path):
     _one_line(*_run(capsys, ["build"])[::2], "--out")
     _one_line(*_run(capsys, ["build", "--out", str(a_file)])[::2], "file.txt", "not a folder")
     _one_line(*_run(capsys, ["build", "--out", str(a_file / "sub")])[::2], "cannot write")
+    _one_line(*_run(capsys, ["build", "--out", out, "--spring-kind", "coil"])[::2], "--spring-kind", "flexure")
+    _one_line(*_run(capsys, ["build", "--out", out, "--safety-factor", "0.5"])[::2], "--safety-factor")
 
 
 def test_build_command_json(capsys, tmp_path):
     out = tmp_path / "pkg"
-    rc, text, err = _run(capsys, ["build", "--out", str(out), "--json"])
+    rc, text, err = _run(capsys, ["build", "--out", str(out), "--json", "--spring-kind", "torsion"])
     assert rc == 0, err
     d = json.loads(text)
+    assert [s["kind"] for s in d["springs"]] == ["torsion"] * 3
     assert {"springs", "links", "bom", "total_mass_kg", "files"} <= set(d)
     for s in d["springs"]:
         assert {"name", "stiffness_Nm_per_rad", "kind", "material", "youngs_modulus_Pa", "max_stress_Pa",

@@ -35,6 +35,14 @@ def build_command(
         "--mission", metavar="FILE",
         help="Mission TOML file for the masses the build does not make (motor, gearbox, battery, control, payload) "
              "and the motor. Default: the embedded mission.")] = None,
+    spring_kind: Annotated[str, typer.Option(
+        "--spring-kind", metavar="KIND",
+        help="Springs to consider: auto (the lightest of torsion springs and flexures), torsion or flexure. "
+             "Default: auto.")] = "auto",
+    safety_factor: Annotated[float, typer.Option(
+        "--safety-factor", metavar="X",
+        help="Static and fatigue margin a chosen spring should reach, in [1, 100]; a part below it but above 1 "
+             "is made and flagged, below 1 at every size it cannot be made. Default: 1.5.")] = 1.5,
     as_json: Annotated[bool, typer.Option(
         "--json",
         help="Print one JSON object (SI): feasible, problems, springs (name, stiffness_Nm_per_rad, kind, its "
@@ -49,12 +57,20 @@ def build_command(
     from flapmech.design import default_design, load_design
     from flapmech.optimize import default_mission, load_mission
 
+    from flapmech.build.package import BuildRules
+    from flapmech.build.springs import KINDS, SpringRules
+    from flapmech.errors import check_range
+
     if out is None:
         raise InputError("--out DIR is required (the folder the package is written into)", key="--out")
+    if spring_kind not in KINDS:
+        raise InputError(f"must be one of {', '.join(KINDS)}, got {spring_kind!r}", key="--spring-kind")
+    rules = BuildRules(springs=SpringRules(kind=spring_kind, safety_factor=check_range(
+        safety_factor, "--safety-factor", 1.0, 100.0)))
     wing = default_design() if design is None else load_design(design)
     mis = default_mission() if mission is None else load_mission(mission)
     prepare_out(out)  # before the solve: a folder that cannot be written fails at once
-    pkg = build_vehicle(wing, mission=mis)
+    pkg = build_vehicle(wing, mission=mis, rules=rules)
     files = write_package(pkg, out)
     files.append(out / "build.json")
     payload = pkg.to_dict(files)
