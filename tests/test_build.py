@@ -14,7 +14,6 @@ import xml.etree.ElementTree as ET
 import numpy as np
 import pytest
 
-from flapmech.build.loads import linkage_loads
 from flapmech.build.package import BuildRules, build_vehicle, spring_duties, write_package
 from flapmech.optimize import default_mission
 
@@ -57,7 +56,8 @@ def _static_balance(bar, t2, rocker_torque_Nm):
 
     M = np.zeros((9, 9))
     rhs = np.zeros(9)
-    # unknowns: [F_O2 (2), F_A (2, on the crank from the coupler), F_B (2, on the coupler from the rocker), F_O4 (2), T2]
+    # unknowns: [F_O2 (2), F_A (2, on the crank from the coupler), F_B (2, on the coupler from the rocker),
+    #            F_O4 (2), T2]
     # crank: F_O2 + F_A = 0; moment about O2: (A - O2) x F_A + T2 = 0
     M[0, 0] = M[0, 2] = 1
     M[1, 1] = M[1, 3] = 1
@@ -81,13 +81,13 @@ def test_coupler_force_agrees_with_an_independent_static_balance(steady, pkg):
     tl, tr = lk.crank_angles(L.crank_angle_rad)
     n_checked = 0
     for k in range(0, L.time_s.size, 37):
-        for bar, t2, T4, f, side in ((lk.left, tl[k], -L.rocker_torque_left_Nm[k], L.coupler_force_left_N[k], "left"),
-                                     (lk.right, tr[k], L.rocker_torque_right_Nm[k], L.coupler_force_right_N[k], "right")):
+        sides = ((lk.left, tl[k], -L.rocker_torque_left_Nm[k], L.coupler_force_left_N[k], "left"),
+                 (lk.right, tr[k], L.rocker_torque_right_Nm[k], L.coupler_force_right_N[k], "right"))
+        for bar, t2, T4, f, side in sides:
             sol = _static_balance(bar, t2, T4)
-            # the coupler pushes the rocker along B - A with f (compression positive)
-            scale = max(abs(f), 1e-3)
-            assert -sol["F_B"] @ sol["u"] == pytest.approx(f, abs=1e-9 * scale) or \
-                sol["F_B"] @ sol["u"] == pytest.approx(f, abs=1e-9 * scale)
+            # the coupler pushes the rocker (-F_B: F_B acts on the coupler) along B - A with f, compression
+            # positive, and along nothing else (a two-force member)
+            assert float(-sol["F_B"] @ sol["u"]) == pytest.approx(f, rel=1e-9, abs=1e-12)
             assert np.linalg.norm(sol["F_B"]) == pytest.approx(abs(f), rel=1e-9, abs=1e-12)
             assert np.linalg.norm(sol["F_O4"]) == pytest.approx(L.pin_force_N[f"rocker_pivot_{side}"][k], rel=1e-9,
                                                                 abs=1e-12)
@@ -97,15 +97,6 @@ def test_coupler_force_agrees_with_an_independent_static_balance(steady, pkg):
                  + _static_balance(lk.right, tr[k], L.rocker_torque_right_Nm[k])["T2"])
         assert t_sum == pytest.approx(L.crank_torque_Nm[k], rel=1e-8, abs=1e-12)
     assert n_checked > 30
-
-
-def test_coupler_force_sign_is_compression_positive(steady, pkg):
-    L, lk = pkg.loads, steady.linkage
-    k = int(np.argmax(np.abs(L.coupler_force_right_N)))
-    t2 = lk.crank_angles(L.crank_angle_rad[k])[1]
-    sol = _static_balance(lk.right, t2, L.rocker_torque_right_Nm[k])
-    # force of the coupler on the rocker at B is -F_B (F_B acts on the coupler); compression pushes along B - A
-    assert float(-sol["F_B"] @ sol["u"]) == pytest.approx(L.coupler_force_right_N[k], rel=1e-9)
 
 
 def test_crank_torque_equals_the_drive_trains_load_torque(steady, pkg):
@@ -212,7 +203,8 @@ def test_svg_is_valid_xml_with_the_same_geometry(written, steady):
     ns = {"s": "http://www.w3.org/2000/svg"}
     assert root.get("width").endswith("mm") and root.get("height").endswith("mm")
     vb = [float(v) for v in root.get("viewBox").split()]
-    assert vb[2] == pytest.approx(float(root.get("width")[:-2])) and vb[3] == pytest.approx(float(root.get("height")[:-2]))
+    assert vb[2] == pytest.approx(float(root.get("width")[:-2]))
+    assert vb[3] == pytest.approx(float(root.get("height")[:-2]))
     for name, length in _link_lengths_mm(steady.linkage).items():
         g = root.find(f".//s:g[@id='part-{name}']", ns)
         c = [np.array([float(e.get("cx")), float(e.get("cy"))]) for e in g.findall("s:circle", ns)]
@@ -244,6 +236,19 @@ def test_mission_budget_is_the_optimizers_weight(pkg):
     assert pkg.budget.mass_of("mission") == pytest.approx(v.motor_mass_kg + v.gearbox_mass_kg + v.battery_mass_kg
                                                           + v.control_mass_kg)
     assert pkg.budget.mass_of("design") == pytest.approx(2 * wm, rel=1e-12)
+
+
+def test_the_built_masses_feed_the_missions_budget(written, pkg):
+    from flapmech.optimize import load_mission
+    from flapmech.wing.geometry import mass_properties
+
+    out, files = written
+    assert out / "mission-built.toml" in files
+    built = load_mission(out / "mission-built.toml")
+    wm = mass_properties(pkg.design.wing).mass_kg
+    # the optimizer's own mass function on the written mission gives the BOM's total
+    assert built.vehicle.mass_kg(wm) == pytest.approx(pkg.total_mass_kg, rel=1e-6)
+    assert built.bounds == pkg.mission.bounds and built.requirements == pkg.mission.requirements
 
 
 def test_link_masses_are_plate_area_times_thickness(pkg):

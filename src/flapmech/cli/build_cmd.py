@@ -96,7 +96,8 @@ def _print_summary(pkg, files) -> None:
         t.add_column(col)
     for s in pkg.springs:
         if s.kind == "torsion":
-            part = (f"torsion, {s.material.key}: d {1e3 * s.wire_diameter_m:.2f} mm, D {1e3 * s.mean_coil_diameter_m:.2f} "
+            part = (f"torsion, {s.material.key}: d {1e3 * s.wire_diameter_m:.2f} mm, "
+                    f"D {1e3 * s.mean_coil_diameter_m:.2f} "
                     f"mm, {s.active_turns:.2f} active turns")
         elif s.kind == "flexure":
             part = (f"flexure, {s.material.key}: {s.leaves} x {1e3 * s.length_m:.3g} x {1e3 * s.width_m:.3g} x "
@@ -117,6 +118,7 @@ def _print_summary(pkg, files) -> None:
     for link in pkg.links:
         console.print(f"  {link.name}: {1e3 * link.length_m:.3f} mm between pins, bearing margin "
                       f"{link.bearing_margin:.2f}, {link.message}")
-    console.print(f"mass: built {1e3 * pkg.total_mass_kg:.3f} g (mission budget {1e3 * pkg.mission_budget.total_mass_kg:.3f}"
+    console.print(f"mass: built {1e3 * pkg.total_mass_kg:.3f} g "
+                  f"(mission budget {1e3 * pkg.mission_budget.total_mass_kg:.3f}"
                   f" g); lift / weight {pkg.lift_margin:.3f}")
     console.print("wrote " + ", ".join(str(f) for f in files))

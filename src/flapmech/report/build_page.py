@@ -40,7 +40,8 @@ def _spring_rows(page: Page, pkg) -> list[list[str]]:
             page.num(k + ".max_deflection_rad", s.duty.max_deflection_rad, "deg", scale=180 / math.pi),
             f"{page.num(k + '.max_stress_Pa', s.max_stress_Pa, 'MPa', scale=1e-6)} / "
             f"{page.num(k + '.allowable_stress_Pa', s.allowable_stress_Pa, 'MPa', scale=1e-6)}",
-            f"{page.num(k + '.stress_margin', s.stress_margin, '')} / {page.num(k + '.fatigue_margin', s.fatigue_margin, '')}",
+            f"{page.num(k + '.stress_margin', s.stress_margin, '')} / "
+            f"{page.num(k + '.fatigue_margin', s.fatigue_margin, '')}",
             page.num(k + ".mass_kg", s.mass_kg, "mg", scale=1e6),
             f"{status}<br><small>{esc(s.message)}</small>",
         ])
@@ -71,18 +72,21 @@ def build_page(pkg, figure: Path, drawing_svg: Path | None = None) -> Page:
     for s in pkg.springs:
         if s.duty.cubic_Nm_per_rad3:
             sec.p(f"The {esc(s.name)} spring's cubic term {esc(f'{s.duty.cubic_Nm_per_rad3:.3g}')} N m/rad<sup>3</sup> "
-                  f"is {page.num(f'springs.{s.name}.cubic_share', s.duty.cubic_share, '%', scale=100)} of its torque at "
+                  f"is {page.num(f'springs.{s.name}.cubic_share', s.duty.cubic_share, '%', scale=100)} "
+                  f"of its torque at "
                   f"the largest deflection; a standard part gives none (tolerated up to "
                   f"{esc(f'{100 * pkg.rules.springs.cubic_tolerance:g}')} %).")
     if d.springs.lock_law == "paper":
         sec.note("The paper's lock (Eq. 22) pushes with K<sub>r3</sub>&nbsp;|&psi;| from the moment the wing reaches "
-                 "&psi;*: as a part it is a stop spring of rate K<sub>r3</sub> preloaded to K<sub>r3</sub>&nbsp;&psi;*, "
+                 "&psi;*: as a part it is a stop spring of rate K<sub>r3</sub> preloaded to "
+                 "K<sub>r3</sub>&nbsp;&psi;*, "
                  "so it stores K<sub>r3</sub>&nbsp;&psi;*<sup>2</sup>/2 and weighs what that takes. A stiff stop that "
                  "only deflects beyond &psi;* (the <code>hinge</code> lock law) is far lighter.", kind="warning")
     for p in pkg.problems:
         sec.note(f"<b>Cannot be made:</b> {esc(p)}", kind="warning")
 
     sec = page.section("Linkage loads", "loads")
+    mu_lo, mu_hi = L.transmission_angle_range_rad
     sec.p("The torque each rocker delivers to its wing's flapping spring (the wing's inertia, aerodynamic and spar "
           "torques about the flapping axis) turned into link forces by virtual work on the massless links: the "
           "coupler force is the rocker torque over d<i>b</i>/d&theta;<sub>4</sub> = <i>c</i> sin(&theta;<sub>3</sub> "
@@ -91,11 +95,12 @@ def build_page(pkg, figure: Path, drawing_svg: Path | None = None) -> Page:
           f"{page.num('loads.peak_coupler_force_N.left', L.peak_coupler_force_N['left'], 'N')} (left), "
           f"{page.num('loads.peak_coupler_force_N.right', L.peak_coupler_force_N['right'], 'N')} (right); "
           f"transmission angle between "
-          f"{page.num('loads.transmission_angle_min_rad', L.transmission_angle_range_rad[0], 'deg', scale=180 / math.pi)}"
-          f" and {page.num('loads.transmission_angle_max_rad', L.transmission_angle_range_rad[1], 'deg', scale=180 / math.pi)}.")
+          f"{page.num('loads.transmission_angle_min_rad', mu_lo, 'deg', scale=180 / math.pi)}"
+          f" and {page.num('loads.transmission_angle_max_rad', mu_hi, 'deg', scale=180 / math.pi)}.")
     rows = []
     for p in L.pin_force_N:
-        rows.append([esc(p.replace("_", " ")), page.num(f"loads.pins.{p}.diameter_m", L.pin_diameter(p), "mm", scale=1e3),
+        rows.append([esc(p.replace("_", " ")),
+                     page.num(f"loads.pins.{p}.diameter_m", L.pin_diameter(p), "mm", scale=1e3),
                      page.num(f"loads.pins.{p}.peak_force_N", L.peak_pin_force_N(p), "N"),
                      page.num(f"loads.pins.{p}.bearing_stress_Pa", L.bearing_stress_Pa(p), "MPa", scale=1e-6),
                      page.num(f"loads.pins.{p}.shear_stress_Pa", L.shear_stress_Pa(p), "MPa", scale=1e-6)])
@@ -138,7 +143,10 @@ def build_page(pkg, figure: Path, drawing_svg: Path | None = None) -> Page:
           f"wings, frame and four-bar as the paper gives it); the built vehicle "
           f"{page.num('total_mass_kg', pkg.total_mass_kg, 'g', scale=1e3)}. The coupled steady state lifts "
           f"{page.num('total_mean_lift_N', pkg.steady.total_mean_lift_N, 'mN', scale=1e3)}: lift / weight "
-          f"{page.num('lift_margin', pkg.lift_margin, '')} for the built vehicle.")
+          f"{page.num('lift_margin', pkg.lift_margin, '')} for the built vehicle. <code>mission-built.toml</code> is "
+          f"the mission with the built parts in its budget: "
+          f"<code>flapmech optimize --mission mission-built.toml</code> "
+          f"weighs the vehicle with them.")
     return page
 
 
