@@ -1,0 +1,259 @@
+"""Forces in the double four-bar over one revolution of the coupled steady state.
+
+The links are massless and frictionless (as in the drive-train model, ``flapmech.actuator.drivetrain``),
+so each coupler is a two-force member: it pushes or pulls along its own line with a force f
+(compression positive). What loads it is the torque each rocker must deliver to its wing's
+flapping spring, ``tau_w = K_f1 delta + K_f2 delta^3`` with ``delta = phi - theta`` (Eq. 20 as
+derived): by the wing's equation of motion it is the wing's inertia, aerodynamic and spar torques
+about the flapping axis, so the spring torque of the steady state carries all of them.
+
+Virtual work on the coupler's length b at a fixed crank: ``f db = T_4 d theta_4``, with
+``T_4`` the rocker's CCW torque (``+tau_w`` right, ``-tau_w`` left: wing-up is CW on the left) and
+``d b / d theta_4 = c sin(theta_3 - theta_4)`` from the loop closure, so
+
+    f = T_4 / (c sin(theta_3 - theta_4)),
+
+finite everywhere because the transmission angle stays away from 0 and pi; and the crank torque
+is ``T_2 = sum_w (d phi_w / d theta) tau_w`` (``DoubleFourBar.crank_load_torque``). The pins at
+A and B and the rocker pivot O4 carry |f|; the shaft at O2 carries the vector sum of both couplers'
+forces. The wings' own lift and drag on their hinges are not in these loads.
+
+Bearing stress at a pin: ``F / (d_pin t)`` on the projected area of the link plate; pin shear
+``4 F / (pi d_pin^2)`` (single shear).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from flapmech.dynamics.springs import flap_spring_torque
+
+__all__ = ["LinkageLoads", "PINS", "array_law", "linkage_loads", "rocker_torques"]
+
+#: The pins of the double four-bar: name -> (what it joins).
+PINS = {
+    "shaft": "crank shaft in the ground plate (O2), both cranks",
+    "crank_pin_left": "left crank to left coupler (A)", "crank_pin_right": "right crank to right coupler (A)",
+    "rocker_pin_left": "left coupler to left rocker (B)", "rocker_pin_right": "right coupler to right rocker (B)",
+    "rocker_pivot_left": "left rocker in the ground plate (O4)",
+    "rocker_pivot_right": "right rocker in the ground plate (O4)",
+}
+
+
+@dataclass(frozen=True, eq=False)
+class LinkageLoads:
+    """Loads of the double four-bar over one steady revolution (SI; arrays along ``time_s``).
+
+    Attributes
+    ----------
+    time_s, crank_angle_rad : ndarray
+        Time from the section and the shaft angle (rad).
+    rocker_torque_left_Nm, rocker_torque_right_Nm : ndarray
+        Torque each rocker delivers to its flapping spring, wing-up positive (N m).
+    coupler_force_left_N, coupler_force_right_N : ndarray
+        Coupler force, compression positive (N).
+    crank_torque_Nm : ndarray
+        Torque the shaft must supply to the linkage, CCW positive (N m).
+    transmission_angle_left_rad, transmission_angle_right_rad : ndarray
+        Angle between coupler and rocker at B (rad).
+    pin_force_N : dict of ndarray
+        Magnitude of the force on each pin of ``PINS`` (N).
+    pin_diameter_m, shaft_diameter_m, link_thickness_m : float
+        Pin and shaft diameters and the thickness of the link plates (m).
+    """
+
+    time_s: np.ndarray = field(repr=False)
+    crank_angle_rad: np.ndarray = field(repr=False)
+    rocker_torque_left_Nm: np.ndarray = field(repr=False)
+    rocker_torque_right_Nm: np.ndarray = field(repr=False)
+    coupler_force_left_N: np.ndarray = field(repr=False)
+    coupler_force_right_N: np.ndarray = field(repr=False)
+    crank_torque_Nm: np.ndarray = field(repr=False)
+    transmission_angle_left_rad: np.ndarray = field(repr=False)
+    transmission_angle_right_rad: np.ndarray = field(repr=False)
+    pin_force_N: dict = field(repr=False)
+    pin_diameter_m: float
+    shaft_diameter_m: float
+    link_thickness_m: float
+
+    @property
+    def peak_crank_torque_Nm(self) -> float:
+        return float(np.max(np.abs(self.crank_torque_Nm)))
+
+    @property
+    def peak_coupler_force_N(self) -> dict:
+        """{"left": N, "right": N}: the largest |coupler force| of each side."""
+        return {"left": float(np.max(np.abs(self.coupler_force_left_N))),
+                "right": float(np.max(np.abs(self.coupler_force_right_N)))}
+
+    @property
+    def transmission_angle_range_rad(self) -> tuple[float, float]:
+        both = np.concatenate([self.transmission_angle_left_rad, self.transmission_angle_right_rad])
+        return float(both.min()), float(both.max())
+
+    def peak_pin_force_N(self, pin: str) -> float:
+        return float(np.max(self.pin_force_N[pin]))
+
+    def pin_diameter(self, pin: str) -> float:
+        return self.shaft_diameter_m if pin == "shaft" else self.pin_diameter_m
+
+    def bearing_stress_Pa(self, pin: str) -> float:
+        """Peak bearing stress (Pa) of ``pin`` on one link plate: F / (d t)."""
+        return self.peak_pin_force_N(pin) / (self.pin_diameter(pin) * self.link_thickness_m)
+
+    def shear_stress_Pa(self, pin: str) -> float:
+        """Peak single-shear stress (Pa) in ``pin``: 4 F / (pi d^2)."""
+        return 4.0 * self.peak_pin_force_N(pin) / (math.pi * self.pin_diameter(pin) ** 2)
+
+    def to_dict(self, histories: bool = False) -> dict[str, Any]:
+        mu_lo, mu_hi = self.transmission_angle_range_rad
+        out: dict[str, Any] = {
+            "peak_crank_torque_Nm": self.peak_crank_torque_Nm,
+            "peak_coupler_force_N": self.peak_coupler_force_N,
+            "peak_rocker_torque_Nm": {"left": float(np.max(np.abs(self.rocker_torque_left_Nm))),
+                                      "right": float(np.max(np.abs(self.rocker_torque_right_Nm)))},
+            "transmission_angle_min_rad": mu_lo, "transmission_angle_max_rad": mu_hi,
+            "pin_diameter_m": self.pin_diameter_m, "shaft_diameter_m": self.shaft_diameter_m,
+            "link_thickness_m": self.link_thickness_m,
+            "pins": {p: {"joins": PINS[p], "peak_force_N": self.peak_pin_force_N(p),
+                         "diameter_m": self.pin_diameter(p), "bearing_stress_Pa": self.bearing_stress_Pa(p),
+                         "shear_stress_Pa": self.shear_stress_Pa(p)} for p in PINS},
+        }
+        if histories:
+            for k in ("time_s", "crank_angle_rad", "rocker_torque_left_Nm", "rocker_torque_right_Nm",
+                      "coupler_force_left_N", "coupler_force_right_N", "crank_torque_Nm",
+                      "transmission_angle_left_rad", "transmission_angle_right_rad"):
+                out[k] = getattr(self, k)
+        return out
+
+    def to_xarray(self):
+        import xarray as xr
+
+        names = ("crank_angle_rad", "rocker_torque_left_Nm", "rocker_torque_right_Nm", "coupler_force_left_N",
+                 "coupler_force_right_N", "crank_torque_Nm", "transmission_angle_left_rad",
+                 "transmission_angle_right_rad")
+        data = {k: ("time_s", getattr(self, k)) for k in names}
+        data.update({f"pin_force_{p}_N": ("time_s", v) for p, v in self.pin_force_N.items()})
+        return xr.Dataset(data, coords={"time_s": self.time_s})
+
+    def plot(self, axes=None):
+        """Every load over one revolution against the shaft angle: four panels.
+
+        Parameters
+        ----------
+        axes : sequence of 4 Axes, optional
+            Default: a new Figure (no pyplot).
+
+        Returns
+        -------
+        matplotlib.figure.Figure
+        """
+        if axes is None:
+            from matplotlib.backends.backend_agg import FigureCanvasAgg
+            from matplotlib.figure import Figure
+
+            fig = Figure(figsize=(8, 9), layout="constrained")
+            FigureCanvasAgg(fig)
+            axes = fig.subplots(4, 1, sharex=True)
+        fig = axes[0].figure
+        order = np.argsort(np.mod(self.crank_angle_rad, 2 * math.pi))
+        x = np.degrees(np.mod(self.crank_angle_rad, 2 * math.pi))[order]
+        ax = axes[0]
+        ax.plot(x, 1e3 * self.crank_torque_Nm[order], color="k", lw=1.8, label="crank torque")
+        ax.plot(x, 1e3 * self.rocker_torque_right_Nm[order], color="C3", lw=1.2, label="right rocker torque")
+        ax.plot(x, 1e3 * self.rocker_torque_left_Nm[order], color="C0", lw=1.0, ls="--", label="left rocker torque")
+        ax.set_ylabel("torque (mN m)")
+        ax = axes[1]
+        ax.plot(x, self.coupler_force_right_N[order], color="C3", lw=1.5, label="right coupler")
+        ax.plot(x, self.coupler_force_left_N[order], color="C0", lw=1.2, ls="--", label="left coupler")
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.set_ylabel("coupler force (N)\ncompression +")
+        ax = axes[2]
+        for i, (p, v) in enumerate(self.pin_force_N.items()):
+            ax.plot(x, v[order], lw=1.2, color=f"C{i}", label=p.replace("_", " "))
+        ax.set_ylabel("pin force (N)")
+        ax = axes[3]
+        ax.plot(x, np.degrees(self.transmission_angle_right_rad[order]), color="C3", lw=1.5, label="right")
+        ax.plot(x, np.degrees(self.transmission_angle_left_rad[order]), color="C0", lw=1.2, ls="--", label="left")
+        ax.axhline(90.0, color="0.6", lw=0.6)
+        ax.set_ylabel("transmission angle (deg)")
+        ax.set_xlabel("crank shaft angle (deg)")
+        ax.set_xlim(0, 360)
+        ax.set_xticks(range(0, 361, 90))
+        for a in axes:
+            a.grid(alpha=0.3)
+            a.legend(loc="upper right", fontsize="x-small", frameon=False, ncol=2)
+        axes[0].set_title(f"linkage loads over one steady revolution: peak crank torque "
+                          f"{1e3 * self.peak_crank_torque_Nm:.3g} mN m", fontsize="medium")
+        return fig
+
+
+def array_law(law):
+    """The spring law ``law`` of ``flapmech.dynamics.springs`` for numpy arrays: the compiled laws
+    allocate nothing, so they take scalars; their Python source takes arrays."""
+    return getattr(law, "py_func", law)
+
+
+def rocker_torques(steady) -> tuple[np.ndarray, np.ndarray]:
+    """(left, right) torque (N m, wing-up positive) each rocker delivers to its flapping spring.
+
+    From the steady state's lever and flapping angles: ``K_f1 delta + K_f2 delta^3`` (Eq. 20 as derived).
+    """
+    s = steady.design.springs
+    torque = array_law(flap_spring_torque)
+    return (torque(steady.phi_left_rad - steady.theta_left_rad, s.K_f1_Nm_per_rad, s.K_f2_Nm_per_rad3),
+            torque(steady.phi_right_rad - steady.theta_right_rad, s.K_f1_Nm_per_rad, s.K_f2_Nm_per_rad3))
+
+
+def _unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def linkage_loads(steady, *, pin_diameter_m: float = 0.6e-3, shaft_diameter_m: float = 1.0e-3,
+                  link_thickness_m: float = 1.0e-3) -> LinkageLoads:
+    """Loads of the double four-bar over one revolution of a coupled steady state.
+
+    Parameters
+    ----------
+    steady : flapmech.actuator.drivetrain.DriveTrainSteadyState
+        Solved with a ``DoubleFourBar`` (its ``linkage``); its design gives the flapping spring.
+    pin_diameter_m, shaft_diameter_m, link_thickness_m : float
+        For the bearing and shear stresses (m).
+
+    Returns
+    -------
+    LinkageLoads
+    """
+    from flapmech.actuator.linkage import DoubleFourBar
+    from flapmech.errors import InputError
+
+    lk = steady.linkage
+    if not isinstance(lk, DoubleFourBar):
+        raise InputError(f"loads need a double four-bar, got {type(lk).__name__}", key="linkage")
+    theta = np.asarray(steady.crank_angle_rad, dtype=float)
+    tau_l, tau_r = rocker_torques(steady)
+    crank_l, crank_r = lk.crank_angles(theta)
+    forces, angles, vectors = {}, {}, {}
+    for side, bar, t2, T4 in (("left", lk.left, crank_l, -tau_l), ("right", lk.right, crank_r, tau_r)):
+        t3, t4 = bar.angles(t2)
+        f = T4 / (bar.rocker_m * np.sin(t3 - t4))  # virtual work on the coupler length: db/dtheta4
+        forces[side] = f
+        angles[side] = bar.transmission_angle(t2)
+        j = bar.joints(t2)
+        vectors[side] = f[:, None] * _unit(j.rocker_pin - j.crank_pin)  # force of the coupler on the rocker at B
+    pins = {"shaft": np.linalg.norm(vectors["left"] + vectors["right"], axis=-1)}
+    for side in ("left", "right"):
+        for p in ("crank_pin", "rocker_pin", "rocker_pivot"):
+            pins[f"{p}_{side}"] = np.abs(forces[side])
+    pins = {p: pins[p] for p in PINS}
+    return LinkageLoads(
+        time_s=np.asarray(steady.time_s, dtype=float), crank_angle_rad=theta, rocker_torque_left_Nm=tau_l,
+        rocker_torque_right_Nm=tau_r, coupler_force_left_N=forces["left"], coupler_force_right_N=forces["right"],
+        crank_torque_Nm=lk.crank_load_torque(theta, tau_l, tau_r),
+        transmission_angle_left_rad=angles["left"], transmission_angle_right_rad=angles["right"],
+        pin_force_N=pins, pin_diameter_m=float(pin_diameter_m), shaft_diameter_m=float(shaft_diameter_m),
+        link_thickness_m=float(link_thickness_m))

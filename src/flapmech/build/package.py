@@ -1,0 +1,368 @@
+"""``build_vehicle``: from a design to the parts a builder makes, and ``write_package`` to files.
+
+The coupled drive train's periodic steady state (``flapmech.actuator.drivetrain``) gives every
+load: the largest deflection and torque of each spring and the forces in the linkage. From them
+the springs are chosen from the catalogue (:mod:`flapmech.build.springs`), the links are checked
+(web between the holes, bearing stress, pin shear), the parts are drawn 1:1
+(:mod:`flapmech.build.drawings`) and weighed into the mass budget (:mod:`flapmech.build.mass`).
+
+Files of the package (``write_package``): ``bom.csv``, ``parts.dxf``, ``parts.svg``,
+``mission-built.toml`` (the mission with the built parts' masses in its budget, for ``flapmech
+optimize --mission``), ``loads.png`` and ``loads.svg`` (every load over one revolution) and
+``build.html`` (the build page of the report); ``flapmech build`` adds ``build.json``, what its ``--json`` prints.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from flapmech.build.drawings import Part, layout, leaf_part, parts, write_dxf, write_svg
+from flapmech.build.loads import LinkageLoads, array_law, linkage_loads, rocker_torques
+from flapmech.build.mass import MassBudget, MassItem, built_budget, mission_budget, mission_with_budget
+from flapmech.build.materials import material
+from flapmech.build.springs import SpringDuty, SpringRules, design_spring
+from flapmech.errors import InputError, check_range
+
+__all__ = ["BuildPackage", "BuildRules", "LinkDesign", "build_vehicle", "prepare_out", "spring_duties", "write_package"]
+
+FILES = ("bom.csv", "parts.dxf", "parts.svg", "mission-built.toml", "loads.png", "loads.svg", "build.html")
+
+
+@dataclass(frozen=True)
+class BuildRules:
+    """Choices of the build that the design does not make (SI).
+
+    Attributes
+    ----------
+    pin_diameter_m, shaft_diameter_m : float
+        Link pins (A, B, O4) and the crank shaft (O2).
+    link_thickness_m : float
+        Thickness of the link plates and the ground plate.
+    link_width_factor : float
+        Link width / largest hole it carries.
+    min_web_m : float
+        Least material between two holes of a link.
+    plate_margin_m : float
+        Ground plate material around each pivot hole.
+    structure_material, pin_material : str
+        Catalogue keys of the plates and the pins.
+    springs : SpringRules
+    """
+
+    pin_diameter_m: float = 0.5e-3
+    shaft_diameter_m: float = 0.8e-3
+    link_thickness_m: float = 1.0e-3
+    link_width_factor: float = 3.0
+    min_web_m: float = 0.3e-3
+    plate_margin_m: float = 1.5e-3
+    structure_material: str = "carbon_fibre_plate"
+    pin_material: str = "steel_pin"
+    springs: SpringRules = field(default_factory=SpringRules)
+
+    def __post_init__(self):
+        for name in ("pin_diameter_m", "shaft_diameter_m", "link_thickness_m", "plate_margin_m"):
+            check_range(getattr(self, name), name, 0.0, 0.1, lo_open=True, unit="m")
+        check_range(self.min_web_m, "min_web_m", 0.0, 0.1, unit="m")
+        check_range(self.link_width_factor, "link_width_factor", 1.0, 20.0, lo_open=True)
+        material(self.structure_material), material(self.pin_material)
+
+
+@dataclass(frozen=True)
+class LinkDesign:
+    """One link of the double four-bar (two of each, equal on both sides), checked (SI)."""
+
+    name: str
+    length_m: float
+    pin_diameter_m: float
+    hole_diameters_m: tuple  # at its two pin centres (the crank's first hole is the shaft's)
+    peak_force_N: float
+    web_m: float
+    bearing_stress_Pa: float
+    allowable_bearing_Pa: float
+    shear_stress_Pa: float
+    allowable_shear_Pa: float
+    mass_kg: float
+    quantity: int
+    feasible: bool
+    message: str
+
+    @property
+    def bearing_margin(self) -> float:
+        return self.allowable_bearing_Pa / self.bearing_stress_Pa if self.bearing_stress_Pa > 0 else math.inf
+
+    @property
+    def shear_margin(self) -> float:
+        return self.allowable_shear_Pa / self.shear_stress_Pa if self.shear_stress_Pa > 0 else math.inf
+
+    def to_dict(self) -> dict[str, Any]:
+        d = dict(self.__dict__)
+        d.update(hole_diameters_m=list(self.hole_diameters_m), bearing_margin=self.bearing_margin,
+                 shear_margin=self.shear_margin)
+        return d
+
+
+@dataclass(frozen=True, eq=False)
+class BuildPackage:
+    """Everything ``flapmech build`` makes of one design (SI).
+
+    Attributes
+    ----------
+    design, mission, steady, linkage
+        The inputs: the design, the mission (vehicle masses), the coupled steady state and its
+        double four-bar.
+    loads : LinkageLoads
+    springs : tuple of SpringDesign
+        Flapping spring, rotation spring, lock stop.
+    links : tuple of LinkDesign
+        Crank, coupler, rocker.
+    sheet : list of Part
+        The drawn parts, placed on one sheet.
+    budget, mission_budget : MassBudget
+        The built vehicle's masses (the BOM) and the mission's budget that ``optimize`` uses.
+    feasible : bool
+        Every spring and link can be made within its margins.
+    """
+
+    design: Any
+    mission: Any
+    steady: Any
+    linkage: Any
+    loads: LinkageLoads
+    springs: tuple
+    links: tuple
+    sheet: list
+    budget: MassBudget
+    mission_budget: MassBudget
+    rules: BuildRules
+
+    @property
+    def feasible(self) -> bool:
+        return all(s.feasible for s in self.springs) and all(link.feasible for link in self.links)
+
+    @property
+    def problems(self) -> list[str]:
+        """One line per part that cannot be made as asked."""
+        return ([f"{s.name} spring: {s.message}" for s in self.springs if not s.feasible]
+                + [f"{link.name}: {link.message}" for link in self.links if not link.feasible])
+
+    @property
+    def total_mass_kg(self) -> float:
+        return self.budget.total_mass_kg
+
+    @property
+    def lift_margin(self) -> float:
+        """Total mean lift of the coupled steady state / the built vehicle's weight."""
+        return self.steady.total_mean_lift_N / self.budget.weight_N(self.design.environment.gravity_m_s2)
+
+    def to_dict(self, files=None) -> dict[str, Any]:
+        """The JSON of ``flapmech build --json``."""
+        return {
+            "design": self.design.name,
+            "feasible": self.feasible,
+            "problems": self.problems,
+            "springs": [s.to_dict() for s in self.springs],
+            "links": [link.to_dict() for link in self.links],
+            "loads": self.loads.to_dict(),
+            "bom": [{"part": i.part, "material": i.material, "quantity": i.quantity, "mass_kg": i.mass_kg,
+                     "source": i.source} for i in self.budget.items],
+            "total_mass_kg": self.total_mass_kg,
+            "mission_total_mass_kg": self.mission_budget.total_mass_kg,
+            "total_mean_lift_N": self.steady.total_mean_lift_N,
+            "lift_margin": self.lift_margin,
+            "mission_lift_margin": self.steady.total_mean_lift_N / self.mission_budget.weight_N(
+                self.design.environment.gravity_m_s2),
+            "mean_crank_speed_hz": self.steady.mean_crank_speed_hz,
+            "steady_state_converged": bool(self.steady.converged),
+            "files": [] if files is None else [str(f) for f in files],
+        }
+
+
+def spring_duties(steady, n_wings: int = 2) -> list[SpringDuty]:
+    """What the flapping spring, the rotation spring and the lock stop must do, from the coupled
+    steady state: the extremes of their torques over both wings and the largest deflection.
+
+    The lock of the paper's law (Eq. 22) pushes with ``K_r3 |psi|`` from the moment the wing reaches
+    psi*: a spring of rate K_r3 preloaded to ``K_r3 psi*``, so its deflection from free is
+    ``max(|psi|, psi*)`` and its torque never falls below the preload (one stop each way per wing).
+    The hinge law's stop deflects by ``|psi| - psi*`` only.
+    """
+    from flapmech.dynamics.springs import rotation_spring_torque
+
+    s = steady.design.springs
+    f = steady.mean_crank_speed_hz
+    delta = np.concatenate([steady.phi_left_rad - steady.theta_left_rad, steady.phi_right_rad - steady.theta_right_rad])
+    psi = np.concatenate([steady.psi_left_rad, steady.psi_right_rad])
+    m_flap = np.concatenate(rocker_torques(steady))  # the rocker drives the flapping spring
+    m_rot = array_law(rotation_spring_torque)(psi, s.K_r1_Nm_per_rad, s.K_r2_Nm_per_rad3)
+    psi_max = float(np.max(np.abs(psi)))
+    if s.lock_law == "paper":
+        x_lock = max(psi_max, s.lock_angle_rad)
+        lock = SpringDuty("lock", s.K_r3_Nm_per_rad, 0.0, s.K_r3_Nm_per_rad * x_lock,
+                          s.K_r3_Nm_per_rad * s.lock_angle_rad, x_lock, f, 2 * n_wings)
+    else:
+        x_lock = max(psi_max - s.lock_angle_rad, 0.0)
+        lock = SpringDuty("lock", s.K_r3_Nm_per_rad, 0.0, s.K_r3_Nm_per_rad * x_lock, 0.0, x_lock, f, 2 * n_wings)
+    return [
+        SpringDuty("flapping", s.K_f1_Nm_per_rad, s.K_f2_Nm_per_rad3, float(m_flap.max()), float(m_flap.min()),
+                   float(np.max(np.abs(delta))), f, n_wings),
+        SpringDuty("rotation", s.K_r1_Nm_per_rad, s.K_r2_Nm_per_rad3, float(m_rot.max()), float(m_rot.min()),
+                   psi_max, f, n_wings),
+        lock,
+    ]
+
+
+def _links(linkage, loads: LinkageLoads, rules: BuildRules, sheet_parts: list[Part]) -> tuple:
+    plate, pin = material(rules.structure_material), material(rules.pin_material)
+    allow_b = plate.allowable_stress(rules.link_thickness_m)
+    allow_s = pin.allowable_stress(rules.pin_diameter_m)
+    by_name = {p.name: p for p in sheet_parts}
+    r = linkage.right
+    peak = loads.peak_coupler_force_N
+    f = max(peak["left"], peak["right"])
+    out = []
+    for name, length in (("crank", r.crank_m), ("coupler", r.coupler_m), ("rocker", r.rocker_m)):
+        holes = [h[2] * 1e-3 for h in by_name[name].holes]
+        web = length - 0.5 * sum(holes)
+        d = min(holes)  # the smaller hole carries the same force on less area
+        sb = f / (d * rules.link_thickness_m)
+        ss = 4.0 * f / (math.pi * rules.pin_diameter_m ** 2)
+        problems = []
+        if web < rules.min_web_m:
+            problems.append(f"its holes ({', '.join(f'{1e3 * h:.2g}' for h in holes)} mm) {1e3 * length:.3g} mm apart "
+                            f"leave {1e3 * web:.2g} mm of material (at least {1e3 * rules.min_web_m:.2g} mm): make it "
+                            f"an eccentric (the pin turned on the shaft) or use thinner pins")
+        if sb > allow_b:
+            problems.append(f"bearing stress {sb / 1e6:.3g} MPa above the plate's {allow_b / 1e6:.3g} MPa: "
+                            f"thicker plate or bigger pins")
+        if ss > allow_s:
+            problems.append(f"pin shear {ss / 1e6:.3g} MPa above {allow_s / 1e6:.3g} MPa: bigger pins")
+        mass = by_name[name].area_mm2() * 1e-6 * rules.link_thickness_m * plate.density_kg_m3
+        out.append(LinkDesign(name, float(length), rules.pin_diameter_m, tuple(holes), f, float(web), sb, allow_b, ss,
+                              allow_s, mass, 2,
+                              not problems, "; ".join(problems) or "ok"))
+    return tuple(out)
+
+
+def build_vehicle(design=None, *, mission=None, linkage=None, motor=None, steady=None,
+                  rules: BuildRules | None = None) -> BuildPackage:
+    """Springs, loads, drawings and mass budget of a vehicle with two of ``design``'s wings.
+
+    Parameters
+    ----------
+    design : Design, optional
+        Default ``flapmech.default_design()``.
+    mission : Mission, optional
+        For the vehicle's other masses (motor, gearbox, battery, control, payload) and the number of
+        wings. Default ``flapmech.optimize.default_mission()``.
+    linkage : DoubleFourBar, optional
+        Default ``synthesize_double_fourbar()`` (30 deg), as the drive train uses.
+    motor : MotorGearbox or str, optional
+        Default the mission's motor at the mission's voltage (``optimize.problem.actuator_of``).
+    steady : DriveTrainSteadyState, optional
+        A solved coupled steady state of this design (skips the solve; its design and linkage are used).
+    rules : BuildRules, optional
+
+    Returns
+    -------
+    BuildPackage
+        ``feasible`` false (and ``problems``) when a part cannot be made; the parts are still listed.
+
+    Raises
+    ------
+    InputError
+        Bad arguments.
+    ConvergenceError
+        The coupled steady state did not converge (its loads would be wrong).
+    """
+    from flapmech.actuator.drivetrain import drivetrain_steady_state
+    from flapmech.design import default_design
+    from flapmech.errors import ConvergenceError
+    from flapmech.optimize import default_mission
+    from flapmech.optimize.problem import actuator_of
+
+    rules = BuildRules() if rules is None else rules
+    mission = default_mission() if mission is None else mission
+    if steady is None:
+        design = default_design() if design is None else design
+        steady = drivetrain_steady_state(design, motor if motor is not None else actuator_of(mission), linkage)
+    if not steady.converged:
+        raise ConvergenceError(f"the coupled steady state stopped at residual {steady.residual:.2e}; its loads "
+                               f"cannot size the parts")
+    design, linkage = steady.design, steady.linkage
+    if mission.vehicle.n_wings != 2:
+        raise InputError(f"a double four-bar drives 2 wings, the mission has {mission.vehicle.n_wings}",
+                         key="vehicle.n_wings")
+    loads = linkage_loads(steady, pin_diameter_m=rules.pin_diameter_m, shaft_diameter_m=rules.shaft_diameter_m,
+                          link_thickness_m=rules.link_thickness_m)
+    springs = tuple(design_spring(duty, rules.springs) for duty in spring_duties(steady))
+    plate = material(rules.structure_material)
+    spar_d = math.sqrt(4.0 * design.wing.spar_linear_density_kg_m / (math.pi * plate.density_kg_m3))
+    width = 1e3 * rules.link_width_factor * max(rules.pin_diameter_m, rules.shaft_diameter_m)
+    drawn = parts(linkage, design.wing, pin_diameter_mm=1e3 * rules.pin_diameter_m,
+                  shaft_diameter_mm=1e3 * rules.shaft_diameter_m, link_width_mm=width,
+                  spar_diameter_mm=1e3 * spar_d, plate_margin_mm=1e3 * rules.plate_margin_m,
+                  material=plate.key, thickness_mm=1e3 * rules.link_thickness_m, wing_material="film on carbon rod")
+    links = _links(linkage, loads, rules, drawn)
+    for s in springs:  # flexure leaves are flat parts too; a spring that cannot be made is not drawn
+        if s.kind == "flexure" and s.feasible:
+            drawn.append(leaf_part(f"{s.name}_spring_leaf", 1e3 * s.length_m, 1e3 * s.width_m,
+                                   s.leaves * s.duty.quantity, material=s.material.key,
+                                   thickness_mm=1e3 * s.thickness_m))
+    pin = material(rules.pin_material)
+    pin_len = 3.0 * rules.link_thickness_m  # through two plates, with a head
+    items = [MassItem(link.name, plate.name, link.quantity, link.mass_kg, note=f"{1e3 * link.length_m:.3f} mm between "
+                      f"pin centres, {1e3 * rules.link_thickness_m:g} mm plate") for link in links]
+    ground = next(p for p in drawn if p.name == "ground_plate")
+    items.append(MassItem("ground plate", plate.name, 1, ground.area_mm2() * 1e-6 * rules.link_thickness_m
+                          * plate.density_kg_m3, note="the frame the pivots sit in"))
+    items.append(MassItem("pin", pin.name, 6, pin.density_kg_m3 * math.pi * rules.pin_diameter_m ** 2 / 4 * pin_len,
+                          note=f"{1e3 * rules.pin_diameter_m:g} mm x {1e3 * pin_len:g} mm: A, B and O4 of each side"))
+    for s in springs:
+        note = "" if s.feasible else "CANNOT BE MADE: " + s.message
+        mat = "none" if s.material is None else s.material.name
+        items.append(MassItem(f"{s.name} spring ({s.kind})", mat, s.duty.quantity, s.mass_kg, note=note))
+    return BuildPackage(design=design, mission=mission, steady=steady, linkage=linkage, loads=loads, springs=springs,
+                        links=links, sheet=layout(drawn), budget=built_budget(mission.vehicle, design.wing, items),
+                        mission_budget=mission_budget(mission.vehicle, design.wing), rules=rules)
+
+
+def prepare_out(out) -> Path:
+    """The folder ``out``, created if missing; ``InputError`` (one line) when it is a file or cannot be written."""
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError("not a folder (the build package is a folder of files)", source=str(out))
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".flapmech-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise InputError(f"cannot write there ({err.strerror or err})", source=str(out)) from None
+    return out
+
+
+def write_package(pkg: BuildPackage, out) -> list[Path]:
+    """Write the build package's files (``FILES``) into the folder ``out`` (created); return their paths.
+
+    Raises ``InputError`` when ``out`` is a file or cannot be written.
+    """
+    from flapmech.report.figures import save
+
+    out = prepare_out(out)
+    notes = [f"NOT DRAWN: {p}" for p in pkg.problems if " spring: " in p]
+    files = [pkg.budget.write_csv(out / "bom.csv"), write_dxf(pkg.sheet, out / "parts.dxf", notes),
+             write_svg(pkg.sheet, out / "parts.svg", title=f"flapmech build: {pkg.design.name}", notes=notes)]
+    from flapmech.optimize import save_mission
+
+    files.append(save_mission(mission_with_budget(pkg.mission, pkg.budget), out / "mission-built.toml"))
+    png = save(pkg.loads.plot(), out, "loads")
+    files += [png, png.with_suffix(".svg")]
+    from flapmech.report.build_page import write_build_page
+
+    files.append(write_build_page(pkg, out, figure=png))
+    return files
