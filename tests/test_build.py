@@ -13,6 +13,8 @@ import xml.etree.ElementTree as ET
 
 import numpy as np
 import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
 
 from flapmech.build.package import BuildRules, build_vehicle, spring_duties, write_package
 from flapmech.optimize import default_mission
@@ -73,7 +75,8 @@ def _static_balance(bar, t2, rocker_torque_Nm):
     M[8, 4:6] = -cross(B - O4)
     rhs[8] = rocker_torque_Nm
     x = np.linalg.solve(M, rhs)
-    return {"F_A": x[2:4], "F_B": x[4:6], "F_O4": x[6:8], "T2": x[8], "u": (B - A) / np.linalg.norm(B - A)}
+    return {"F_O2": x[0:2], "F_A": x[2:4], "F_B": x[4:6], "F_O4": x[6:8], "T2": x[8],
+            "u": (B - A) / np.linalg.norm(B - A)}
 
 
 def test_coupler_force_agrees_with_an_independent_static_balance(steady, pkg):
@@ -92,11 +95,33 @@ def test_coupler_force_agrees_with_an_independent_static_balance(steady, pkg):
             assert np.linalg.norm(sol["F_O4"]) == pytest.approx(L.pin_force_N[f"rocker_pivot_{side}"][k], rel=1e-9,
                                                                 abs=1e-12)
             n_checked += 1
-        # the crank torques of both sides add to the shaft's load torque
-        t_sum = (_static_balance(lk.left, tl[k], -L.rocker_torque_left_Nm[k])["T2"]
-                 + _static_balance(lk.right, tr[k], L.rocker_torque_right_Nm[k])["T2"])
-        assert t_sum == pytest.approx(L.crank_torque_Nm[k], rel=1e-8, abs=1e-12)
+        # the crank torques of both sides add to the shaft's load torque; the shaft bearing carries both
+        # cranks' pivot forces
+        left = _static_balance(lk.left, tl[k], -L.rocker_torque_left_Nm[k])
+        right = _static_balance(lk.right, tr[k], L.rocker_torque_right_Nm[k])
+        assert left["T2"] + right["T2"] == pytest.approx(L.crank_torque_Nm[k], rel=1e-8, abs=1e-12)
+        assert np.linalg.norm(left["F_O2"] + right["F_O2"]) == pytest.approx(L.pin_force_N["shaft"][k], rel=1e-8,
+                                                                              abs=1e-12)
     assert n_checked > 30
+
+
+@settings(max_examples=40, deadline=None)
+@given(a=st.floats(1e-3, 5e-3), b=st.floats(10e-3, 40e-3), c=st.floats(5e-3, 30e-3), d=st.floats(10e-3, 40e-3),
+       theta2=st.floats(0.0, 2 * math.pi), torque=st.floats(-0.1, 0.1), branch=st.sampled_from(["open", "crossed"]))
+def test_virtual_work_coupler_force_on_random_four_bars(a, b, c, d, theta2, torque, branch):
+    from flapmech.actuator.linkage import FourBar
+    from flapmech.build.loads import coupler_force
+
+    bar = FourBar(ground_crank_xy_m=(0.0, 0.0), ground_rocker_xy_m=(0.3 * d, d), crank_m=a, coupler_m=b,
+                  rocker_m=c, branch=branch)
+    assume(bool(bar.can_assemble(theta2)))
+    mu = float(bar.transmission_angle(theta2))
+    assume(0.2 < mu < math.pi - 0.2)  # away from the toggle, where a finite torque needs an infinite force
+    sol = _static_balance(bar, theta2, torque)
+    f = float(coupler_force(bar, theta2, torque))
+    assert float(-sol["F_B"] @ sol["u"]) == pytest.approx(f, rel=1e-8, abs=1e-9)
+    # virtual work for the whole linkage: the crank torque is the transmission ratio times the rocker torque
+    assert sol["T2"] == pytest.approx(float(bar.crank_torque(theta2, torque)), rel=1e-8, abs=1e-10)
 
 
 def test_crank_torque_equals_the_drive_trains_load_torque(steady, pkg):

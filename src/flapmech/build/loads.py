@@ -32,7 +32,7 @@ import numpy as np
 
 from flapmech.dynamics.springs import flap_spring_torque
 
-__all__ = ["LinkageLoads", "PINS", "array_law", "linkage_loads", "rocker_torques"]
+__all__ = ["LinkageLoads", "PINS", "array_law", "coupler_force", "linkage_loads", "rocker_torques"]
 
 #: The pins of the double four-bar: name -> (what it joins).
 PINS = {
@@ -209,6 +209,18 @@ def rocker_torques(steady) -> tuple[np.ndarray, np.ndarray]:
             torque(steady.phi_right_rad - steady.theta_right_rad, s.K_f1_Nm_per_rad, s.K_f2_Nm_per_rad3))
 
 
+def coupler_force(bar, crank_angle_rad, rocker_torque_Nm):
+    """Force (N, compression positive) in the coupler of the massless four-bar ``bar`` (a
+    ``FourBar``) at crank angle theta2 (rad) when its rocker delivers the CCW torque
+    ``rocker_torque_Nm`` (N m) to its load.
+
+    Virtual work on the coupler's length b at a fixed crank: ``f db = T4 d theta4`` with
+    ``db / d theta4 = c sin(theta3 - theta4)`` from the loop closure.
+    """
+    t3, t4 = bar.angles(crank_angle_rad)
+    return np.asarray(rocker_torque_Nm, dtype=float) / (bar.rocker_m * np.sin(t3 - t4))
+
+
 def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
@@ -239,8 +251,7 @@ def linkage_loads(steady, *, pin_diameter_m: float = 0.6e-3, shaft_diameter_m: f
     crank_l, crank_r = lk.crank_angles(theta)
     forces, angles, vectors = {}, {}, {}
     for side, bar, t2, T4 in (("left", lk.left, crank_l, -tau_l), ("right", lk.right, crank_r, tau_r)):
-        t3, t4 = bar.angles(t2)
-        f = T4 / (bar.rocker_m * np.sin(t3 - t4))  # virtual work on the coupler length: db/dtheta4
+        f = coupler_force(bar, t2, T4)
         forces[side] = f
         angles[side] = bar.transmission_angle(t2)
         j = bar.joints(t2)
