@@ -248,28 +248,11 @@ def _natural_step(cur, u, t, method):
 
 
 def _robust_section(res, rtol):
-    """A section crank angle far from every lock switch of both wings, and the orbit's state there.
-
-    The section map keeps the lock states it has at the section; along a continuation they must
-    not change there. The crank angle whose sample is farthest (cyclically) from the nearest
-    change of either wing's lock state is the most robust choice. Returns (angle, x, s), with x
-    refined by Newton on that section's map.
-    """
-    from flapmech.actuator.drivetrain.solve import _MAP, solve_section
+    """A section far from every lock switch (``solve.robust_section``) and the orbit refined there."""
+    from flapmech.actuator.drivetrain.solve import robust_section, solve_section
 
     train = Train(res.design, res.motor, res.linkage, res.flywheel_inertia_kg_m2, rtol, 1e-3)
-    n = 512
-    rev = train.revolution(res.section_state, res.section_lock_states, t_out=res.period_s * np.arange(n) / n)
-    S = rev.lock_samples
-    change = np.any(S != np.roll(S, 1, axis=0), axis=1)
-    if not np.any(change):
-        return 0.0, res.section_state, tuple(res.section_lock_states)
-    idx = np.flatnonzero(change)
-    k = np.arange(n)
-    d = np.min(np.abs(((k[:, None] - idx[None, :]) + n // 2) % n - n // 2), axis=1)  # cyclic distance
-    i = int(np.argmax(d))
-    angle = float(rev.samples[i, 0])
-    x, s = rev.samples[i, _MAP], (int(S[i, 0]), int(S[i, 1]))
+    angle, x, s = robust_section(train, res.section_state, res.section_lock_states, res.period_s)
     x, s, nm, _, _ = solve_section(train.with_section(angle), x, s, 1e-8, 12)
     return angle, x, tuple(s)
 
