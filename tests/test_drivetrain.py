@@ -57,7 +57,7 @@ def resonant(light):
 @pytest.fixture(scope="module")
 def coupled(resonant, motor, linkage):
     """No flywheel: the crank speed swings by more than its mean."""
-    res = drivetrain_steady_state(resonant, motor, linkage)
+    res = drivetrain_steady_state(resonant, motor, linkage, rtol=1e-9, tol=1e-8)
     assert res.converged, res.residual
     return res
 
@@ -107,10 +107,10 @@ def test_compiled_revolution_equals_scipy_dop853(coupled, motor, linkage):
     assert np.max(np.abs(y1[energies] - y2[energies])) < 1e-7 * y2[Q_ELEC]
     assert np.max(np.abs(y1[torques] - y2[torques])) < 1e-7 * y2[Q_MOTOR_TORQUE]
     # the periodic orbit the compiled solve found is periodic for scipy's integrator too
-    assert abs(y2[1] - x[0]) / w < 1e-6
-    assert np.max(np.abs(y2[ML:ML + 4] - x[1:5]) / scale[ML:ML + 4]) < 1e-6
-    assert np.max(np.abs(y2[MR:MR + 4] - x[5:9]) / scale[MR:MR + 4]) < 1e-6
-    assert coupled.period_s == pytest.approx(T2, rel=1e-7)
+    assert abs(y2[1] - x[0]) / w < 1e-7
+    assert np.max(np.abs(y2[ML:ML + 4] - x[1:5]) / scale[ML:ML + 4]) < 1e-7
+    assert np.max(np.abs(y2[MR:MR + 4] - x[5:9]) / scale[MR:MR + 4]) < 1e-7
+    assert coupled.period_s == pytest.approx(T2, rel=1e-9)
 
 
 def test_section_map_derivative_equals_finite_differences(coupled, motor, linkage):
