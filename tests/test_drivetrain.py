@@ -414,3 +414,49 @@ def test_cli_non_convergence_exit_1_unless_json(cli, light_file, monkeypatch):
     rc, out, err = cli("drivetrain", str(light_file), "--json")
     assert rc == 0, err
     assert json.loads(out)["converged"] is False
+
+
+@pytest.mark.parametrize("s", [(0, 0), (1, -1), (2, 0), (0, -2)])
+def test_train_jacobian_equals_finite_differences(resonant, motor, linkage, s):
+    """The drive train's Jacobian (variational coordinates: crank angle and speed, both wings'
+    mechanics, the crank impulse) against central differences of its right-hand side, at random
+    states of every lock state; the four-bar's d G / d theta_1 included."""
+    from flapmech.actuator.drivetrain.model import N_TRAIN, NV, PSI_STAR as _P, train_jacobian, train_rhs
+    from flapmech.actuator.drivetrain.solve import Train
+
+    train = Train(resonant, motor, linkage, 0.0, 1e-8, 1e-3)
+    ws = (np.empty((4, 8)), np.empty((4, 4)), np.empty((2, 3)))
+    rng = np.random.default_rng(7)
+    sv = np.array(s, dtype=np.int64)
+    psi_star = train.P[0][_P]
+    for _ in range(5):
+        y = np.zeros(N_TRAIN)
+        y[0] = rng.uniform(0, TWO_PI)
+        y[1] = rng.uniform(20, 120)
+        for o, sk in ((2, s[0]), (6, s[1])):
+            y[o] = rng.uniform(-1, 1)
+            y[o + 2] = rng.uniform(-60, 60)
+            if abs(sk) == 2:
+                y[o + 1], y[o + 3] = np.sign(sk) * psi_star, 0.0
+            elif sk == 0:
+                y[o + 1], y[o + 3] = rng.uniform(-0.9, 0.9) * psi_star, rng.uniform(-60, 60)
+            else:
+                y[o + 1], y[o + 3] = np.sign(sk) * psi_star * rng.uniform(1.0, 1.1), rng.uniform(-60, 60)
+        J = np.empty((NV, NV))
+        train_jacobian(y, train.P, sv, J, ws)
+        fd = np.empty((NV, NV))
+        for j in range(NV):
+            h = 1e-6 * max(1.0, abs(y[j]))
+            yp, ym = y.copy(), y.copy()
+            yp[j] += h
+            ym[j] -= h
+            dp, dm = np.empty(N_TRAIN), np.empty(N_TRAIN)
+            train_rhs(yp, train.P, sv, dp, ws)
+            train_rhs(ym, train.P, sv, dm, ws)
+            fd[:, j] = (dp[:NV] - dm[:NV]) / (2 * h)
+        for k in (2, 6):  # a held wing's psi, psi_dot are pinned: their columns are not used
+            if abs(s[(k - 2) // 4]) == 2:
+                fd[:, k + 1] = J[:, k + 1]
+                fd[:, k + 3] = J[:, k + 3]
+        scale = np.maximum(np.abs(fd).max(axis=1, keepdims=True), 1e-9)
+        assert np.max(np.abs(J - fd) / scale) < 1e-5
