@@ -35,7 +35,8 @@ def drivetrain_sweep_command(
                                            "Default: 1.4 x the motor's voltage.")] = None,
     parameter: Annotated[str, typer.Option(
         "--parameter", metavar="NAME",
-        help="Continue in this motor field instead of the voltage (e.g. gear_ratio), with --min/--max.")]
+        help="Continue in this motor field (e.g. gear_ratio), flywheel_inertia_kg_m2 or design key as "
+             "section.key (e.g. springs.K_f1_Nm_per_rad) instead of the voltage, with --min/--max.")]
         = "voltage_V",
     value_min: Annotated[Optional[float], typer.Option(
         "--min", metavar="X", help="With --parameter: the lowest value (its unit). Default: 0.6 x the motor's.")]
@@ -65,9 +66,12 @@ def drivetrain_sweep_command(
         if voltage_min is not None or voltage_max is not None:
             raise InputError("--voltage-min/--voltage-max go with the voltage; with --parameter use --min/--max",
                              key="--voltage-min")
-    if parameter != "flywheel_inertia_kg_m2" and not isinstance(getattr(model, parameter, None), (int, float)):
-        raise InputError(f"is not a numeric field of the motor: {parameter!r}", key="--parameter")
-    base = 0.0 if parameter == "flywheel_inertia_kg_m2" else float(getattr(model, parameter))
+    from flapmech.actuator.drivetrain.continuation import parameter_start_value
+
+    try:
+        base = parameter_start_value(wing, model, 0.0, parameter)
+    except InputError as err:
+        raise InputError(str(err).split(": ", 1)[-1], key="--parameter") from None
     lo_v = 0.6 * base if lo_v is None else lo_v
     hi_v = 1.4 * base if hi_v is None else hi_v
     if out is not None and out.suffix.lower() not in (".csv", ".nc"):

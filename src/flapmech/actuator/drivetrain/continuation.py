@@ -187,6 +187,9 @@ class _Curve:
             lam = mu * self.lam_ref
             if self.parameter == "flywheel_inertia_kg_m2":
                 fw = lam
+            elif "." in self.parameter:  # a design key, e.g. springs.K_f1_Nm_per_rad
+                section, key = self.parameter.split(".", 1)
+                design = design.replace(**{section: {key: lam}})
             elif self.parameter == "voltage_V":
                 motor = motor.with_voltage(lam)
             else:
@@ -257,6 +260,25 @@ def _robust_section(res, rtol):
     return angle, x, tuple(s)
 
 
+def parameter_start_value(design, motor, flywheel_inertia_kg_m2, parameter) -> float:
+    """The parameter's own value: the flywheel, a numeric motor field, or a design key ``section.key``."""
+    from flapmech.actuator.motor import MotorGearbox
+
+    if parameter == "flywheel_inertia_kg_m2":
+        return float(flywheel_inertia_kg_m2)
+    if "." in parameter:
+        section, key = parameter.split(".", 1)
+        value = getattr(getattr(design, section, None), key, None)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif parameter in MotorGearbox.__dataclass_fields__ and isinstance(getattr(motor, parameter), (int, float)):
+        return float(getattr(motor, parameter))
+    names = sorted(k for k in MotorGearbox.__dataclass_fields__ if isinstance(getattr(motor, k), (int, float)))
+    raise InputError(f"must be flywheel_inertia_kg_m2, a numeric motor field ({', '.join(names)}) or a numeric "
+                     f"design key as section.key (e.g. springs.K_f1_Nm_per_rad), got {parameter!r}",
+                     key="parameter")
+
+
 def _tangent(Jz, Fm, t_prev):
     A = np.column_stack([Jz, Fm])
     _, _, vt = np.linalg.svd(A)
@@ -295,8 +317,9 @@ def drivetrain_continuation(design=None, motor=None, linkage=None, *, parameter:
         As in :func:`drivetrain_steady_state`; the curve starts at the motor's (or flywheel's)
         own value of ``parameter``, on the operating point that ``start`` seeks.
     parameter : str
-        ``"voltage_V"``, another numeric field of the motor (e.g. ``"gear_ratio"``), or
-        ``"flywheel_inertia_kg_m2"``.
+        ``"voltage_V"``, another numeric field of the motor (e.g. ``"gear_ratio"``),
+        ``"flywheel_inertia_kg_m2"``, or a numeric design key as ``section.key`` (e.g.
+        ``"springs.K_f1_Nm_per_rad"``).
     value_range : (float, float)
         The range of the parameter. From each start's operating point (at the motor's own value of
         the parameter, which must lie in the range) the curve is followed up and down until it
@@ -313,17 +336,8 @@ def drivetrain_continuation(design=None, motor=None, linkage=None, *, parameter:
     -------
     DriveTrainSweep
     """
-    from flapmech.actuator.motor import MotorGearbox
-
     design, motor, linkage = resolve_parts(design, motor, linkage)
-    if parameter == "flywheel_inertia_kg_m2":
-        lam0 = float(flywheel_inertia_kg_m2)
-    elif parameter in MotorGearbox.__dataclass_fields__ and isinstance(getattr(motor, parameter), (int, float)):
-        lam0 = float(getattr(motor, parameter))
-    else:
-        names = sorted(k for k in MotorGearbox.__dataclass_fields__ if isinstance(getattr(motor, k), (int, float)))
-        raise InputError(f"must be flywheel_inertia_kg_m2 or a numeric motor field ({', '.join(names)}), "
-                         f"got {parameter!r}", key="parameter")
+    lam0 = parameter_start_value(design, motor, flywheel_inertia_kg_m2, parameter)
     if value_range is None or len(value_range) != 2:
         raise InputError("is needed: (lowest, highest) value of the parameter", key="value_range")
     lo, hi = (check_range(v, "value_range", 0.0, lo_open=True) for v in value_range)
