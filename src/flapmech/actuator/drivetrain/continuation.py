@@ -187,6 +187,9 @@ class _Curve:
             lam = mu * self.lam_ref
             if self.parameter == "flywheel_inertia_kg_m2":
                 fw = lam
+            elif "." in self.parameter:  # a design key, e.g. springs.K_f1_Nm_per_rad
+                section, key = self.parameter.split(".", 1)
+                design = design.replace(**{section: {key: lam}})
             elif self.parameter == "voltage_V":
                 motor = motor.with_voltage(lam)
             else:
@@ -248,30 +251,32 @@ def _natural_step(cur, u, t, method):
 
 
 def _robust_section(res, rtol):
-    """A section crank angle far from every lock switch of both wings, and the orbit's state there.
-
-    The section map keeps the lock states it has at the section; along a continuation they must
-    not change there. The crank angle whose sample is farthest (cyclically) from the nearest
-    change of either wing's lock state is the most robust choice. Returns (angle, x, s), with x
-    refined by Newton on that section's map.
-    """
-    from flapmech.actuator.drivetrain.solve import _MAP, solve_section
+    """A section far from every lock switch (``solve.robust_section``) and the orbit refined there."""
+    from flapmech.actuator.drivetrain.solve import robust_section, solve_section
 
     train = Train(res.design, res.motor, res.linkage, res.flywheel_inertia_kg_m2, rtol, 1e-3)
-    n = 512
-    rev = train.revolution(res.section_state, res.section_lock_states, t_out=res.period_s * np.arange(n) / n)
-    S = rev.lock_samples
-    change = np.any(S != np.roll(S, 1, axis=0), axis=1)
-    if not np.any(change):
-        return 0.0, res.section_state, tuple(res.section_lock_states)
-    idx = np.flatnonzero(change)
-    k = np.arange(n)
-    d = np.min(np.abs(((k[:, None] - idx[None, :]) + n // 2) % n - n // 2), axis=1)  # cyclic distance
-    i = int(np.argmax(d))
-    angle = float(rev.samples[i, 0])
-    x, s = rev.samples[i, _MAP], (int(S[i, 0]), int(S[i, 1]))
+    angle, x, s = robust_section(train, res.section_state, res.section_lock_states, res.period_s)
     x, s, nm, _, _ = solve_section(train.with_section(angle), x, s, 1e-8, 12)
     return angle, x, tuple(s)
+
+
+def parameter_start_value(design, motor, flywheel_inertia_kg_m2, parameter) -> float:
+    """The parameter's own value: the flywheel, a numeric motor field, or a design key ``section.key``."""
+    from flapmech.actuator.motor import MotorGearbox
+
+    if parameter == "flywheel_inertia_kg_m2":
+        return float(flywheel_inertia_kg_m2)
+    if "." in parameter:
+        section, key = parameter.split(".", 1)
+        value = getattr(getattr(design, section, None), key, None)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif parameter in MotorGearbox.__dataclass_fields__ and isinstance(getattr(motor, parameter), (int, float)):
+        return float(getattr(motor, parameter))
+    names = sorted(k for k in MotorGearbox.__dataclass_fields__ if isinstance(getattr(motor, k), (int, float)))
+    raise InputError(f"must be flywheel_inertia_kg_m2, a numeric motor field ({', '.join(names)}) or a numeric "
+                     f"design key as section.key (e.g. springs.K_f1_Nm_per_rad), got {parameter!r}",
+                     key="parameter")
 
 
 def _tangent(Jz, Fm, t_prev):
@@ -312,8 +317,9 @@ def drivetrain_continuation(design=None, motor=None, linkage=None, *, parameter:
         As in :func:`drivetrain_steady_state`; the curve starts at the motor's (or flywheel's)
         own value of ``parameter``, on the operating point that ``start`` seeks.
     parameter : str
-        ``"voltage_V"``, another numeric field of the motor (e.g. ``"gear_ratio"``), or
-        ``"flywheel_inertia_kg_m2"``.
+        ``"voltage_V"``, another numeric field of the motor (e.g. ``"gear_ratio"``),
+        ``"flywheel_inertia_kg_m2"``, or a numeric design key as ``section.key`` (e.g.
+        ``"springs.K_f1_Nm_per_rad"``).
     value_range : (float, float)
         The range of the parameter. From each start's operating point (at the motor's own value of
         the parameter, which must lie in the range) the curve is followed up and down until it
@@ -330,17 +336,8 @@ def drivetrain_continuation(design=None, motor=None, linkage=None, *, parameter:
     -------
     DriveTrainSweep
     """
-    from flapmech.actuator.motor import MotorGearbox
-
     design, motor, linkage = resolve_parts(design, motor, linkage)
-    if parameter == "flywheel_inertia_kg_m2":
-        lam0 = float(flywheel_inertia_kg_m2)
-    elif parameter in MotorGearbox.__dataclass_fields__ and isinstance(getattr(motor, parameter), (int, float)):
-        lam0 = float(getattr(motor, parameter))
-    else:
-        names = sorted(k for k in MotorGearbox.__dataclass_fields__ if isinstance(getattr(motor, k), (int, float)))
-        raise InputError(f"must be flywheel_inertia_kg_m2 or a numeric motor field ({', '.join(names)}), "
-                         f"got {parameter!r}", key="parameter")
+    lam0 = parameter_start_value(design, motor, flywheel_inertia_kg_m2, parameter)
     if value_range is None or len(value_range) != 2:
         raise InputError("is needed: (lowest, highest) value of the parameter", key="value_range")
     lo, hi = (check_range(v, "value_range", 0.0, lo_open=True) for v in value_range)
