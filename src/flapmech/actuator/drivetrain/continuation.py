@@ -289,12 +289,14 @@ def _tangent(Jz, Fm, t_prev):
     return t
 
 
-def _point_row(tm, x, rev, value):
+def _point_row(tm, x, rev, value, var_rev=None):
+    """The point's quantities from its revolution ``rev``; its multipliers from ``var_rev`` (the
+    last revolution with variational equations, ``rev`` itself by default)."""
     T = rev.period_s
     from flapmech.actuator.drivetrain.model import IL, IR, ML, MR, Q_ELEC, W1
 
     y = rev.y_end
-    mu = tm.multipliers(rev)
+    mu = tm.multipliers(rev if var_rev is None else var_rev)
     Y = rev.samples  # 256 samples over (about) one period
     w = Y[:, W1]
     amp = [math.degrees(float(np.nanmax(np.abs(Y[:, o])))) for o in (ML, MR)]
@@ -407,24 +409,31 @@ def _trace(cur, x0, lam0, lam_ref, direction, lo, hi, method, progress, paramete
         u_pred = u + h * t
         Fm_pred = Fm
 
-        def evaluate(v, with_var, fine, u_pred=u_pred, t=t, Fm_pred=Fm_pred):
-            res = cur.evaluate(v, with_var=True)
+        last_var = {}
+
+        def evaluate(v, with_var, fine, u_pred=u_pred, t=t, Fm_pred=Fm_pred, last_var=last_var):
+            res = cur.evaluate(v, with_var=with_var)
             if res is None:
                 return None
-            _, evp = res
+            tm_v, evp = res
             F = np.concatenate([evp.F, [t @ (v - u_pred)]])
+            if not with_var:
+                return MapEvaluation(F, None, res)
+            last_var.update(J=evp.J, tm=tm_v, rev=evp.payload[1])
             J = np.vstack([np.column_stack([evp.J, Fm_pred]), t])  # the parameter column frozen (a chord)
             return MapEvaluation(F, J, res)
 
+        # the last iterate, predicted to converge, is integrated without variational equations:
+        # its tangent and multipliers are those of the iterate before it (within 100 tol)
         nm = newton(evaluate, u_pred, Newton(tol=method.tol, max_iter=method.max_corrector, max_step=max(h, 0.05),
-                                             coarse_until=0.0, skip_last_variational=False), fine_from_start=True)
-        ok = nm.converged and np.linalg.norm(nm.z - u_pred) <= max(0.5 * h, 10 * method.tol)
+                                             coarse_until=0.0, skip_last_variational=True), fine_from_start=True)
+        ok = nm.converged and np.linalg.norm(nm.z - u_pred) <= max(0.5 * h, 10 * method.tol) and "J" in last_var
         if ok:
             tm_new, ev_new = nm.evaluation.payload
             Fm_new = cur.f_mu(nm.z, ev_new.F)
             ok = Fm_new is not None
         if ok:
-            t_new = _tangent(ev_new.J, Fm_new, t)
+            t_new = _tangent(last_var["J"], Fm_new, t)
             ok = t_new @ t > 0.5  # turned by more than 60 deg in one step: it jumped to another branch
         if not ok:
             if skipping:
@@ -463,7 +472,7 @@ def _trace(cur, x0, lam0, lam_ref, direction, lo, hi, method, progress, paramete
             folds.append(float((u[-1] + w * (nm.z[-1] - u[-1])) * lam_ref))
         u, t, Fm = nm.z, t_new, Fm_new
         lam = float(u[-1] * lam_ref)
-        rows.append(_point_row(tm_new, tm_new.to_x(u[:-1]), ev_new.payload[1], lam))
+        rows.append(_point_row(tm_new, tm_new.to_x(u[:-1]), ev_new.payload[1], lam, last_var["rev"]))
         pts.append(u.copy())
         if progress is not None:
             progress(len(rows), lam)

@@ -44,6 +44,7 @@ from flapmech.hybrid.systems import TRAIN
 from flapmech.steady.newton import MapEvaluation, Newton, newton
 
 STARTS = ("resonant", "rest", "ramp")
+SEED_REVOLUTIONS = 3  # revolutions marched from the one-harmonic seed before Newton
 _MAP = np.array([W1, ML, ML + 1, ML + 2, ML + 3, MR, MR + 1, MR + 2, MR + 3])  # section unknowns in y
 _KINK_IDX = np.array(KINKS, dtype=np.int64)
 
@@ -581,7 +582,12 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
             # the cheap seed: one-harmonic balance of the wings; kept where Newton lands near it
             x = np.concatenate([[TWO_PI * f_h], *(2 * [harmonic_wing_state(train, f_h)])])
             s = (int(lock_state(x[2], train.psi_star)),) * 2
-            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples, restarts=1)
+            for _ in range(SEED_REVOLUTIONS):  # the crank's speed profile settles within a revolution
+                rev = train.revolution(x, s, rtol=1e-5)
+                x, s = next_state(train, x, rev), rev.s_end
+                n_rev += 1
+            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples, restarts=1,
+                                                     warm=True)
             n_rev += n_newton
             if nm is not None and nm.converged and abs(x1[0] / TWO_PI - f_h) < 0.25 * f_h:
                 return _result(train, x1, s1, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start,
