@@ -54,7 +54,8 @@ import math
 import numpy as np
 from numba import njit
 
-from flapmech.aerodynamics.coefficients import chord_force_factors, model_id
+from flapmech.aerodynamics.coefficients import (chord_force_factors, model_id, normal_force_coefficient,
+                                               normal_force_coefficient_slope)
 
 # Strip loops are compiled with reassociation and contraction allowed, so that the sums over
 # the strips vectorise; results then differ from a left-to-right sum by a few ulp.
@@ -134,6 +135,8 @@ def _translation_strip(ri, ci, dri, cps, sps, theta_dot, psi_dot, rho, mid, xv):
     u = abs(vn)
     w = abs(vt)
     alpha = angle_of_attack(u, w) if mid != 2 else 0.0  # Eq. (9), folded into [0, pi/2]
+    if mid == 0:  # Eq. (7), in the operation order the paper's model has always had (same bits)
+        return -normal_force_coefficient(alpha, 0) * 0.5 * rho * (u * u + w * w) * ci * dri * _sgn(vn), 0.0
     g, h, _, _, _, _ = chord_force_factors(u, w, alpha, mid)
     K = 0.5 * rho * ci * dri
     return -K * g * _sgn(vn), -K * h * _sgn(vt)  # Eq. (7)
@@ -207,16 +210,23 @@ def loads_jacobian_sc(r, c, dr, cps, sps, theta_dot, psi_dot, p, k, out):
             u = abs(vn)
             w = abs(vt)
             alpha = angle_of_attack(u, w) if mid != 2 else 0.0
-            g, h, gu, gw, hu, hw = chord_force_factors(u, w, alpha, mid)
             K = 0.5 * rho * ci * dr[i]
             sn = _sgn(vn)
             snt = sn * _sgn(vt)
-            fn = -K * g * sn
-            dfn_dvn = -K * gu
-            dfn_dvt = -snt * K * gw
+            if mid == 0:  # the paper's model in its own operation order (as :func:`_translation_strip`)
+                C = normal_force_coefficient(alpha, 0)
+                dC = normal_force_coefficient_slope(alpha, 0)
+                fn = -C * K * (u * u + w * w) * sn
+                dfn_dvn = -K * (dC * w + 2.0 * C * u)
+                dfn_dvt = -snt * K * (-dC * u + 2.0 * C * w)
+            else:
+                g, h, gu, gw, hu, hw = chord_force_factors(u, w, alpha, mid)
+                fn = -K * g * sn
+                dfn_dvn = -K * gu
+                dfn_dvt = -snt * K * gw
             # v_n, v_t against (psi, theta_dot, psi_dot): (-r thd sps, r cps, a), (r thd cps, r sps, 0)
-            dn0 = -dfn_dvn * ri * theta_dot * sps + dfn_dvt * ri * theta_dot * cps
-            dn1 = dfn_dvn * ri * cps + dfn_dvt * ri * sps
+            dn0 = dfn_dvn * (-ri * theta_dot * sps) + dfn_dvt * (ri * theta_dot * cps)
+            dn1 = dfn_dvn * (ri * cps) + dfn_dvt * (ri * sps)
             dn2 = dfn_dvn * a
             s_rn += ri * fn
             s_cn += ci * fn
@@ -231,8 +241,8 @@ def loads_jacobian_sc(r, c, dr, cps, sps, theta_dot, psi_dot, p, k, out):
                 dft_dvn = -snt * K * hu
                 dft_dvt = -K * hw
                 s_rt += ri * ft
-                t0 += ri * (-dft_dvn * ri * theta_dot * sps + dft_dvt * ri * theta_dot * cps)
-                t1 += ri * (dft_dvn * ri * cps + dft_dvt * ri * sps)
+                t0 += ri * (dft_dvn * (-ri * theta_dot * sps) + dft_dvt * (ri * theta_dot * cps))
+                t1 += ri * (dft_dvn * (ri * cps) + dft_dvt * (ri * sps))
                 t2 += ri * dft_dvn * a
     q_ps = xf * s_cn
     j0 = xf * m0
@@ -259,12 +269,17 @@ def loads_jacobian_sc(r, c, dr, cps, sps, theta_dot, psi_dot, p, k, out):
         q_ps += -xf * crot * s_rc3 - k_rdm * rd * s_c4
         j1 += -xf * dcrot_dthd * s_rc3
         j2 += -xf * dcrot_dpsd * s_rc3 - k_rdm * drd * s_c4
-    out[0, 0] = cps * n0 - sps * s_rn + sps * t0 + cps * s_rt
-    out[0, 1] = cps * n1 + sps * t1
-    out[0, 2] = cps * n2 + sps * t2
     out[1, 0] = j0
     out[1, 1] = j1
     out[1, 2] = j2
+    if mid == 0:  # no chordwise force: the sums as the paper's model has always formed them
+        out[0, 0] = cps * n0 - sps * s_rn
+        out[0, 1] = cps * n1
+        out[0, 2] = cps * n2
+        return cps * s_rn, q_ps
+    out[0, 0] = cps * n0 - sps * s_rn + sps * t0 + cps * s_rt
+    out[0, 1] = cps * n1 + sps * t1
+    out[0, 2] = cps * n2 + sps * t2
     return cps * s_rn + sps * s_rt, q_ps
 
 
@@ -303,8 +318,6 @@ def added_inertia(strips, rho: float, pitch_axis_chord_fraction: float = 0.0):
 
 def rotational_damping_coefficient(model: str) -> float:
     """C_rd: the model's normal-force coefficient at 90 deg (a chord element moving normal to itself)."""
-    from flapmech.aerodynamics.coefficients import normal_force_coefficient
-
     return float(normal_force_coefficient(_PIO2, model_id(model)))
 
 
