@@ -244,6 +244,30 @@ def _stop_projection(kind, t, y, comp, P, s, Phi, f, S, Pi, ws):
     _apply_saltation(S, Phi, Pi)
 
 
+@njit(_nrt=False, cache=True)
+def _switch(kind, k, t, y, P, s, s_old, y_minus, capture, fallback, with_var, Phi, fm, fp, S, nvec, Pi, ws,
+            ev_t, ev_k, ev_s, n_ev, K0):
+    """Switch region ``k`` at (t, y): the next discrete state (the system's rule, or where a switch
+    repeats on the spot what the angle alone says), the saltation of ``Phi``, the event record and
+    the field in the new state (-> ``K0``). Returns the event count."""
+    for j in range(y.shape[0]):  # element loops: a slice copy may allocate (no NRT here)
+        y_minus[j] = y[j]
+    for j in range(s.shape[0]):
+        s_old[j] = s[j]
+    if fallback:
+        s[k] = fallback_state(kind, k, y, P)
+    else:
+        s[k] = transition(kind, k, t, y, P, s, capture, ws)
+    if with_var:
+        _saltation(kind, k, t, y_minus, s_old, y, s, P, Phi, fm, fp, S, nvec, Pi, ws)
+    if n_ev < ev_t.shape[0]:
+        ev_t[n_ev] = t
+        ev_k[n_ev] = k
+        ev_s[n_ev] = s[k]
+    system_rhs(kind, t, y, P, s, K0, ws)
+    return n_ev + 1
+
+
 @njit(cache=True)
 def integrate(kind, P, y0, s, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, S_out, ev_t, ev_k, ev_s,
               max_steps, capture, with_var, Phi, kink_idx):
@@ -352,20 +376,8 @@ def integrate(kind, P, y0, s, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, S_out
                         _stop_projection(kind, t, y, comp, P, s, Phi, fm, S, Pi, ws)
                     stopped = True
                     break
-                y_minus[:] = y
-                s_old[:] = s
-                if zero_len > 2:
-                    s[k_e] = fallback_state(kind, k_e, y, P)
-                else:
-                    s[k_e] = transition(kind, k_e, t, y, P, s, capture, ws)
-                if with_var:
-                    _saltation(kind, k_e, t, y_minus, s_old, y, s, P, Phi, fm, fp, S, nvec, Pi, ws)
-                if n_ev < ev_t.shape[0]:
-                    ev_t[n_ev] = t
-                    ev_k[n_ev] = k_e
-                    ev_s[n_ev] = s[k_e]
-                n_ev += 1
-                system_rhs(kind, t, y, P, s, K[0], ws)
+                n_ev = _switch(kind, k_e, t, y, P, s, s_old, y_minus, capture, zero_len > 2, with_var, Phi,
+                               fm, fp, S, nvec, Pi, ws, ev_t, ev_k, ev_s, n_ev, K[0])
                 continue
             n_fev += 6
             err = _step(kind, t, y, h_e, P, s, K, ynew, atol, rtol, Ys, ws)
@@ -417,17 +429,8 @@ def integrate(kind, P, y0, s, t0, t1, rtol, atol, h0, h_max, t_out, Y_out, S_out
                     _stop_projection(kind, t, y, comp, P, s, Phi, fm, S, Pi, ws)
                 stopped = True
                 break
-            y_minus[:] = y
-            s_old[:] = s
-            s[k_e] = transition(kind, k_e, t, y, P, s, capture, ws)
-            if with_var:
-                _saltation(kind, k_e, t, y_minus, s_old, y, s, P, Phi, fm, fp, S, nvec, Pi, ws)
-            if n_ev < ev_t.shape[0]:
-                ev_t[n_ev] = t
-                ev_k[n_ev] = k_e
-                ev_s[n_ev] = s[k_e]
-            n_ev += 1
-            system_rhs(kind, t, y, P, s, K[0], ws)
+            n_ev = _switch(kind, k_e, t, y, P, s, s_old, y_minus, capture, False, with_var, Phi, fm, fp, S, nvec,
+                           Pi, ws, ev_t, ev_k, ev_s, n_ev, K[0])
             # The lock changes the time scale: restart with the step last accepted in the new
             # state (the bounces off the stop repeat, each a little shorter), else cautiously.
             hm = h_mem[k_e, s[k_e] + 2]
