@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
+from functools import lru_cache
 from importlib import resources
 from collections.abc import Mapping
 from pathlib import Path
@@ -24,7 +25,8 @@ from types import MappingProxyType
 from typing import Any
 
 from flapmech.errors import InputError
-from flapmech.spec import Section, replace_sections, section_from_dict, section_toml, spec
+from flapmech.files import read_toml, write_text
+from flapmech.spec import Section, file_keys, replace_sections, section_from_dict, section_toml, spec
 from flapmech.spec import field_table as _field_table
 
 PLANFORMS = ("rectangular", "tapered", "elliptical")
@@ -57,8 +59,8 @@ class Wing(Section):
     """
 
     planform: str = spec("", choices=PLANFORMS, default="rectangular", doc="chord distribution")
-    span_m: float = spec("m", 0, 2, lo_open=True, default=0.075, doc="membrane span R", toml_unit="mm")
-    chord_m: float = spec("m", 0, 1, lo_open=True, default=0.025, doc="mean chord c", toml_unit="mm")
+    span_m: float = spec("m", 0, 2, lo_open=True, default=0.16, doc="membrane span R", toml_unit="mm")
+    chord_m: float = spec("m", 0, 1, lo_open=True, default=0.064, doc="mean chord c", toml_unit="mm")
     taper_ratio: float = spec("1", 0, 1, default=1.0, doc="tip chord / root chord (tapered planform)")
     root_offset_m: float = spec("m", 0, 1, default=0.0, doc="flap axis to wing root", toml_unit="mm")
     mass_model: str = spec("", choices=MASS_MODELS, default="spar_membrane", doc="how mass and inertia are found")
@@ -74,7 +76,7 @@ class Wing(Section):
     Jy_kg_m2: float | None = spec("kg*m**2", 0, 1, lo_open=True, default=None, doc="inertia about the spar axis (inertia)")
     Jz_kg_m2: float | None = spec("kg*m**2", 0, 1, default=None, doc="inertia about the root chord line (inertia)")
     Jyz_kg_m2: float | None = spec("kg*m**2", -1, 1, default=None, doc="product of inertia (inertia)")
-    holder_inertia_kg_m2: float = spec("kg*m**2", 0, 1, default=3.0e-6, doc="J_h, wing holder about the flap axis")
+    holder_inertia_kg_m2: float = spec("kg*m**2", 0, 1, default=9.26754e-6, doc="J_h, wing holder about the flap axis")
 
     def __post_init__(self):
         super().__post_init__()
@@ -100,11 +102,11 @@ class Springs(Section):
     |psi| >= psi*) or ``hinge`` (K_r3 (|psi| - psi*) sign(psi), continuous at psi*).
     """
 
-    K_f1_Nm_per_rad: float = spec("N*m/rad", 0, None, default=0.02, doc="linear flapping stiffness")
-    K_f2_Nm_per_rad3: float = spec("N*m/rad**3", None, None, default=0.0, doc="cubic flapping stiffness (>0 hardening)")
-    K_r1_Nm_per_rad: float = spec("N*m/rad", 0, None, default=1.0e-3, doc="linear rotation stiffness")
-    K_r2_Nm_per_rad3: float = spec("N*m/rad**3", None, None, default=0.0, doc="cubic rotation stiffness")
-    K_r3_Nm_per_rad: float = spec("N*m/rad", 0, None, default=0.2, doc="rotation-lock stiffness")
+    K_f1_Nm_per_rad: float = spec("N*m/rad", 0, None, default=0.03776, doc="linear flapping stiffness")
+    K_f2_Nm_per_rad3: float = spec("N*m/rad**3", None, None, default=2.02602e-4, doc="cubic flapping stiffness (>0 hardening)")
+    K_r1_Nm_per_rad: float = spec("N*m/rad", 0, None, default=7.45061e-3, doc="linear rotation stiffness")
+    K_r2_Nm_per_rad3: float = spec("N*m/rad**3", None, None, default=2.54738e-5, doc="cubic rotation stiffness")
+    K_r3_Nm_per_rad: float = spec("N*m/rad", 0, None, default=0.200061, doc="rotation-lock stiffness")
     lock_angle_rad: float = spec("rad", 0, math.pi / 2, lo_open=True, hi_open=True, default=math.radians(60),
                                   doc="psi*, the lock angle", toml_unit="deg")
     lock_law: str = spec("", choices=LOCK_LAWS, default="paper", doc="lock torque law")
@@ -117,7 +119,7 @@ class Drive(Section):
 
     amplitude_rad: float = spec("rad", 0, math.pi / 2, lo_open=True, default=math.radians(30), doc="Phi_o",
                                  toml_unit="deg")
-    frequency_hz: float = spec("Hz", 0, 1000, lo_open=True, default=9.2, doc="operating (drive) frequency")
+    frequency_hz: float = spec("Hz", 0, 1000, lo_open=True, default=9.200003, doc="operating (drive) frequency")
 
 
 @dataclass(frozen=True)
@@ -134,7 +136,9 @@ class Design:
 
     All numbers SI (angles in rad). Build one with :func:`default_design`, :func:`load_design`
     or by ``dataclasses.replace`` on a section, e.g.
-    ``design.replace(springs=dict(K_f1_Nm_per_rad=0.03))``.
+    ``design.replace(springs=dict(K_f1_Nm_per_rad=0.03))``. Every field's default is the
+    embedded default design's value (``Design()`` equals :func:`default_design` but for its
+    name), so a file or a call that leaves keys out gets the embedded default's.
     """
 
     name: str = "design"
@@ -143,6 +147,9 @@ class Design:
     springs: Springs = field(default_factory=Springs)
     drive: Drive = field(default_factory=Drive)
     aero: Aero = field(default_factory=Aero)
+    #: The dotted keys (``wing.span_m``) a design file gave; None when not read from a file.
+    #: The other keys are the embedded default's. Not part of the design's identity.
+    keys_from_file: frozenset | None = field(default=None, compare=False, repr=False)
 
     def replace(self, **changes) -> "Design":
         """A copy with sections or section fields changed: ``replace(wing=dict(span_m=0.08))``."""
@@ -194,9 +201,10 @@ def field_metadata(key: str) -> Mapping[str, Any]:
 def design_from_dict(data: dict, *, source: str | None = None) -> Design:
     """Build a validated :class:`Design` from a nested dict (e.g. parsed TOML).
 
-    Values may be numbers (SI) or strings with units. Unknown keys are refused; every section
-    and every key is optional except that a section's own rules may require some (e.g. the
-    ``inertia`` mass model). Errors are :class:`InputError` naming ``source`` and the key.
+    Values may be numbers (SI) or strings with units. Unknown keys are refused; a key left out
+    takes the embedded default design's value (the fields' defaults), except that a section's
+    own rules may require some (e.g. the ``inertia`` mass model). Errors are
+    :class:`InputError` naming ``source`` and the key.
     """
     if not isinstance(data, dict):
         raise InputError("a design must be a table of sections", source=source)
@@ -205,8 +213,8 @@ def design_from_dict(data: dict, *, source: str | None = None) -> Design:
             raise InputError(f"unknown section or key; allowed: name, {', '.join(SECTIONS)}", key=k, source=source)
     kwargs: dict[str, Any] = {}
     if "name" in data:
-        if not isinstance(data["name"], str):
-            raise InputError("must be a string", key="name", source=source)
+        if not isinstance(data["name"], str) or not data["name"].strip():
+            raise InputError("must be a non-empty string", key="name", source=source)
         kwargs["name"] = data["name"]
     for sec, cls in SECTIONS.items():
         kwargs[sec] = section_from_dict(cls, data.get(sec, {}), sec, source)
@@ -214,20 +222,21 @@ def design_from_dict(data: dict, *, source: str | None = None) -> Design:
 
 
 def load_design(path) -> Design:
-    """Read a design TOML file. Raises :class:`InputError` (one line: file, key, allowed range)."""
+    """Read a design TOML file; keys it leaves out are the embedded default's.
+
+    The result's ``keys_from_file`` lists the keys the file gave. A file that gives no design key
+    at all (empty, or only a name) is refused. Raises :class:`InputError` (one line: file, key,
+    allowed range), also for a missing file, a folder or a file that is not text.
+    """
     p = Path(path)
-    if not p.exists():
-        raise InputError("file not found", source=str(p))
-    if not p.is_file():
-        raise InputError("not a file (a design is a TOML file)", source=str(p))
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"malformed TOML ({err})", source=str(p)) from None
+    data, _ = read_toml(p, "a design TOML file")
     design = design_from_dict(data, source=str(p))
-    if "name" not in data:
-        design = replace(design, name=p.stem)
-    return design
+    keys = file_keys(data, SECTIONS)
+    if not keys:
+        raise InputError("names no design key; a design file has the sections "
+                         f"{', '.join(f'[{s}]' for s in SECTIONS)} (`flapmech design export` writes a complete one)",
+                         source=str(p))
+    return replace(design, name=data.get("name", p.stem), keys_from_file=keys)
 
 
 def design_to_toml(design: Design) -> str:
@@ -239,14 +248,20 @@ def design_to_toml(design: Design) -> str:
 
 
 def save_design(design: Design, path) -> Path:
-    """Write ``design`` as TOML to ``path`` and return the path."""
-    p = Path(path)
-    p.write_text(design_to_toml(design))
-    return p
+    """Write ``design`` as TOML to ``path`` (atomically; see :mod:`flapmech.files`) and return the path."""
+    return write_text(path, design_to_toml(design))
 
 
 def default_design() -> Design:
-    """The embedded default: one wing of the paper's 22 g KP-00 vehicle (see data/default_design.toml)."""
+    """The embedded default: one wing of the paper's 22 g KP-00 vehicle (see data/default_design.toml).
+
+    Its values are the fields' defaults too (a test keeps the two equal).
+    """
+    return _default_design()
+
+
+@lru_cache(maxsize=1)
+def _default_design() -> Design:
     text = resources.files("flapmech").joinpath("data/default_design.toml").read_text()
     return design_from_dict(tomllib.loads(text), source="<default design>")
 

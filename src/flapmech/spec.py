@@ -135,6 +135,17 @@ def check_keys(cls, data: dict, section: str, source: str | None = None) -> None
                              key=f"{section}.{k}", source=source)
 
 
+def file_keys(data: dict, sections) -> frozenset:
+    """The dotted keys (``section.key``) that a parsed file gives for the ``sections`` named
+    (its values are validated elsewhere); a table that is not one is skipped here."""
+    keys = set()
+    for sec in sections:
+        table = data.get(sec)
+        if isinstance(table, dict):
+            keys.update(f"{sec}.{k}" for k in table)
+    return frozenset(keys)
+
+
 def replace_sections(obj, sections, changes: dict, special=None):
     """A copy of a file object (design, mission) with ``name``, whole sections or some of a
     section's fields changed (a dict of them, checked against the section's fields).

@@ -1086,16 +1086,13 @@ def load_motor(name_or_path: str | Path) -> MotorGearbox:
     if not looks_like_path and text_name.lower() in presets:
         key = text_name.lower()
         return _motor_from_table(presets[key], f"motors.toml[{key}]", key)
+    from flapmech.files import read_toml
+
     path = Path(name_or_path)
-    if not path.is_file():
-        if looks_like_path:
-            raise InputError("file not found", source=str(path))
+    if not path.exists() and not looks_like_path:
         raise InputError(f"unknown motor preset {text_name!r}; presets: {', '.join(sorted(presets))}, "
                          "or give a path to a .toml file", key="motor")
-    try:
-        table = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"not valid TOML ({err})", source=str(path)) from None
+    table, _ = read_toml(path, "a motor TOML file")
     return _motor_from_table(table, str(path), path.stem)
 
 

@@ -34,17 +34,20 @@ def animate_command(
     fps: Annotated[int, typer.Option("--fps", help="Frames per second of the file, 1-100.")] = 20,
 ) -> None:
     """Animate one steady cycle of both wings (see ``_HELP``)."""
-    from flapmech.design import default_design, load_design
+    from flapmech.cli.app import resolve_design
     from flapmech.errors import check_range
+    from flapmech.files import atomic_output, check_output_file
     from flapmech.viz.animate import animate, check_output_path
 
     # mistakes fail before the simulation runs, naming the option
     check_output_path(out, key="--out")
+    check_output_file(out, "--out", (".gif", ".mp4"), "animation file")
     if freq is not None:
         check_range(freq, "--freq", 0, 1000, lo_open=True, unit="Hz")
     check_range(frames, "--frames", 2, 1000)
     check_range(cycles, "--cycles", 1, 1e4, lo_open=True)
     check_range(fps, "--fps", 1, 100)
-    d = default_design() if design is None else load_design(design)
-    path = animate(d, freq, out=out, frames=frames, cycles=cycles, fps=fps)
-    typer.echo(f"wrote {path}")
+    d = resolve_design(design)
+    with atomic_output(out) as tmp:
+        animate(d, freq, out=tmp, frames=frames, cycles=cycles, fps=fps)
+    typer.echo(f"wrote {out}")

@@ -41,11 +41,7 @@ _COMMAND_MODULES = (
 
 def _load_commands() -> None:
     for name in _COMMAND_MODULES:
-        try:
-            importlib.import_module(name)
-        except ModuleNotFoundError as err:  # a command module not written yet
-            if err.name != name:
-                raise
+        importlib.import_module(name)
 
 
 def _jsonable(obj: Any) -> Any:
@@ -68,36 +64,108 @@ def _jsonable(obj: Any) -> Any:
     return obj
 
 
+def note(text: str) -> None:
+    """One ``flapmech: note: ...`` line on stderr (never on stdout, which ``--json`` keeps clean)."""
+    sys.stderr.write(f"flapmech: note: {text}\n")
+
+
+def _note_partial(obj, path, kind: str, show: str) -> None:
+    keys = getattr(obj, "keys_from_file", None)
+    if keys is None:
+        return
+    total = len(all_keys(obj))
+    missing = [k for k in all_keys(obj) if k not in keys]
+    if missing:
+        note(f"{path}: gives {total - len(missing)} of {total} {kind} keys; the other {len(missing)} are the embedded "
+             f"default {kind}'s (`flapmech {show} {path}` marks which)")
+
+
+def all_keys(obj) -> list[str]:
+    """Every dotted key (``section.field``) of a design or a mission that has a value, in file order."""
+    from dataclasses import fields
+
+    out = []
+    for f in fields(obj):
+        sec = getattr(obj, f.name)
+        if f.name == "bounds":
+            out += [f"bounds.{k}" for k in sec.ranges]
+        elif hasattr(sec, "__dataclass_fields__"):
+            out += [f"{f.name}.{g.name}" for g in fields(sec) if getattr(sec, g.name) is not None]
+    return out
+
+
+def resolve_design(path, key: str | None = None):
+    """The design at ``path`` (a note on stderr when the file leaves keys to the default), or the
+    embedded default when ``path`` is None."""
+    from flapmech.design import default_design, load_design
+
+    if path is None:
+        return default_design()
+    d = load_design(path)
+    _note_partial(d, path, "design", "design show")
+    return d
+
+
+def resolve_mission(path):
+    """The mission at ``path`` (with the same note as :func:`resolve_design`), or the embedded default."""
+    from flapmech.optimize.mission import default_mission, load_mission
+
+    if path is None:
+        return default_mission()
+    m = load_mission(path)
+    _note_partial(m, path, "mission", "mission show")
+    return m
+
+
 def emit_json(payload: dict) -> None:
     """Print ``payload`` as one JSON object on stdout (NaN/inf become null)."""
     sys.stdout.write(json.dumps(_jsonable(payload), indent=2) + "\n")
 
 
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def error_line(err: BaseException) -> str | None:
+    """The ``flapmech: error: ...`` line of an error the user caused, or None for a bug.
+
+    flapmech's own :class:`InputError`; and, as a safety net behind :mod:`flapmech.files`, an
+    ``OSError`` on a path (named with what the system says: not found, a folder, permission
+    denied, read-only, no space).
+    """
+    if isinstance(err, InputError):
+        return f"flapmech: error: {_one_line(err)}"
+    if isinstance(err, OSError) and (err.filename or err.strerror):
+        where = f"{err.filename}: " if err.filename else ""
+        return f"flapmech: error: {where}{(err.strerror or str(err)).lower()}"
+    return None
+
+
 def run(argv: list[str]) -> int:
-    """Run the CLI on ``argv``; turn flapmech's errors into one line on stderr and a status."""
+    """Run the CLI on ``argv``; turn flapmech's errors into one line on stderr and a status.
+
+    Exit status 2: bad input (a file, a key, an option); 1: a solver that did not converge.
+    """
     _load_commands()
     try:
         app(args=argv, prog_name="flapmech", standalone_mode=False)
-    except InputError as err:
-        sys.stderr.write(f"flapmech: error: {err}\n")
-        return 2
     except ConvergenceError as err:
-        sys.stderr.write(f"flapmech: solver did not converge: {err}\n")
+        sys.stderr.write(f"flapmech: solver did not converge: {_one_line(err)}\n")
         return 1
-    except FileNotFoundError as err:
-        sys.stderr.write(f"flapmech: error: {err.filename or err}: file not found\n")
-        return 2
     except typer.Exit as err:
         return int(err.exit_code or 0)
     except typer.Abort:
         sys.stderr.write("flapmech: aborted\n")
         return 1
     except Exception as err:  # usage errors of the command-line parser
+        line = error_line(err)
+        if line is not None:
+            sys.stderr.write(line + "\n")
+            return 2
         if type(err).__name__ == "NoArgsIsHelpError":
             return 0  # help was printed
         if hasattr(err, "format_message") and hasattr(err, "exit_code"):
-            msg = " ".join(str(err.format_message()).split())
-            sys.stderr.write(f"flapmech: error: {msg}\n")
+            sys.stderr.write(f"flapmech: error: {_one_line(err.format_message())}\n")
             return 2
         raise
     return 0

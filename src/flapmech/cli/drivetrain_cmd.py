@@ -65,11 +65,15 @@ def drivetrain_command(
     """Periodic steady state of the coupled drive train (see ``_HELP``)."""
     from flapmech.actuator.drivetrain import compare_with_ideal_drive, drivetrain_steady_state, size_flywheel
     from flapmech.actuator.motor import load_motor
-    from flapmech.design import default_design, load_design
+    from flapmech.cli.app import resolve_design
+    from flapmech.cli.model_cmd import FIGURE_SUFFIXES
+    from flapmech.files import check_output_file, save_figure
 
     if flywheel is not None and ripple_target is not None:
         raise InputError("give either --flywheel or --ripple-target, not both", key="--ripple-target")
-    wing = default_design() if design is None else load_design(design)
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
+    wing = resolve_design(design)
     model = load_motor(motor)
     sizing = None
     if ripple_target is not None:
@@ -85,8 +89,7 @@ def drivetrain_command(
             "try a flywheel (--flywheel), or --json to see the unconverged numbers")
     ideal = compare_with_ideal_drive(wing, model, None, result=result)
     if plot is not None:
-        fig = result.plot()
-        fig.savefig(plot, dpi=150)
+        save_figure(result.plot(), plot, "--plot", dpi=150)
     if as_json:
         payload = result.to_dict()
         payload["mean_current_A"] = result.mean_current_A

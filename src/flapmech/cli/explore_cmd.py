@@ -134,6 +134,11 @@ def explore_plot_command(
     from flapmech.explore.results import open_results
     from flapmech.units import to_si
 
+    from flapmech.cli.model_cmd import FIGURE_SUFFIXES
+    from flapmech.files import check_output_file, save_figure
+
+    fig_path = out or results.with_suffix(".png")
+    check_output_file(fig_path, "--out", FIGURE_SUFFIXES)
     weight_kg = to_si(weight, "kg", key="--weight")
     power_W = to_si(power, "W", key="--power")
     if top < 0:
@@ -145,8 +150,7 @@ def explore_plot_command(
         at_si[k] = to_si(v, unit, key="--at")
     fig = plot_study(ds, x, y, variables=tuple(variables) if variables else MAP_VARS, at=at_si,
                      weight_kg=weight_kg, power_W=power_W, wings=wings)
-    fig_path = out or results.with_suffix(".png")
-    fig.savefig(fig_path, dpi=130)
+    save_figure(fig, fig_path, "--out", dpi=130)
     rows, feasible = best_designs(ds, weight_kg=weight_kg, power_W=power_W, wings=wings, top=top)
     keys = parameter_keys(ds)
     title = (f"best feasible designs (lift >= {weight_kg * 1e3:g} g, power <= {power_W:g} W per wing), "

@@ -112,17 +112,21 @@ def linkage_command(
     check_range(starts, "--starts", 1, 1000)
     check_range(frames, "--frames", 2, 3600)
     check_range(seed, "--seed", 0)
-    for option, path in (("--plot", plot), ("--animate", animate)):
-        if path is not None and not path.parent.exists():
-            raise InputError(f"directory {str(path.parent)!r} does not exist", key=option)
+    from flapmech.cli.model_cmd import FIGURE_SUFFIXES
+    from flapmech.files import atomic_output, check_output_file, save_figure
+
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
+    if animate is not None:
+        check_output_file(animate, "--animate", (".gif",), "GIF file")
 
     design = synthesize_double_fourbar(amp_deg, bounds=bounds, seed=seed, n_starts=starts,
                                        transmission_angle_limits_deg=(mu_lo, mu_hi))
     if plot is not None:
-        fig = design.plot()
-        fig.savefig(plot, dpi=120)
+        save_figure(design.plot(), plot, "--plot", dpi=120)
     if animate is not None:
-        design.animate(animate, n_frames=frames)
+        with atomic_output(animate) as tmp:
+            design.animate(tmp, n_frames=frames)
     if as_json:
         payload = design.to_dict()
         if plot is not None:

@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json
+from flapmech.cli.app import all_keys, app, emit_json, resolve_design
 
 design_app = typer.Typer(help="Show, export or validate a design file.", no_args_is_help=True)
 app.add_typer(design_app, name="design")
@@ -17,17 +17,8 @@ DESIGN_ARG = typer.Argument(None, help="Design TOML file (default: the embedded 
                             show_default=False)
 
 
-def resolve_design(path: Optional[Path]):
-    """The design at ``path``, or the embedded default."""
-    from flapmech.design import default_design, load_design
-
-    return default_design() if path is None else load_design(path)
-
-
-def _setup_matplotlib():
-    import matplotlib
-
-    matplotlib.use("Agg")
+#: What ``--plot FILE`` may end in (matplotlib's raster and vector formats).
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".tif", ".tiff", ".webp")
 
 
 @app.command("simulate")
@@ -40,13 +31,14 @@ def simulate_cmd(
 ):
     """Simulate one wing from rest (Fig. 6) and report its last cycle: amplitude, rotation, lift, power."""
     from flapmech.dynamics.simulate import simulate
+    from flapmech.files import check_output_file, save_figure
 
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
     sim = simulate(d, freq, cycles)
     if plot is not None:
-        _setup_matplotlib()
-        fig = sim.plot()
-        fig.savefig(plot, dpi=150)
+        save_figure(sim.plot(), plot, "--plot", dpi=150)
     if json_out:
         emit_json(sim.summary())
         return
@@ -69,26 +61,36 @@ def simulate_cmd(
 
 @design_app.command("show")
 def design_show(design: Optional[Path] = DESIGN_ARG,
-                json_out: bool = typer.Option(False, "--json", help="Print the resolved model as JSON (SI).")):
-    """Print a design with its derived mass, inertias and linear natural frequencies."""
+                json_out: bool = typer.Option(False, "--json", help=(
+                    "Print the design (SI), keys_from_file (the keys the file gave; null for the embedded "
+                    "default), the resolved model and the natural frequencies as JSON."))):
+    """Print a design's keys (marking those the file gave), its derived mass, inertias and natural frequencies."""
     from flapmech.dynamics.model import Oscillator
 
     d = resolve_design(design)
     osc = Oscillator.from_design(d)
     f_n = osc.linear_natural_frequencies_hz()
+    given = d.keys_from_file
     if json_out:
-        emit_json(dict(name=d.name, design=d.to_dict(), model=osc.model_dict(),
-                       natural_frequencies_hz=list(f_n)))
+        emit_json(dict(name=d.name, design=d.to_dict(),
+                       keys_from_file=None if given is None else sorted(given),
+                       model=osc.model_dict(), natural_frequencies_hz=list(f_n)))
         return
     from rich.console import Console
     from rich.table import Table
 
-    tab = Table(title=f"design {d.name}")
+    tab = Table(title=f"design {d.name}" + ("" if given is None else f" ({design})"))
     tab.add_column("key")
     tab.add_column("value (SI)", justify="right")
+    tab.add_column("from")
+    for key in all_keys(d):
+        sec, name = key.split(".")
+        v = getattr(getattr(d, sec), name)
+        src = "embedded default" if given is None else ("file" if key in given else "default")
+        tab.add_row(key, f"{v:.6g}" if isinstance(v, float) else str(v), src)
     for k, v in osc.model_dict().items():
-        tab.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
-    tab.add_row("natural frequencies (lock off, linear)", ", ".join(f"{x:.3f} Hz" for x in f_n))
+        tab.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v), "derived")
+    tab.add_row("natural frequencies (lock off, linear)", ", ".join(f"{x:.3f} Hz" for x in f_n), "derived")
     Console().print(tab)
 
 
@@ -97,12 +99,15 @@ def design_export(design: Optional[Path] = DESIGN_ARG,
                   out: Optional[Path] = typer.Option(None, "--out", help="Write here instead of stdout.")):
     """Write a design as TOML (every key, with units), e.g. the embedded default to start from."""
     from flapmech.design import design_to_toml
+    from flapmech.files import check_output_file, write_text
 
+    if out is not None:
+        check_output_file(out, "--out", (".toml",), "design file")
     text = design_to_toml(resolve_design(design))
     if out is None:
         typer.echo(text, nl=False)
     else:
-        out.write_text(text)
+        write_text(out, text, "--out")
 
 
 @design_app.command("validate")
@@ -116,8 +121,12 @@ def design_validate(design: Path = typer.Argument(..., help="Design TOML file to
 def reproduce_cmd(out: Path = typer.Option(Path("flapmech-report"), "--out", help="Output folder."),
                   quiet: bool = typer.Option(False, "--quiet", help="No progress output.")):
     """Reproduce the paper's method on the embedded default and write figures and numbers to OUT."""
+    from flapmech.files import staged_folder
     from flapmech.report.reproduce import reproduce
 
-    path = reproduce(out, progress=False if quiet else None)
+    # written into a staging folder beside OUT and moved in when complete: an error or Ctrl-C
+    # leaves OUT as it was
+    with staged_folder(out, "--out") as stage:
+        reproduce(stage, progress=False if quiet else None)
     if not quiet:
-        typer.echo(f"wrote {path}")
+        typer.echo(f"wrote {out / 'report.html'}")

@@ -48,7 +48,11 @@ def motor_command(
     Speeds are crank speeds in Hz (cycles/s); torques are at the crank in N m.
     """
     from flapmech.actuator.motor import load_motor, motor_curves
+    from flapmech.cli.model_cmd import FIGURE_SUFFIXES
+    from flapmech.files import check_output_file
 
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     model = load_motor(motor)
     if voltage is not None:
         model = model.with_voltage(_parse_voltage(voltage))
@@ -79,10 +83,12 @@ def _write_plot(curves, path: Path) -> None:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
+    from flapmech.files import save_figure
+
     fig = Figure(figsize=(6.4, 4.4), layout="constrained")
     FigureCanvasAgg(fig)
     curves.plot(fig.add_subplot())
-    fig.savefig(path, dpi=150)
+    save_figure(fig, path, "--plot", dpi=150)
 
 
 def _print_table(model, op, frictionless_peak_W, params, plot) -> None:

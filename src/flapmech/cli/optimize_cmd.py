@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json
+from flapmech.cli.app import app, emit_json, resolve_design, resolve_mission
 from flapmech.errors import InputError
 
 mission_app = typer.Typer(help="Show, export or validate a mission file (what the optimizer designs for).",
@@ -23,13 +23,6 @@ MISSION_ARG = typer.Argument(None, metavar="[MISSION]", show_default=False,
 OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
                       "flap_frequency_hz", "power_per_wing_W", "actuator_power_W", "flap_amplitude_deg",
                       "design_file")
-
-
-def resolve_mission(path: Optional[Path]):
-    """The mission at ``path``, or the embedded default."""
-    from flapmech.optimize.mission import default_mission, load_mission
-
-    return default_mission() if path is None else load_mission(path)
 
 
 def _progress_bar():
@@ -77,7 +70,7 @@ def optimize_cmd(
     re-solved at the design's own resolution and re-checked by a transient from rest. An infeasible mission is
     reported (feasible=false, the binding constraint named) with exit status 0.
     """
-    from flapmech.design import load_design
+    from flapmech.files import check_output_file
     from flapmech.optimize import optimize
     from flapmech.optimize.mission import METHODS, OPERATING_POINTS
 
@@ -86,10 +79,13 @@ def optimize_cmd(
                          key="--operating-point")
     if method is not None and method not in METHODS:
         raise InputError(f"{method!r} is not allowed; use {' or '.join(METHODS)}", key="--method")
-    if out is not None and out.suffix != ".toml":
-        raise InputError(f"{out}: must end in .toml", key="--out")
+    if out is not None:
+        check_output_file(out, "--out", (".toml",), "design file")
     m = resolve_mission(mission)
-    start_design = load_design(start) if start is not None else None
+    start_design = resolve_design(start) if start is not None else None
+    if out is None:  # the default name is known before the search: check it now, not after
+        check_output_file(Path(f"{m.name}-{operating_point or m.actuator.operating_point}.toml"), "--out",
+                          (".toml",), "design file")
     bar = None if json_out else _progress_bar()
     if bar is not None:
         with bar:
@@ -194,13 +190,16 @@ def mission_export(
     out: Optional[Path] = typer.Option(None, "--out", help="Write here instead of stdout."),
 ):
     """Write a mission as TOML (every key, with units and its meaning), e.g. the embedded default to start from."""
+    from flapmech.files import check_output_file, write_text
     from flapmech.optimize.mission import mission_to_toml
 
+    if out is not None:
+        check_output_file(out, "--out", (".toml",), "mission file")
     text = mission_to_toml(resolve_mission(mission))
     if out is None:
         typer.echo(text, nl=False)
     else:
-        out.write_text(text)
+        write_text(out, text, "--out")
 
 
 @mission_app.command("validate")

@@ -7,8 +7,9 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json
-from flapmech.cli.model_cmd import DESIGN_ARG, resolve_design
+from flapmech.cli.app import app, emit_json, resolve_design
+from flapmech.cli.model_cmd import DESIGN_ARG, FIGURE_SUFFIXES
+from flapmech.files import atomic_output, check_output_file, save_figure
 from flapmech.errors import ConvergenceError, InputError
 
 STEADY_JSON_KEYS = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "mean_lift_N", "mean_input_power_W",
@@ -29,13 +30,12 @@ def steady_cmd(
     """Periodic steady state of one wing by Newton shooting: amplitude, rotation, lift, power, stability."""
     from flapmech.steady import steady_state
 
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
     ss = steady_state(d, freq)
     if plot is not None and ss.converged:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        ss.plot().savefig(plot, dpi=150)
+        save_figure(ss.plot(), plot, "--plot", dpi=150)
     if json_out:
         s = ss.summary()
         out = {k: s[k] for k in STEADY_JSON_KEYS}
@@ -87,6 +87,10 @@ def sweep_cmd(
     if not (0 < freq_min < freq_max):
         raise InputError(f"needs 0 < --freq-min < --freq-max, got {freq_min:g} and {freq_max:g} Hz",
                          key="--freq-min")
+    if out is not None:
+        check_output_file(out, "--out", (".csv", ".nc"), "curve file")
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
     import sys
 
@@ -100,17 +104,13 @@ def sweep_cmd(
     else:
         fr = frequency_response(d, np.linspace(freq_min, freq_max, points))
     if out is not None:
-        if out.suffix == ".csv":
-            fr.to_csv(out)
-        elif out.suffix == ".nc":
-            fr.to_xarray().to_netcdf(out)
-        else:
-            raise InputError(f"unknown output type {out.suffix!r}; allowed .csv, .nc", key="--out")
+        with atomic_output(out) as tmp:
+            if out.suffix.lower() == ".csv":
+                fr.to_csv(tmp)
+            else:
+                fr.to_xarray().to_netcdf(tmp)
     if plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        fr.plot().savefig(plot, dpi=150)
+        save_figure(fr.plot(), plot, "--plot", dpi=150)
     if json_out:
         emit_json(dict(fr.summary(), frequency_hz=fr.frequency_hz, flap_amplitude_deg=fr.flap_amplitude_deg,
                        mean_lift_N=fr.mean_lift_N, mean_input_power_W=fr.mean_input_power_W,

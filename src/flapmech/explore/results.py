@@ -22,17 +22,19 @@ SUFFIXES = (".nc", ".zarr")
 
 
 def check_out_path(out: Path) -> None:
-    if not out.parent.is_dir():
-        raise InputError(f"the folder {str(out.parent)!r} does not exist", key="--out")
-    if out.suffix not in SUFFIXES:
-        raise InputError(f"unknown output type {out.suffix or '(none)'!r}; allowed {', '.join(SUFFIXES)}",
-                         key="--out")
+    """Refuse an ``--out`` that cannot take study results (suffix, folder, writable; see flapmech.files)."""
+    from flapmech.files import check_output_file, check_output_folder
+
+    out = Path(out)
     if out.suffix == ".zarr":
+        check_output_folder(out, key="--out")
         try:
             import zarr  # noqa: F401
         except ImportError:
             raise InputError("writing .zarr needs the zarr package (pip install zarr); or use .nc",
                              key="--out") from None
+    else:
+        check_output_file(out, key="--out", suffixes=SUFFIXES, what="results file")
 
 
 def assemble(study, records: dict[int, dict]):
@@ -131,19 +133,37 @@ def write_results(ds, out: Path) -> Path:
 
 
 def open_results(path):
-    """Load a results file written by :func:`write_results` (into memory; the file is closed)."""
+    """Load a results file written by :func:`write_results` (into memory; the file is closed).
+
+    Anything else (a missing file, a folder that is not a .zarr store, a file that is not netCDF,
+    a netCDF file that is not a study's results) is one :class:`InputError` line naming the file.
+    """
     import xarray as xr
 
     p = Path(path)
+    src = str(p)
+    what = "study results (.nc or .zarr) written by `flapmech explore`"
     if not p.exists():
-        raise InputError("file not found", source=str(p))
+        raise InputError(f"file not found (expected {what})", source=src)
+    if p.is_dir() and p.suffix != ".zarr":
+        raise InputError(f"is a folder; expected {what}", source=src)
     try:
-        if p.suffix == ".zarr" or p.is_dir():
+        if p.is_dir():
             with xr.open_zarr(p, consolidated=False) as ds:
-                return ds.load()
-        with xr.open_dataset(p, engine="scipy") as ds:
-            return ds.load()
+                ds = ds.load()
+        else:
+            with open(p, "rb") as fh:
+                magic = fh.read(4)
+            if magic[:3] != b"CDF":
+                kind = "an HDF5 (netCDF4) file" if magic == b"\x89HDF" else "not a netCDF3 file"
+                raise InputError(f"is {kind}; expected {what}", source=src)
+            with xr.open_dataset(p, engine="scipy") as ds:
+                ds = ds.load()
     except InputError:
         raise
-    except Exception as err:  # noqa: BLE001
-        raise InputError(f"cannot read as study results ({type(err).__name__}: {err})", source=str(p)) from None
+    except Exception as err:  # noqa: BLE001 -- whatever the readers raise, one line
+        msg = " ".join(str(err).split())[:200]
+        raise InputError(f"cannot be read as {what} ({type(err).__name__}: {msg})", source=src) from None
+    if "spec_hash" not in ds.attrs or "status" not in ds:
+        raise InputError(f"is a dataset but not {what} (no spec_hash attribute or status variable)", source=src)
+    return ds

@@ -34,7 +34,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import tomllib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +42,7 @@ import numpy as np
 
 from flapmech.design import Design, default_design, design_from_dict, field_metadata, load_design
 from flapmech.errors import InputError
+from flapmech.files import read_toml
 from flapmech.spec import error_message
 from flapmech.units import to_si
 
@@ -395,11 +395,5 @@ def _compute(raw, source: str) -> Compute:
 def load_study(path) -> Study:
     """Read and validate a study spec TOML file (see the module docstring)."""
     p = Path(path)
-    if not p.exists():
-        raise InputError("file not found", source=str(p))
-    text = p.read_text()
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"malformed TOML ({err})", source=str(p)) from None
+    data, text = read_toml(p, "a study spec TOML file")
     return study_from_dict(data, source=str(p), text=text, base_dir=p.resolve().parent)

@@ -32,7 +32,8 @@ from typing import Any
 
 from flapmech.design import Drive, Springs, Wing
 from flapmech.errors import InputError
-from flapmech.spec import (TEXT, Section, check_value, error_message, replace_sections,
+from flapmech.files import read_toml, write_text
+from flapmech.spec import (TEXT, Section, check_value, error_message, file_keys, replace_sections,
                            section_from_dict, section_toml, spec, toml_value)
 from flapmech.spec import field_table as _field_table
 from flapmech.units import to_si
@@ -300,6 +301,9 @@ class Mission:
     requirements: Requirements = field(default_factory=Requirements)
     search: Search = field(default_factory=Search)
     bounds: Bounds = field(default_factory=Bounds)
+    #: The dotted keys a mission file gave (``vehicle.payload_mass_kg``, ``bounds.span_m``); None
+    #: when not read from a file. The other keys are the embedded default mission's.
+    keys_from_file: frozenset | None = field(default=None, compare=False, repr=False)
 
     def replace(self, **changes) -> "Mission":
         """A copy with sections or fields changed: ``replace(vehicle=dict(payload_mass_kg=0.01))``.
@@ -329,8 +333,8 @@ def mission_from_dict(data: dict, *, source: str | None = None) -> Mission:
             raise InputError(f"unknown section or key; allowed: {', '.join(allowed)}", key=k, source=source)
     kwargs: dict[str, Any] = {}
     if "name" in data:
-        if not isinstance(data["name"], str):
-            raise InputError("must be a string", key="name", source=source)
+        if not isinstance(data["name"], str) or not data["name"].strip():
+            raise InputError("must be a non-empty string", key="name", source=source)
         kwargs["name"] = data["name"]
     for sec, cls in _SECTIONS.items():
         kwargs[sec] = section_from_dict(cls, data.get(sec, {}), sec, source)
@@ -350,21 +354,24 @@ def _check_motor(motor: str, source: str | None) -> None:
 
 
 def load_mission(path) -> Mission:
-    """Read a mission TOML file. Raises :class:`InputError` (one line: file, key, allowed range)."""
+    """Read a mission TOML file; keys it leaves out are the embedded default mission's.
+
+    The result's ``keys_from_file`` lists the keys the file gave; a file that gives none is
+    refused. Raises :class:`InputError` (one line: file, key, allowed range), also for a missing
+    file, a folder or a file that is not text.
+    """
     p = Path(path)
-    if not p.is_file():
-        raise InputError("file not found", source=str(p))
-    try:
-        data = tomllib.loads(p.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"malformed TOML ({err})", source=str(p)) from None
+    data, _ = read_toml(p, "a mission TOML file")
     motor = data.get("actuator", {}).get("motor") if isinstance(data.get("actuator"), dict) else None
     if isinstance(motor, str) and (motor.endswith(".toml") or "/" in motor) and not Path(motor).is_absolute():
         data["actuator"]["motor"] = str(p.parent / motor)  # a motor file next to the mission
     mission = mission_from_dict(data, source=str(p))
-    if "name" not in data:
-        mission = replace(mission, name=p.stem)
-    return mission
+    keys = file_keys(data, [*_SECTIONS, "bounds"])
+    if not keys:
+        raise InputError("names no mission key; a mission file has the sections "
+                         f"{', '.join(f'[{s}]' for s in [*_SECTIONS, 'bounds'])} "
+                         "(`flapmech mission export` writes a complete one)", source=str(p))
+    return replace(mission, name=data.get("name", p.stem), keys_from_file=keys)
 
 
 def default_mission() -> Mission:
@@ -393,10 +400,8 @@ def mission_to_toml(mission: Mission) -> str:
 
 
 def save_mission(mission: Mission, path) -> Path:
-    """Write ``mission`` as TOML to ``path`` and return the path."""
-    p = Path(path)
-    p.write_text(mission_to_toml(mission))
-    return p
+    """Write ``mission`` as TOML to ``path`` (atomically) and return the path."""
+    return write_text(path, mission_to_toml(mission))
 
 
 def field_table(section: str) -> list[dict]:
