@@ -91,7 +91,7 @@ def test_lift_is_positive_on_both_half_strokes(steady):
 
 
 def test_input_power_equals_dissipation_in_steady_state(steady):
-    assert steady.mean_input_power_W == pytest.approx(steady.mean_aero_power_W + steady.mean_friction_power_W,
+    assert steady.mean_input_power_W == pytest.approx(steady.mean_aero_power_W + steady.mean_loss_power_W,
                                                       rel=1e-4)
 
 

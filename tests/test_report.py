@@ -5,9 +5,8 @@ figure must have decoded (non-zero natural size), the screenshot must not be bla
 number printed in the page must equal the one in summary.json. Without Chromium (``make
 chromium`` installs Debian's package when run as root) the browser tests skip and say why.
 
-The report is built with whatever physics flapmech has (the real ``frequency_response`` when it
-exists); the hooks for physics still to come are checked separately with stand-ins that have the
-expected API.
+The paper-comparison table is checked for honesty: every row has a basis (input, enforced,
+reproduced, differs), every row that differs names its discrepancy item.
 """
 
 from __future__ import annotations
@@ -36,27 +35,6 @@ SECTION_IDS = ["mission", "aerodynamics", "momentum", "motor", "linkage", "frequ
 SUMMARY_SECTIONS = ["meta", "mission", "motor", "aerodynamics", "momentum", "linkage", "frequency_response",
                     "simulation", "optimized", "design", "paper_comparison", "paper_comparison_counts",
                     "discrepancies"]
-
-
-class FakeResponse:
-    """What ``flapmech.frequency_response`` is expected to return: ``.plot()``, ``.peak_frequency_hz``."""
-
-    def __init__(self, design, frequencies_hz):
-        osc = flapmech.Oscillator.from_design(design)
-        self.peak_frequency_hz = float(osc.linear_natural_frequencies_hz()[0])
-        self.frequency_hz = np.asarray(frequencies_hz, dtype=float)
-        x = self.frequency_hz / self.peak_frequency_hz
-        self.flap_amplitude_deg = 30.0 / np.sqrt((1 - x**2) ** 2 + (0.2 * x) ** 2)
-        self.peak_amplitude_deg = float(30.0 / 0.2)
-
-    def plot(self, axes=None, color="C3", label=None):
-        from matplotlib.figure import Figure
-
-        if axes is None:
-            fig = Figure(figsize=(6, 3))
-            axes = [fig.add_subplot()]
-        axes[0].plot(self.frequency_hz, self.flap_amplitude_deg, color=color, label=label)
-        return axes[0].figure
 
 
 @pytest.fixture(scope="module")
@@ -167,9 +145,7 @@ def test_every_file_is_written(built):
     svgs = sorted(p.stem for p in (out / "figures").glob("*.svg"))
     assert pngs == svgs and len(pngs) >= 7
     expected = ["fig5-sectional-forces", "fig6-steady-cycles", "fig8-double-fourbar",
-                "fig9-motor-operating-points", "momentum-hover-power", "mass-budget"]
-    if rp.frequency_response_function() is not None:
-        expected.append("fig10-frequency-response")
+                "fig9-motor-operating-points", "momentum-hover-power", "mass-budget", "fig10-frequency-response"]
     for stem in expected:
         assert stem in pngs
     assert flapmech.load_design(out / "design-default.toml") == flapmech.default_design()
@@ -189,12 +165,12 @@ def test_summary_has_every_section_in_si(built):
     sim = s["simulation"]
     assert sim["solver_ok"] is True and sim["cycle_to_cycle_change"] < 1e-3
     assert 0 < sim["flap_amplitude_rad"] < math.pi
-    assert sim["mean_input_power_W"] == pytest.approx(sim["mean_aero_power_W"] + sim["mean_friction_power_W"],
+    assert sim["mean_input_power_W"] == pytest.approx(sim["mean_aero_power_W"] + sim["mean_loss_power_W"],
                                                       rel=1e-3)
     d = s["design"]["default"]
     assert d["wing"]["span_m"] == flapmech.default_design().wing.span_m
     assert d["springs"]["lock_angle_rad"] == pytest.approx(math.radians(60))
-    assert s["frequency_response"]["status"] == ("pending" if rp.frequency_response_function() is None else "done")
+    assert s["frequency_response"]["status"] == "done"
     assert s["discrepancies"]["count"] >= 13
 
     def finite(x, where):
@@ -210,26 +186,48 @@ def test_summary_has_every_section_in_si(built):
     finite(s, "summary")
 
 
-def test_paper_comparison_statuses(built):
+def test_paper_comparison_bases(built):
     pc = built["summary"]["paper_comparison"]
-    assert pc["alpha_star"]["status"] == "agrees"
-    assert pc["peak_power"]["status"] == "agrees"
-    assert pc["frictionless_power"]["status"] == "agrees"
-    assert pc["total_mass"]["status"] == "agrees"
+    # fitted to or copied from the paper: agreement by construction, not a reproduction
+    for row in ("alpha_star", "psi_star", "peak_power", "peak_power_speed", "peak_efficiency_speed",
+                "frictionless_power", "total_mass", "motor_mass", "gearbox_mass", "voltage"):
+        assert pc[row]["basis"] == "input", row
+    # imposed by the optimizer or the synthesis
+    for row in ("drive_amplitude", "rocker_symmetry", "rotation_held", "power_matched", "resonance_peak_power",
+                "resonance_peak_efficiency"):
+        assert pc[row]["basis"] == "enforced", row
     # the paper's own model has no L/D maximum at 20-30 deg; 0.45 W is off Eq. (29)'s line
-    assert pc["ld_max"]["status"] == "differs"
-    assert pc["power_at_peak_efficiency"]["status"] == "differs"
+    assert pc["ld_max"]["basis"] == "differs"
+    assert pc["power_at_peak_efficiency"]["basis"] == "differs"
     from flapmech.report.discrepancies import load_discrepancies
 
     disc = load_discrepancies()
     n = pc["power_at_peak_efficiency"]["discrepancy"]
     assert n is not None and n == disc.find("0.45 W")
     assert "0.45 W" in disc.items[n]
-    if not rp.optimized_designs():
-        assert pc["lift_peak_power"]["status"] == "pending"
-        assert pc["wing_size_ratio"]["status"] == "pending"
+    for row, v in pc.items():
+        assert v["basis"] in ("input", "enforced", "reproduced", "differs"), row  # nothing pending
+        if v["basis"] == "differs":
+            assert v["discrepancy"] in disc.items, f"{row} differs without a discrepancy item"
+        assert (v["basis"] == "differs") == (v["status"] == "differs"), row
     counts = built["summary"]["paper_comparison_counts"]
     assert sum(counts.values()) == len(pc)
+    assert counts["reproduced"] == sum(v["basis"] == "reproduced" for v in pc.values())
+    head = re.search(r"<b>(\d+)</b> input, <b>(\d+)</b> enforced, <b>(\d+)</b> reproduced, <b>(\d+)</b> differs",
+                     built["html"])
+    assert head and [int(x) for x in head.groups()] == [counts[b] for b in ("input", "enforced", "reproduced",
+                                                                             "differs")]
+
+
+def test_lift_to_weight_uses_the_optimizers_vehicle_weight(built):
+    """L/W in the report divides by the weight the optimizer held the design to (wing mass counted)."""
+    from flapmech.optimize import paper_results
+
+    s = built["summary"]
+    res = paper_results()["peak-efficiency"].summary
+    w = s["optimized"]["peak_efficiency"]["total_lift_N"] / s["optimized"]["peak_efficiency"]["lift_to_weight"]
+    assert w == pytest.approx(res.vehicle_weight_N, rel=1e-6)
+    assert s["simulation"]["vehicle_weight_N"] > s["mission"]["weight_N"]  # the default's wings exceed the allowance
 
 
 # --------------------------------------------------------------------------------------------
@@ -293,45 +291,12 @@ def _bare_run(tmp_path):
     return rp._Run(tmp_path, tmp_path / "figures", Page("t"), flapmech.default_design(), progress=False)
 
 
-def test_frequency_response_section_is_pending_without_the_hook(tmp_path, monkeypatch):
-    monkeypatch.setattr(rp, "frequency_response_function", lambda: None)
-    run = _bare_run(tmp_path)
-    rp.step_frequency_response(run)
-    assert run.page.summary["frequency_response"]["status"] == "pending"
-    assert "Pending" in run.page.render()
-
-
-def test_a_failing_hook_is_shown_not_fatal(tmp_path, monkeypatch, capsys):
-    def broken(design, frequencies_hz):
-        raise RuntimeError("not yet")
-
-    monkeypatch.setattr(rp, "frequency_response_function", lambda: broken)
-    run = _bare_run(tmp_path)
-    rp.step_frequency_response(run)
-    assert run.page.summary["frequency_response"]["status"] == "error"
-    assert "not yet" in run.page.render()
-    assert "not yet" in capsys.readouterr().err
-
-
-def test_frequency_response_hook_with_the_expected_api(tmp_path, monkeypatch):
-    monkeypatch.setattr(rp, "frequency_response_function", lambda: FakeResponse)
-    monkeypatch.setattr(rp, "optimized_designs", lambda: {"peak-power": flapmech.default_design()})
-    run = _bare_run(tmp_path)
-    rp.step_frequency_response(run)
-    fr = run.page.summary["frequency_response"]
-    assert fr["status"] == "done"
-    assert set(fr["designs"]) == {"default", "peak_power"}
-    assert fr["designs"]["default"]["peak_frequency_hz"] == pytest.approx(
-        FakeResponse(flapmech.default_design(), [1, 2]).peak_frequency_hz)
-    assert (tmp_path / "figures" / "fig10-frequency-response.png").is_file()
-
-
-def test_optimized_designs_fill_the_pending_rows(tmp_path, monkeypatch):
-    """With designs from the optimizer, their rows of the paper's numbers are computed."""
+def test_optimized_designs_fill_their_rows(tmp_path):
+    """The rows of the optimized designs are computed from whichever designs the run holds."""
     d = flapmech.default_design()
     small = d.replace(name="small", wing=dict(span_m=0.8 * d.wing.span_m), drive=dict(frequency_hz=12.0))
-    monkeypatch.setattr(rp, "optimized_designs", lambda: {"peak-power": d, "peak-efficiency": small})
     run = _bare_run(tmp_path)
+    run.cache["optimized"] = {"peak-power": d, "peak-efficiency": small}
     rp.step_simulation(run)
     rp.step_paper_numbers(run)
     pc = run.page.summary["paper_comparison"]
@@ -340,15 +305,6 @@ def test_optimized_designs_fill_the_pending_rows(tmp_path, monkeypatch):
     assert run.page.summary["optimized"]["wing_area_ratio"] == pytest.approx(1 / 0.8)
     rp._write_designs(run)
     assert flapmech.load_design(tmp_path / "design-peak-efficiency.toml") == small
-
-
-def test_optimized_designs_hook_is_empty_until_the_optimizer_exists():
-    try:
-        import flapmech.optimize  # noqa: F401
-    except ModuleNotFoundError:
-        assert rp.optimized_designs() == {}
-    else:
-        assert all(isinstance(d, flapmech.Design) for d in rp.optimized_designs().values())
 
 
 @pytest.mark.parametrize("x, sig, text", [

@@ -110,7 +110,7 @@ class Simulation:
     mean_lift_N: float
     mean_input_power_W: float
     mean_aero_power_W: float
-    mean_friction_power_W: float
+    mean_loss_power_W: float
     cycle_to_cycle_change: float
     solver_ok: bool
     solver_message: str
@@ -127,7 +127,7 @@ class Simulation:
             mean_lift_N=self.mean_lift_N,
             mean_input_power_W=self.mean_input_power_W,
             mean_aero_power_W=self.mean_aero_power_W,
-            mean_friction_power_W=self.mean_friction_power_W,
+            mean_loss_power_W=self.mean_loss_power_W,
             cycle_to_cycle_change=self.cycle_to_cycle_change,
             solver_ok=self.solver_ok,
             solver_message=self.solver_message,
@@ -243,7 +243,7 @@ def simulate(design: Design, frequency_hz: float | None = None, cycles: float = 
         flap_amplitude_deg=float(np.degrees(np.nanmax(np.abs(Y[m, 0])))),
         rotation_max_deg=float(np.degrees(np.nanmax(np.abs(Y[m, 1])))),
         mean_lift_N=float(last[0]), mean_input_power_W=float(last[1]),
-        mean_aero_power_W=float(last[2]), mean_friction_power_W=float(last[3]),
+        mean_aero_power_W=float(last[2]), mean_loss_power_W=float(last[3]),
         cycle_to_cycle_change=change, solver_ok=tr.ok, solver_message=tr.message, n_steps=tr.n_steps,
         model=osc.model_dict(),
     )

@@ -26,7 +26,7 @@ OUTPUTS = {
     "mean_lift_N": ("f", "N", "cycle-mean lift of one wing"),
     "mean_input_power_W": ("f", "W", "cycle-mean input power of one wing"),
     "mean_aero_power_W": ("f", "W", "cycle-mean aerodynamic power of one wing"),
-    "mean_loss_power_W": ("f", "W", "cycle-mean friction loss of one wing"),
+    "mean_loss_power_W": ("f", "W", "cycle-mean power lost to spar friction and lock capture, one wing"),
     "peak_drive_torque_Nm": ("f", "N*m", "largest drive torque"),
     "phase_lag_deg": ("f", "deg", "lag of theta's fundamental behind the drive"),
     "floquet_max_abs": ("f", "1", "largest Floquet multiplier modulus (< 1: stable)"),

@@ -256,7 +256,8 @@ code{font-family:ui-monospace,"DejaVu Sans Mono",monospace;font-size:.88em;backg
 .note.pending{border-color:var(--pend);background:var(--pendbg)}
 .note.warning{border-color:var(--bad);background:var(--badbg)}
 .status{display:inline-block;padding:0 .45rem;border-radius:1rem;font-size:.82rem;font-weight:600}
-.status.agrees{color:var(--ok);background:var(--okbg)}
+.status.agrees,.status.reproduced{color:var(--ok);background:var(--okbg)}
+.status.input,.status.enforced{color:var(--muted);background:#eef1f5}
 .status.differs{color:var(--bad);background:var(--badbg)}
 .status.pending{color:var(--pend);background:var(--pendbg)}
 .discrepancies ol>li{margin:.6rem 0}

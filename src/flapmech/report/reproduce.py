@@ -6,18 +6,11 @@ Output folder::
     summary.json             every number the page reports, SI, nested by section
     figures/*.png, *.svg     each figure of the page
     design-default.toml      the design the report is about
-    design-<name>.toml       the optimized designs, once ``flapmech.optimize`` exists
+    design-<name>.toml       the designs optimized at the motor's two operating points
 
 Each step below adds one section to the page (in the paper's reading order) and stores its
-numbers through :meth:`flapmech.report.html.Page.num`, so page and JSON cannot disagree. Two
-hooks pick up physics that has not landed yet, so that the report fills in by itself:
-
-* :func:`optimized_designs` returns ``{}`` until ``flapmech.optimize`` exists; then it calls
-  ``flapmech.optimize.paper_designs()`` (expected: ``{"peak-power": Design,
-  "peak-efficiency": Design}``).
-* :func:`frequency_response_function` returns ``flapmech.frequency_response`` when it exists
-  (expected: ``frequency_response(design, frequencies_hz)`` returning an object with ``.plot()``
-  and ``.peak_frequency_hz``); until then Fig. 10 is a "pending" section.
+numbers through :meth:`flapmech.report.html.Page.num`, so page and JSON cannot disagree.
+The optimized designs are :func:`flapmech.optimize.paper_designs` (optimized once per process).
 
 The run is deterministic: no dates or timings in the files.
 """
@@ -33,7 +26,7 @@ from pathlib import Path
 
 import numpy as np
 
-from flapmech.report.comparison import AGREES, DEG, GF, PAPER_VALUES, PENDING
+from flapmech.report.comparison import BASES, DEG, DIFFERS, GF, PAPER_VALUES, PENDING, REPRODUCED
 from flapmech.report.html import Page, esc, pretty_unit
 
 #: Sec. IV-A: the vehicle's components (kg).
@@ -49,33 +42,6 @@ _MASS_KEYS = {"KP-00 motor": "motor", "gearbox": "gearbox", "li-poly cell": "bat
 
 SIMULATION_CYCLES = 30
 FREQUENCY_RESPONSE_HZ = np.linspace(5.0, 18.0, 53)  # 0.25 Hz apart: the continuation steps no farther
-
-
-# --------------------------------------------------------------------------------------------
-# Hooks for physics that has not landed yet
-# --------------------------------------------------------------------------------------------
-
-def optimized_designs() -> dict:
-    """The designs optimized at the motor's two operating points, ``{name: Design}``.
-
-    ``{}`` until ``flapmech.optimize`` exists and offers ``paper_designs()``; the names are
-    expected to be ``"peak-power"`` and ``"peak-efficiency"`` (Sec. IV-A, Fig. 10).
-    """
-    try:
-        import flapmech.optimize as opt
-    except ModuleNotFoundError as err:
-        if err.name in ("flapmech.optimize", "flapmech"):
-            return {}
-        raise
-    fn = getattr(opt, "paper_designs", None)
-    return {} if fn is None else dict(fn())
-
-
-def frequency_response_function():
-    """``flapmech.frequency_response`` if it exists, else None (Fig. 10 is then pending)."""
-    import flapmech
-
-    return getattr(flapmech, "frequency_response", None)
 
 
 # --------------------------------------------------------------------------------------------
@@ -120,9 +86,21 @@ class _Run:
         return self.cache["motor"]
 
     def optimized(self) -> dict:
+        """``{"peak-power": Design, "peak-efficiency": Design}`` of the default mission (Sec. IV-A)."""
         if "optimized" not in self.cache:
-            self.cache["optimized"] = optimized_designs()
+            from flapmech.optimize import paper_designs
+
+            self.cache["optimized"] = paper_designs()
         return self.cache["optimized"]
+
+    def vehicle_weight_N(self, design) -> float:
+        """The weight the optimizer holds ``design``'s wings to: the default mission's vehicle with
+        two wings of this design's mass (``Vehicle.mass_kg``), times g."""
+        from flapmech.dynamics.model import Oscillator
+        from flapmech.optimize.mission import default_mission
+
+        wing_mass = Oscillator.from_design(design).mass.mass_kg
+        return default_mission().vehicle.mass_kg(wing_mass) * design.environment.gravity_m_s2
 
 
 def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
@@ -409,54 +387,36 @@ def step_linkage(run: _Run) -> None:
 
 
 def step_frequency_response(run: _Run) -> None:
-    """Fig. 10: steady-state response against drive frequency, through the hook."""
+    """Fig. 10: steady-state response against drive frequency."""
+    from flapmech.steady import frequency_response
+
     page = run.page
     sec = page.section("Steady-state frequency response (Fig. 10)", "frequency-response")
-    fn = frequency_response_function()
-    if fn is None:
-        page.store("frequency_response.status", PENDING)
-        sec.note("<b>Pending.</b> Fig. 10 needs the periodic steady state against drive frequency, "
-                 "<code>flapmech.frequency_response(design, frequencies_hz)</code>, which is not in "
-                 "flapmech yet; this section fills in by itself when it is. The time simulation below "
-                 "(Fig. 6) gives one point of it.", "pending")
-        return
     designs = {"default": run.design, **run.optimized()}
     f = FREQUENCY_RESPONSE_HZ
     page.store("frequency_response.frequencies_hz", [float(x) for x in f])
     sec.p(f"The periodic steady state of one wing traced from "
           f"{page.num('frequency_response.frequency_min_hz', float(f.min()), 'Hz')} to "
           f"{page.num('frequency_response.frequency_max_hz', float(f.max()), 'Hz')}"
-          + (", for the designs optimized at the peak efficiency (blue) and the peak power (red) of the motor"
-             if run.optimized() else "") + ".")
-    try:
-        responses, solved = {}, {}
-        for name, d in designs.items():  # the default design is the peak-power optimum: solve it once
-            key = d.replace(name="") if hasattr(d, "replace") else id(d)
-            hit = next((r for k, r in solved.items() if k == key), None)
-            responses[name] = hit if hit is not None else fn(d, f)
-            solved.setdefault(key, responses[name])
-        _frequency_response_figures(run, sec, responses)
-        rows = []
-        for name, resp in responses.items():
-            k = f"frequency_response.designs.{_key(name)}."
-            amp = getattr(resp, "peak_amplitude_deg", None)
-            rows.append([f"<code>{esc(name)}</code>",
-                         page.num(k + "peak_frequency_hz", float(resp.peak_frequency_hz), "Hz", sig=4),
-                         "&ndash;" if amp is None else page.num(k + "peak_amplitude_rad", math.radians(amp), "deg",
-                                                                scale=1 / DEG),
-                         page.num(k + "drive_frequency_hz", designs[name].drive.frequency_hz, "Hz")])
-            for attr in ("converged", "message"):
-                if hasattr(resp, attr):
-                    page.store(k + attr, bool(getattr(resp, attr)) if attr == "converged" else str(getattr(resp, attr)))
-        sec.table(["design", "peak of the flapping amplitude", "peak amplitude", "design's drive frequency"], rows)
-        page.store("frequency_response.status", "done")
-    except Exception as err:  # a hook under construction must not take the whole report down
-        page.store("frequency_response.status", "error")
-        page.store("frequency_response.error", f"{type(err).__name__}: {err}")
-        sec.note(f"<b>flapmech.frequency_response failed:</b> <code>{esc(type(err).__name__)}: {esc(err)}</code>",
-                 "warning")
-        print(f"flapmech reproduce: warning: frequency_response failed: {type(err).__name__}: {err}",
-              file=sys.stderr)
+          + ", for the designs optimized at the peak efficiency (blue) and the peak power (red) of the motor.")
+    responses, solved = {}, {}
+    for name, d in designs.items():  # the default design is the peak-power optimum: solve it once
+        key = d.replace(name="")
+        hit = next((r for k, r in solved.items() if k == key), None)
+        responses[name] = hit if hit is not None else frequency_response(d, f)
+        solved.setdefault(key, responses[name])
+    _frequency_response_figures(run, sec, responses)
+    rows = []
+    for name, resp in responses.items():
+        k = f"frequency_response.designs.{_key(name)}."
+        rows.append([f"<code>{esc(name)}</code>",
+                     page.num(k + "peak_frequency_hz", float(resp.peak_frequency_hz), "Hz", sig=4),
+                     page.num(k + "peak_amplitude_rad", math.radians(resp.peak_amplitude_deg), "deg", scale=1 / DEG),
+                     page.num(k + "drive_frequency_hz", designs[name].drive.frequency_hz, "Hz")])
+        page.store(k + "converged", bool(resp.converged))
+        page.store(k + "message", str(resp.message))
+    sec.table(["design", "peak of the flapping amplitude", "peak amplitude", "design's drive frequency"], rows)
+    page.store("frequency_response.status", "done" if all(r.converged for r in responses.values()) else "not_converged")
 
 
 _RESPONSE_COLORS = {"peak-efficiency": "C0", "peak-power": "C3", "default": "0.3"}
@@ -522,7 +482,7 @@ def step_simulation(run: _Run) -> None:
 
     page, d = run.page, run.design
     sim = run.simulation()
-    weight = sum(PAPER_MASSES_KG.values()) * d.environment.gravity_m_s2
+    weight = run.vehicle_weight_N(d)
     budget = run.motor().operating_points().peak_power_W / 2
     sec = page.section("Oscillator dynamics: steady flapping (Fig. 6)", "simulation")
     sec.p(f"The default design simulated from rest for {SIMULATION_CYCLES} drive periods at its drive frequency "
@@ -544,10 +504,13 @@ def step_simulation(run: _Run) -> None:
                                             scale=1 / DEG)],
         ["mean lift, one wing (Eq. 23)", page.num(S + "mean_lift_N", sim.mean_lift_N, "mN", scale=1e3) + " = "
          + page.num(S + "mean_lift_N", sim.mean_lift_N, "gf", scale=1 / GF)],
-        ["lift of two wings / weight", page.num(S + "lift_to_weight", 2 * sim.mean_lift_N / weight, sig=3)],
+        ["vehicle weight with two of these wings (as the optimizer counts it)",
+         page.num(S + "vehicle_weight_N", weight, "gf", scale=1 / GF)],
+        ["lift of two wings / that weight", page.num(S + "lift_to_weight", 2 * sim.mean_lift_N / weight, sig=3)],
         ["mean input power, one wing (Eq. 24)", page.num(S + "mean_input_power_W", sim.mean_input_power_W, "W")],
         ["  of which to the air", page.num(S + "mean_aero_power_W", sim.mean_aero_power_W, "W")],
-        ["  of which spar friction and lock", page.num(S + "mean_friction_power_W", sim.mean_friction_power_W, "W")],
+        ["  of which lost to spar friction and lock capture",
+         page.num(S + "mean_loss_power_W", sim.mean_loss_power_W, "W")],
         ["actuator power per wing at P<sub>o</sub>*", page.num(S + "power_budget_per_wing_W", budget, "W")],
         ["relative change against the period before", page.num(S + "cycle_to_cycle_change",
                                                                 sim.cycle_to_cycle_change, sig=2)],
@@ -559,11 +522,6 @@ def step_simulation(run: _Run) -> None:
         sec.note(f"The integrator stopped early: {esc(sim.solver_message)}.", "warning")
 
     opt = run.optimized()
-    if not opt:
-        sec.note("The designs optimized at the motor's two operating points (Sec. IV-A) come from the design "
-                 "optimizer, which is not in flapmech yet; their rows in the table of the paper's numbers are "
-                 "pending.", "pending")
-        return
     rows, area = [], {}
     for name, od in opt.items():
         s = simulate(od, cycles=SIMULATION_CYCLES)
@@ -572,11 +530,11 @@ def step_simulation(run: _Run) -> None:
         rows.append([f"<code>{esc(name)}</code>", page.num(k + "frequency_hz", s.frequency_hz, "Hz"),
                      page.num(k + "flap_amplitude_rad", math.radians(s.flap_amplitude_deg), "deg", scale=1 / DEG),
                      page.num(k + "total_lift_N", 2 * s.mean_lift_N, "gf", scale=1 / GF),
-                     page.num(k + "lift_to_weight", 2 * s.mean_lift_N / weight),
+                     page.num(k + "lift_to_weight", 2 * s.mean_lift_N / run.vehicle_weight_N(od)),
                      page.num(k + "input_power_W", s.mean_input_power_W, "W"),
                      page.num(k + "wing_area_m2", area[name], "cm**2", scale=1e4)])
         run.cache[f"sim-{name}"] = s
-    sec.table(["optimized design", "drive frequency", "amplitude", "lift, two wings", "lift / weight",
+    sec.table(["optimized design", "drive frequency", "amplitude", "lift, two wings", "lift / vehicle weight",
                "input power, one wing", "wing area"], rows)
     if "peak-power" in opt and "peak-efficiency" in opt:
         page.store("optimized.wing_area_ratio", area["peak-power"] / area["peak-efficiency"])
@@ -657,24 +615,29 @@ def _allowed(m, unit: str, scale: float) -> str:
 
 
 def step_paper_numbers(run: _Run) -> None:
-    """Every number the paper states beside flapmech's, with a status and the discrepancy."""
+    """Every number the paper states beside flapmech's, with the basis of the agreement and the discrepancy."""
     from flapmech.report.discrepancies import load_discrepancies
 
     page = run.page
     disc = run.cache.setdefault("discrepancies", load_discrepancies())
     sec = page.section("The paper's numbers and flapmech's", "paper-numbers")
-    sec.p("<span class='status agrees'>agrees</span> within the stated tolerance, "
-          "<span class='status differs'>differs</span> with the reason (a link goes to the discrepancy that "
-          "explains it), <span class='status pending'>pending</span> until the physics that computes it is in "
-          "flapmech.")
-    rows, counts = [], {}
+    sec.p("Each row says how flapmech's number came about: "
+          "<span class='status input'>input</span> fitted to or copied from the paper, "
+          "<span class='status enforced'>enforced</span> a requirement the optimizer or the linkage synthesis "
+          "imposes, <span class='status reproduced'>reproduced</span> computed by flapmech independently of "
+          "the paper's number and within the stated tolerance of it, "
+          "<span class='status differs'>differs</span> with the discrepancy that explains it. Only the "
+          "reproduced rows are evidence that flapmech's physics agrees with the paper's.")
+    rows, counts = [], {b: 0 for b in BASES}
     for pv in PAPER_VALUES:
         value = pv.flapmech_value(page.summary)
-        status = pv.status(value)
-        counts[status] = counts.get(status, 0) + 1
+        basis = pv.basis(value)
+        counts[basis] += 1
         base = f"paper_comparison.{pv.id}."
         page.store(base + "flapmech_key", pv.key)
-        page.store(base + "status", status)
+        page.store(base + "status", pv.status(value))
+        page.store(base + "basis", basis)
+        page.store(base + "tolerance", pv.tolerance_text())
         if pv.paper_range_si is not None:
             lo, hi = pv.paper_range_si
             paper = (page.num(base + "paper_low", lo, "", scale=pv.scale, sig=pv.sig, trim=True) + " to "
@@ -684,20 +647,22 @@ def step_paper_numbers(run: _Run) -> None:
         ours = "&ndash;" if value is None else page.num(pv.key, value, pv.unit, scale=pv.scale, sig=pv.sig,
                                                         store=False)
         why = pv.note
-        if pv.discrepancy:
-            n = disc.find(pv.discrepancy)
-            page.store(base + "discrepancy", n)
-            if n is not None:
-                why += (f" <a href='#{disc.anchor(n)}'>discrepancy {n}</a>" if why else
-                        f"<a href='#{disc.anchor(n)}'>discrepancy {n}</a>")
-            else:
-                why += " <a href='#discrepancies'>discrepancies</a>"
+        if basis == REPRODUCED:
+            why = f"{why}; {pv.tolerance_text()}" if why else pv.tolerance_text()
+        n = disc.find(pv.discrepancy) if pv.discrepancy else None
+        page.store(base + "discrepancy", n)
+        if basis == DIFFERS or pv.discrepancy:
+            link = (f"<a href='#{disc.anchor(n)}'>discrepancy {n}</a>" if n is not None
+                    else "<a href='#discrepancies'>discrepancies</a>" if pv.discrepancy
+                    else "<b>no discrepancy item: unexplained</b>")
+            why = f"{why} {link}" if why else link
         rows.append([f"{pv.quantity}<br><small>{pv.where}: “{pv.stated}”</small>", paper, ours,
-                     f"<span class='status {status}'>{status}</span>", why])
-    for s in (AGREES, "differs", PENDING):
-        page.store(f"paper_comparison_counts.{s}", counts.get(s, 0))
-    sec.p(f"{counts.get(AGREES, 0)} agree, {counts.get('differs', 0)} differ, {counts.get(PENDING, 0)} pending.")
-    sec.table(["quantity (where the paper states it)", "paper", "flapmech", "status", "why"], rows,
+                     f"<span class='status {basis}'>{basis}</span>", why])
+    for b in BASES:
+        page.store(f"paper_comparison_counts.{b}", counts[b])
+    sec.p(", ".join(f"<b>{counts[b]}</b> {b}" for b in BASES if counts[b] or b != PENDING)
+          + f" of {len(PAPER_VALUES)} numbers.")
+    sec.table(["quantity (where the paper states it)", "paper", "flapmech", "basis", "why"], rows,
               cls="comparison")
 
 
