@@ -50,7 +50,7 @@ def main(argv=None) -> int:
         walls, cpus, results = [], [], []
         for _ in range(args.repeats):
             t, c = time.perf_counter(), _cpu()
-            res = opt.optimize(mission, op, method=args.method)
+            res = opt.optimize(mission, op, method=opt.method_named(args.method))
             walls.append(time.perf_counter() - t)
             cpus.append(_cpu() - c)
             s = res.summary

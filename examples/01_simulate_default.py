@@ -43,7 +43,7 @@ print(f"{longer.name}: lift {sim2.mean_lift_N * 1e3:.1f} mN, power {sim2.mean_in
       f"amplitude {sim2.flap_amplitude_deg:.1f} deg")
 
 fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True, constrained_layout=True)
-sim.plot(cycles=2, axes=axes)
+sim.plot(axes, cycles=2)
 for ax in axes:  # draw the second run over the first
     for line in ax.get_lines():
         line.set_alpha(0.5)

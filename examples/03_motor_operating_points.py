@@ -27,7 +27,7 @@ print(f"  peak efficiency  {op.peak_efficiency:.3f} at {op.peak_efficiency_crank
       f"({op.power_at_peak_efficiency_W:.3f} W)")
 print(f"  no friction      {curves.operating_points_frictionless.peak_power_W:.3f} W peak")
 
-ax_p, _ = curves.plot()  # Fig. 9
+ax_p = curves.plot().axes[0]  # Fig. 9
 ax_p.figure.savefig(out / "fig9-kp00.png", dpi=110)
 
 # One wing gets half the crank power. Does the default wing fit in it at each operating point?

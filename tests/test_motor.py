@@ -307,7 +307,11 @@ def test_curve_exports(kp00):
     d = c.to_dict()
     assert set(d) >= {"crank_speed_hz", "load_torque_Nm", "output_power_W", "input_power_W", "efficiency",
                       "current_A", "output_power_frictionless_W", "efficiency_frictionless"}
-    assert all(v.shape == c.crank_speed_hz.shape for v in d.values())
+    assert all(len(d[k]) == c.crank_speed_hz.size for k in c._ARRAYS)
+    import json
+
+    json.dumps(d, allow_nan=False)  # JSON-safe: NaN (generator-mode efficiency) is None
+    assert d["operating_points"]["peak_power_W"] == pytest.approx(c.operating_points.peak_power_W)
     ds = c.to_xarray()
     assert ds["output_power_W"].attrs["units"] == "W"
     assert ds["crank_speed_hz"].attrs["units"] == "Hz"
@@ -317,7 +321,8 @@ def test_curve_exports(kp00):
 
 
 def test_plot_draws_both_axes_without_pyplot(kp00):
-    ax, ax_eta = kp00.curves(num=51).plot()
+    fig = kp00.curves(num=51).plot()
+    ax, ax_eta = fig.axes
     assert len(ax.get_lines()) >= 3 and len(ax_eta.get_lines()) >= 3
     assert "Hz" in ax.get_xlabel() and "(W)" in ax.get_ylabel()
     assert len(ax.get_legend().get_texts()) == 5

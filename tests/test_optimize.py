@@ -47,7 +47,7 @@ def test_optimum_meets_every_requirement_in_an_independent_transient(peak_power,
     assert f == pytest.approx(load_motor("kp00").operating_points().peak_power_crank_hz)
     # an independent transient from rest, longer than the optimizer's own re-check
     sim = flapmech.simulate(res.design, f, cycles=80)
-    assert sim.solver_ok and sim.cycle_to_cycle_change < 1e-6
+    assert sim.converged and sim.cycle_to_cycle_change < 1e-6
     n = mission.vehicle.n_wings
     # the wing mass is counted: the paper's 5.0 g holds two wings of the allowance
     wing = mass_properties(res.design.wing).mass_kg

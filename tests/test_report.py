@@ -163,7 +163,7 @@ def test_summary_has_every_section_in_si(built):
     assert s["motor"]["peak_efficiency_crank_hz"] == pytest.approx(14.0, rel=1e-4)
     assert s["linkage"]["amplitude_rad"] == pytest.approx(math.radians(30), rel=1e-4)
     sim = s["simulation"]
-    assert sim["solver_ok"] is True and sim["cycle_to_cycle_change"] < 1e-3
+    assert sim["converged"] is True and sim["cycle_to_cycle_change"] < 1e-3
     assert 0 < sim["flap_amplitude_rad"] < math.pi
     assert sim["mean_input_power_W"] == pytest.approx(sim["mean_aero_power_W"] + sim["mean_loss_power_W"],
                                                       rel=1e-3)

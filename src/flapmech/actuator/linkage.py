@@ -96,6 +96,7 @@ from flapmech.actuator.fourbar import (
     wrap_angle,
 )
 from flapmech.errors import ConvergenceError, InputError, check_range
+from flapmech.results import jsonable, result_repr
 
 __all__ = [
     "CYCLE_SAMPLES",
@@ -560,6 +561,26 @@ class DoubleFourBar:
         return self.transmission_angle_range_rad[1]
 
     # -- output -------------------------------------------------------------------------------
+    @property
+    def feasible(self) -> bool:
+        """Both sides are Grashof crank-rockers (the crank turns fully); a synthesized pair also
+        met the transmission-angle limits, or the synthesis would have raised."""
+        return bool(self.left.is_crank_rocker and self.right.is_crank_rocker)
+
+    @property
+    def message(self) -> str:
+        """How the pair was found (the synthesis) or that it was built by hand."""
+        if self.synthesis is not None:
+            return self.synthesis.message
+        return "built from given links" + ("" if self.feasible else "; not a pair of crank-rockers")
+
+    def __repr__(self) -> str:
+        mu_lo, mu_hi = self.transmission_angle_range_rad
+        return result_repr(f"DoubleFourBar ({self.pairing})", dict(
+            amplitude_deg=math.degrees(self.amplitude_rad), harmonic_distortion=self.harmonic_distortion,
+            symmetry_error_deg=self.symmetry_error_deg, transmission_angle_min_deg=math.degrees(mu_lo),
+            transmission_angle_max_deg=math.degrees(mu_hi)), "feasible", self.feasible, self.message)
+
     def to_dict(self, n_samples: int = CYCLE_SAMPLES) -> dict[str, Any]:
         """JSON-ready summary; lengths in m, angles in deg (keys say so).
 
@@ -577,6 +598,8 @@ class DoubleFourBar:
             "symmetry_error_deg": self.symmetry_error_deg,
             "mirror_offset_deg": math.degrees(self.mirror_offset_rad),
             "pairing": self.pairing,
+            "feasible": self.feasible,
+            "message": self.message,
             "transmission_angle_min_deg": math.degrees(mu_lo),
             "transmission_angle_max_deg": math.degrees(mu_hi),
             "crank_angle_deg": np.degrees(theta).tolist(),
@@ -596,7 +619,7 @@ class DoubleFourBar:
             out["synthesis"] = {"seed": info.seed, "n_starts": info.n_starts,
                                 "feasible_starts": info.feasible_starts,
                                 "run_time_s": info.run_time_s, "message": info.message}
-        return out
+        return jsonable(out)
 
     def _draw_linkage(self, ax, crank_angle_rad: float):
         """Draw both linkages at one shaft angle on ``ax``; return the updatable artists."""

@@ -32,6 +32,7 @@ from typing import Any
 import numpy as np
 
 from flapmech.errors import InputError, check_range
+from flapmech.results import jsonable, result_repr
 
 __all__ = [
     "KP00_FIT_INPUTS",
@@ -39,7 +40,7 @@ __all__ = [
     "MotorGearbox",
     "OperatingPoints",
     "SpinUp",
-    "SteadyState",
+    "MotorSteadyState",
     "crank_speed_for_load_rad_s",
     "efficiency",
     "fit_to_operating_points",
@@ -326,11 +327,11 @@ class MotorGearbox:
         }
 
     # ---- convenience wrappers over the module functions ---------------------------------------
-    def steady_state(self, crank_speed_rad_s) -> SteadyState:
+    def steady_state(self, crank_speed_rad_s) -> MotorSteadyState:
         """``steady_state(self, crank_speed_rad_s)``."""
         return steady_state(self, crank_speed_rad_s)
 
-    def steady_state_hz(self, crank_speed_hz) -> SteadyState:
+    def steady_state_hz(self, crank_speed_hz) -> MotorSteadyState:
         """``steady_state_hz(self, crank_speed_hz)``."""
         return steady_state_hz(self, crank_speed_hz)
 
@@ -403,8 +404,8 @@ def efficiency(motor: MotorGearbox, crank_speed_rad_s):
 
 
 @dataclass(frozen=True, eq=False)
-class SteadyState:
-    """Steady-state operation at given crank speeds (SI; arrays or floats alike).
+class MotorSteadyState:
+    """Steady-state operation of the motor and gearbox at given crank speeds (SI; arrays or floats alike).
 
     Attributes
     ----------
@@ -431,10 +432,10 @@ class SteadyState:
         return d
 
 
-def steady_state(motor: MotorGearbox, crank_speed_rad_s) -> SteadyState:
+def steady_state(motor: MotorGearbox, crank_speed_rad_s) -> MotorSteadyState:
     """All steady-state quantities at crank speed(s) omega_1 (rad/s), Eqs. (28)-(30)."""
     w = _out(np.asarray(crank_speed_rad_s, dtype=float))
-    return SteadyState(
+    return MotorSteadyState(
         crank_speed_rad_s=w,
         current_A=motor_current_A(motor, w),
         load_torque_Nm=load_torque_Nm(motor, w),
@@ -444,7 +445,7 @@ def steady_state(motor: MotorGearbox, crank_speed_rad_s) -> SteadyState:
     )
 
 
-def steady_state_hz(motor: MotorGearbox, crank_speed_hz) -> SteadyState:
+def steady_state_hz(motor: MotorGearbox, crank_speed_hz) -> MotorSteadyState:
     """``steady_state`` with the crank speed given in Hz (cycles/s)."""
     return steady_state(motor, hz_to_rad_s(crank_speed_hz))
 
@@ -649,9 +650,31 @@ class MotorCurves:
         "input_power_frictionless_W", "efficiency_frictionless",
     )
 
-    def to_dict(self) -> dict[str, np.ndarray]:
-        """Array name -> 1-D array, all on the ``crank_speed_hz`` grid (SI, speeds in Hz)."""
-        return {k: getattr(self, k) for k in self._ARRAYS}
+    #: The curves are closed form (Eqs. 28-30); the operating points come from the bounded scalar
+    #: searches of :func:`operating_points`.
+    converged = True
+
+    @property
+    def message(self) -> str:
+        return "closed-form curves (Eqs. 28-30)"
+
+    def __repr__(self) -> str:
+        op = self.operating_points
+        return result_repr(f"MotorCurves of {self.motor.name} at {self.motor.voltage_V:g} V, "
+                           f"{self.crank_speed_hz.size} speeds", dict(
+                               peak_power_W=op.peak_power_W, peak_power_crank_hz=op.peak_power_crank_hz,
+                               peak_efficiency=op.peak_efficiency,
+                               peak_efficiency_crank_hz=op.peak_efficiency_crank_hz),
+                           "converged", self.converged, self.message)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Every curve (on the ``crank_speed_hz`` grid; SI, speeds in Hz) and both sets of operating
+        points, JSON-safe (NaN as None)."""
+        d: dict[str, Any] = {k: getattr(self, k) for k in self._ARRAYS}
+        d["motor"] = self.motor.name
+        d["operating_points"] = self.operating_points.to_dict()
+        d["operating_points_frictionless"] = self.operating_points_frictionless.to_dict()
+        return jsonable(d)
 
     def to_xarray(self):
         """An ``xarray.Dataset`` on dimension ``crank_speed_hz`` with units in ``attrs``.
@@ -691,7 +714,8 @@ class MotorCurves:
 
         Returns
         -------
-        (ax_power, ax_efficiency) : tuple of Axes
+        matplotlib.figure.Figure
+            Its axes are the power axes and the efficiency twin.
         """
         if ax is None:
             from matplotlib.figure import Figure
@@ -733,7 +757,7 @@ class MotorCurves:
         ax.set_title(f"{self.motor.name} at {self.motor.voltage_V:g} V")
         ax.legend(handles=h, loc="upper left", fontsize=8)
         ax.grid(True, alpha=0.3)
-        return ax, ax_eta
+        return ax.figure
 
 
 def motor_curves(motor: MotorGearbox, crank_speed_hz=None, *, num: int = 401) -> MotorCurves:

@@ -47,11 +47,11 @@ class SectionalPolar:
             coords={"alpha_deg": np.degrees(self.alpha_rad)}, attrs={"model": self.model})
 
     def plot(self, ax=None):
-        """Fig. 5: sectional lift and drag (left axis) and L/D (right axis) against alpha."""
-        import matplotlib.pyplot as plt
+        """Fig. 5: sectional lift and drag (left axis) and L/D (right axis) against alpha, on ``ax``
+        or a new Figure (no pyplot); returns the Figure."""
+        from flapmech.results import figure_axes
 
-        if ax is None:
-            _, ax = plt.subplots(figsize=(6, 4), constrained_layout=True)
+        _, (ax,) = figure_axes(ax, figsize=(6, 4))
         d = np.degrees(self.alpha_rad)
         ax.plot(d, self.lift_coefficient, color="C0", lw=2, label="lift  $C_N\\cos\\alpha$")
         ax.plot(d, self.drag_coefficient, color="C3", lw=2, label="drag  $C_N\\sin\\alpha$")
@@ -71,7 +71,7 @@ class SectionalPolar:
         h2, l2 = ax2.get_legend_handles_labels()
         ax.legend(h1 + h2, l1 + l2, loc="upper right", frameon=False)
         ax.set_title(f"Sectional forces, {self.model} model (Fig. 5)")
-        return ax
+        return ax.figure
 
 
 def optimal_angle_of_attack(model: str = "paper", min_lift_to_drag: float = math.sqrt(3.0)) -> float:

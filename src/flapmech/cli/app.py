@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import importlib
 import json
-import math
 import sys
 from typing import Any
 
@@ -42,26 +41,6 @@ _COMMAND_MODULES = (
 def _load_commands() -> None:
     for name in _COMMAND_MODULES:
         importlib.import_module(name)
-
-
-def _jsonable(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating,)):
-        obj = float(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None  # JSON has no NaN; null says "not defined"
-    return obj
 
 
 def note(text: str) -> None:
@@ -119,7 +98,9 @@ def resolve_mission(path):
 
 def emit_json(payload: dict) -> None:
     """Print ``payload`` as one JSON object on stdout (NaN/inf become null)."""
-    sys.stdout.write(json.dumps(_jsonable(payload), indent=2) + "\n")
+    from flapmech.results import jsonable
+
+    sys.stdout.write(json.dumps(jsonable(payload), indent=2) + "\n")
 
 
 def _one_line(text) -> str:

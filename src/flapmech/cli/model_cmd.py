@@ -40,7 +40,7 @@ def simulate_cmd(
     if plot is not None:
         save_figure(sim.plot(), plot, "--plot", dpi=150)
     if json_out:
-        emit_json(sim.summary())
+        emit_json(sim.to_dict())
         return
     from rich.console import Console
     from rich.table import Table
@@ -55,8 +55,8 @@ def simulate_cmd(
     tab.add_row("mean aero power", f"{sim.mean_aero_power_W:.4f} W")
     tab.add_row("cycle-to-cycle change", f"{sim.cycle_to_cycle_change:.2e}")
     Console().print(tab)
-    if not sim.solver_ok:
-        typer.echo(f"warning: integrator stopped early: {sim.solver_message}", err=True)
+    if not sim.converged:
+        typer.echo(f"warning: integrator stopped early: {sim.message}", err=True)
 
 
 @design_app.command("show")

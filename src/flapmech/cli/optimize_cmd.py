@@ -72,6 +72,7 @@ def optimize_cmd(
     """
     from flapmech.files import check_output_file
     from flapmech.optimize import optimize
+    from flapmech.optimize.optimizer import method_named
     from flapmech.optimize.mission import METHODS, OPERATING_POINTS
 
     if operating_point is not None and operating_point not in OPERATING_POINTS:
@@ -79,6 +80,7 @@ def optimize_cmd(
                          key="--operating-point")
     if method is not None and method not in METHODS:
         raise InputError(f"{method!r} is not allowed; use {' or '.join(METHODS)}", key="--method")
+    strategy = None if method is None else method_named(method)
     if out is not None:
         check_output_file(out, "--out", (".toml",), "design file")
     m = resolve_mission(mission)
@@ -94,9 +96,9 @@ def optimize_cmd(
             def progress(msg, frac):
                 bar.update(task, description=msg, **({} if frac is None else {"completed": frac}))
 
-            res = optimize(m, operating_point, method=method, start=start_design, progress=progress)
+            res = optimize(m, operating_point, method=strategy, start=start_design, progress=progress)
     else:
-        res = optimize(m, operating_point, method=method, start=start_design)
+        res = optimize(m, operating_point, method=strategy, start=start_design)
     path = out if out is not None else Path(f"{res.design.name}.toml")
     res.save(path)
     s = res.summary

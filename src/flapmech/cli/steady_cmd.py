@@ -37,7 +37,7 @@ def steady_cmd(
     if plot is not None and ss.converged:
         save_figure(ss.plot(), plot, "--plot", dpi=150)
     if json_out:
-        s = ss.summary()
+        s = ss.to_dict()
         out = {k: s[k] for k in STEADY_JSON_KEYS}
         out.update({k: v for k, v in s.items() if k not in out})
         emit_json(out)
@@ -112,9 +112,7 @@ def sweep_cmd(
     if plot is not None:
         save_figure(fr.plot(), plot, "--plot", dpi=150)
     if json_out:
-        emit_json(dict(fr.summary(), frequency_hz=fr.frequency_hz, flap_amplitude_deg=fr.flap_amplitude_deg,
-                       mean_lift_N=fr.mean_lift_N, mean_input_power_W=fr.mean_input_power_W,
-                       stable=fr.stable, symmetric_orbit=fr.symmetric_orbit, model=fr.model))
+        emit_json(fr.to_dict())
         return
     typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz "
                f"({fr.frequency_hz.size} points, {fr.message})")

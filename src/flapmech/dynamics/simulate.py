@@ -11,6 +11,7 @@ from flapmech.design import Design
 from flapmech.dynamics.integrator import STATUS_OK, integrate
 from flapmech.dynamics.model import N_STATE, OMEGA, PSI_STAR, Oscillator, outputs_along
 from flapmech.errors import InputError, check_range
+from flapmech.results import figure_axes, jsonable, result_repr
 
 _STATUS_TEXT = {0: "ok", 1: "maximum number of steps reached", 2: "step size underflow",
                 3: "state became non-finite"}
@@ -88,7 +89,9 @@ class Simulation:
     The cycle quantities (``flap_amplitude_deg``, ``mean_lift_N`` ...) are those of the last
     simulated drive period; whether that period is already the steady state is measured by
     ``cycle_to_cycle_change`` (relative change of the mean lift and power against the cycle
-    before).
+    before). ``converged`` says whether the integrator reached the end time (``message`` why not);
+    a transient from rest need not be periodic yet. ``mean_loss_power_W`` is the power lost to
+    spar friction and to the lock's capture impulses (Eq. 24's input minus the air's share).
     """
 
     design: Design
@@ -112,16 +115,40 @@ class Simulation:
     mean_aero_power_W: float
     mean_loss_power_W: float
     cycle_to_cycle_change: float
-    solver_ok: bool
-    solver_message: str
+    converged: bool
+    message: str
     n_steps: int
     model: dict = field(repr=False, default_factory=dict)
 
-    def summary(self) -> dict:
-        """The cycle quantities and the resolved model, as in ``flapmech simulate --json``."""
+    @property
+    def solver_ok(self) -> bool:
+        """Older name of :attr:`converged` (the drive-train module still reads it)."""
+        return self.converged
+
+    @property
+    def solver_message(self) -> str:
+        """Older name of :attr:`message`."""
+        return self.message
+
+    def __repr__(self) -> str:
+        return result_repr(f"Simulation of {self.design.name} at {self.frequency_hz:g} Hz, "
+                           f"{self.summary_cycles()} cycles", dict(
+                               flap_amplitude_deg=self.flap_amplitude_deg, rotation_max_deg=self.rotation_max_deg,
+                               mean_lift_N=self.mean_lift_N, mean_input_power_W=self.mean_input_power_W,
+                               cycle_to_cycle_change=self.cycle_to_cycle_change),
+                           "converged", self.converged, self.message)
+
+    def summary_cycles(self) -> int:
+        return int(round((self.t[-1] - self.t[0]) * self.frequency_hz))
+
+    def to_dict(self) -> dict:
+        """The cycle quantities and the resolved model, JSON-safe: what ``flapmech simulate --json`` prints."""
+        return jsonable(self._scalars())
+
+    def _scalars(self) -> dict:
         return dict(
             frequency_hz=self.frequency_hz,
-            cycles=int(round((self.t[-1] - self.t[0]) * self.frequency_hz)),
+            cycles=self.summary_cycles(),
             flap_amplitude_deg=self.flap_amplitude_deg,
             rotation_max_deg=self.rotation_max_deg,
             mean_lift_N=self.mean_lift_N,
@@ -129,8 +156,8 @@ class Simulation:
             mean_aero_power_W=self.mean_aero_power_W,
             mean_loss_power_W=self.mean_loss_power_W,
             cycle_to_cycle_change=self.cycle_to_cycle_change,
-            solver_ok=self.solver_ok,
-            solver_message=self.solver_message,
+            converged=self.converged,
+            message=self.message,
             model=self.model,
         )
 
@@ -140,7 +167,7 @@ class Simulation:
 
         names = ("theta_rad", "psi_rad", "theta_dot_rad_s", "psi_dot_rad_s", "phi_rad", "lift_N", "drag_N",
                  "drive_torque_Nm", "input_power_W", "aero_power_W", "lock_state")
-        attrs = {k: v for k, v in self.summary().items() if k != "model"}
+        attrs = {k: v for k, v in self._scalars().items() if k != "model"}
         attrs = {k: (int(v) if isinstance(v, bool) else v) for k, v in attrs.items()}
         return xr.Dataset({n: ("time_s", getattr(self, n)) for n in names}, coords={"time_s": self.t}, attrs=attrs)
 
@@ -148,14 +175,12 @@ class Simulation:
         """Boolean mask of the samples in the last ``n`` drive periods."""
         return self.t >= self.t[-1] - n / self.frequency_hz - 1e-12
 
-    def plot(self, cycles: int = 3, axes=None):
-        """Fig. 6: theta, psi and the drive phi (deg) and the lift (N) over the last ``cycles`` periods."""
-        import matplotlib.pyplot as plt
+    def plot(self, ax=None, cycles: int = 3):
+        """Fig. 6: theta, psi and the drive phi (deg) and the lift (N) over the last ``cycles`` periods.
 
-        if axes is None:
-            fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True, constrained_layout=True)
-        else:
-            fig = axes[0].figure
+        ``ax``: three Axes to draw on, or None for a new Figure (no pyplot). Returns the Figure.
+        """
+        fig, axes = figure_axes(ax, 3, 1, figsize=(7, 6.5), sharex=True)
         m = self.last_cycles(cycles)
         tc = (self.t[m] - self.t[m][0]) * self.frequency_hz
         ax = axes[0]
@@ -244,6 +269,6 @@ def simulate(design: Design, frequency_hz: float | None = None, cycles: float = 
         rotation_max_deg=float(np.degrees(np.nanmax(np.abs(Y[m, 1])))),
         mean_lift_N=float(last[0]), mean_input_power_W=float(last[1]),
         mean_aero_power_W=float(last[2]), mean_loss_power_W=float(last[3]),
-        cycle_to_cycle_change=change, solver_ok=tr.ok, solver_message=tr.message, n_steps=tr.n_steps,
+        cycle_to_cycle_change=change, converged=tr.ok, message=tr.message, n_steps=tr.n_steps,
         model=osc.model_dict(),
     )

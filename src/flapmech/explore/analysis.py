@@ -133,16 +133,18 @@ def _map_values(ds, name, fz):
 
 
 def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None, weight_kg=0.022, power_W=0.75,
-               wings=2):
+               wings=2, ax=None):
     """Maps of ``variables`` over parameters ``x`` and ``y`` with the feasible region outlined, and
     the Pareto front of total lift against input power (coloured by wing mass) as the last panel.
 
     Grids are drawn with pcolormesh; a grid with more than two parameters is cut at ``at``
     ({key: value}, nearest grid value; default the middle of each other axis). Sampled studies
     are drawn as scatter plots, the feasible boundary as a contour through the scattered points.
+    ``ax``: ``len(variables) + 1`` Axes to draw on, or None for a new Figure (no pyplot). Returns the Figure.
     """
-    import matplotlib.pyplot as plt
     from matplotlib import tri as mtri
+
+    from flapmech.results import figure_axes
 
     keys = parameter_keys(ds)
     for k, opt in ((x, "--x"), (y, "--y")):
@@ -152,7 +154,7 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
         raise InputError("--x and --y must be different parameters", key="--y")
     fz_all = feasibility(ds, weight_kg=weight_kg, power_W=power_W, wings=wings)
     nv = len(variables)
-    fig, axes = plt.subplots(1, nv + 1, figsize=(4.3 * (nv + 1), 4.0), constrained_layout=True)
+    fig, axes = figure_axes(ax, 1, nv + 1, figsize=(4.3 * (nv + 1), 4.0))
     xl, xf = _axis_label(ds, x)
     yl, yf = _axis_label(ds, y)
     grid = "point" not in ds.dims

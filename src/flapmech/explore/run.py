@@ -30,6 +30,7 @@ from flapmech.errors import FlapmechError, InputError
 from flapmech.explore.evaluate import evaluate_batch
 from flapmech.explore.journal import MAGIC, Journal, journal_path
 from flapmech.explore.results import assemble, check_out_path, open_results, write_results
+from flapmech.results import jsonable, result_repr
 
 
 class ExploreError(FlapmechError, RuntimeError):
@@ -52,6 +53,47 @@ class StudyRun:
     @property
     def points_per_s(self) -> float:
         return self.computed / self.elapsed_s if self.elapsed_s > 0 else float("nan")
+
+    def counts(self) -> dict:
+        """Points per status: ok, not_converged, invalid_design, error, missing."""
+        return {s: int(self.dataset.attrs.get(f"n_{s}", 0))
+                for s in ("ok", "not_converged", "invalid_design", "error", "missing")}
+
+    @property
+    def converged(self) -> bool:
+        """Every point was computed and solved (status ok); see :meth:`counts` for the others."""
+        c = self.counts()
+        return c["ok"] == int(self.dataset.attrs.get("n_points", sum(c.values())))
+
+    @property
+    def message(self) -> str:
+        return ", ".join(f"{n} {s}" for s, n in self.counts().items() if n) or "no points"
+
+    def __repr__(self) -> str:
+        return result_repr(f"StudyRun {self.dataset.attrs.get('title', '')}".rstrip(), dict(
+            points=int(self.dataset.attrs.get("n_points", 0)), computed=self.computed, resumed=self.resumed,
+            elapsed_s=self.elapsed_s, scheduler=self.scheduler, workers=self.workers),
+            "converged", self.converged, self.message)
+
+    def to_dict(self) -> dict:
+        """The run's counts and the dataset's attributes (spec, hash, sampling), JSON-safe; the
+        per-point values are in :meth:`to_xarray`."""
+        attrs = {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in self.dataset.attrs.items()}
+        return jsonable(dict(converged=self.converged, message=self.message, counts=self.counts(),
+                             computed=self.computed, resumed=self.resumed, elapsed_s=self.elapsed_s,
+                             scheduler=self.scheduler, workers=self.workers,
+                             out=None if self.out is None else str(self.out), attrs=attrs))
+
+    def to_xarray(self):
+        """The study's Dataset (one dimension per grid parameter, or ``point``)."""
+        return self.dataset
+
+    def plot(self, x: str, y: str, ax=None, **kwargs):
+        """Maps of the outputs over parameters ``x`` and ``y`` (:func:`flapmech.explore.analysis.plot_study`;
+        ``kwargs``: variables, at, weight_kg, power_W, wings). Returns the Figure."""
+        from flapmech.explore.analysis import plot_study
+
+        return plot_study(self.dataset, x, y, ax=ax, **kwargs)
 
 
 def local_cores() -> int:

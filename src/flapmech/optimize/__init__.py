@@ -21,7 +21,7 @@ L >= m g; the scheme repeats until the three agree. Here:
 from flapmech.optimize.iterative import Iterative
 from flapmech.optimize.mission import (Mission, default_mission, load_mission, mission_from_dict, mission_to_toml,
                                        save_mission)
-from flapmech.optimize.optimizer import (DesignSummary, OptimizationResult, optimize, paper_designs,
+from flapmech.optimize.optimizer import (DesignSummary, OptimizationResult, method_named, optimize, paper_designs,
                                          paper_results)
 from flapmech.optimize.problem import OperatingPoint, operating_point
 from flapmech.optimize.simultaneous import Simultaneous
@@ -35,6 +35,7 @@ __all__ = [
     "Simultaneous",
     "default_mission",
     "load_mission",
+    "method_named",
     "mission_from_dict",
     "mission_to_toml",
     "operating_point",

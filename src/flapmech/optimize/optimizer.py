@@ -22,6 +22,7 @@ from pathlib import Path
 
 from flapmech.design import Design, save_design
 from flapmech.errors import InputError
+from flapmech.results import jsonable, result_repr
 from flapmech.optimize.iterative import Iterative, run_iterative
 from flapmech.optimize.mission import Mission, default_mission
 from flapmech.optimize.problem import (Analysis, Evaluator, Peak, Problem, electrical_power_W, objective_value,
@@ -122,7 +123,21 @@ class OptimizationResult:
     def feasible(self) -> bool:
         return self.summary.feasible
 
+    @property
+    def message(self) -> str:
+        """Feasible or not, and the binding constraint with the reason."""
+        s = self.summary
+        return f"{'feasible' if s.feasible else 'NOT feasible'}; {s.binding_constraint}: {s.reason}"
+
+    def __repr__(self) -> str:
+        s = self.summary
+        return result_repr(f"OptimizationResult {self.design.name} ({s.method}, {s.operating_point})", dict(
+            total_lift_N=s.total_lift_N, lift_to_weight=s.lift_to_weight, flap_frequency_hz=s.flap_frequency_hz,
+            power_per_wing_W=s.power_per_wing_W, flap_amplitude_deg=s.flap_amplitude_deg, solves=self.solves),
+            "feasible", s.feasible, f"{s.binding_constraint}: {s.reason}")
+
     def to_dict(self) -> dict:
+        """The summary, the starts and the run's cost, JSON-safe: what ``flapmech optimize --json`` prints."""
         d = self.summary.to_dict()
         d["design_name"] = self.design.name
         d["mission"] = self.mission.name
@@ -131,36 +146,51 @@ class OptimizationResult:
         d["starts"] = [dict(index=s.index, objective=s.objective, feasible=s.feasible, iterations=s.iterations,
                             message=s.message, lift_per_wing_N=s.analysis.lift_N, span_m=s.values["span_m"],
                             aspect_ratio=s.values["aspect_ratio"]) for s in self.starts]
-        return d
+        d["message"] = self.message
+        return jsonable(d)
 
     def save(self, path) -> Path:
         """Write the design TOML (``flapmech.save_design``); every command reads it."""
         return save_design(self.design, path)
 
-    def plot(self, axes=None, span: float = 0.3, points: int = 25):
-        """Fig. 10 for this design: amplitude, lift and power of one wing against the drive frequency
-        over crank speed x (1 -+ ``span``), the crank speed (the operating point) marked."""
+    def frequency_response(self, span: float = 0.3, points: int = 25):
+        """Fig. 10 for this design (computed): the steady response of one wing against the drive
+        frequency over crank speed x (1 -+ ``span``); draw it with ``.plot()``."""
         from flapmech.steady.continuation import frequency_response
 
         f = self.summary.flap_frequency_hz
-        fr = frequency_response(self.design, [f * (1 - span) + 2 * span * f * k / (points - 1) for k in range(points)])
-        fig = fr.plot(axes=axes, label=f"{self.design.name} ({self.summary.operating_point})")
-        for ax in fig.axes[:3]:
-            ax.axvline(f, color="k", lw=0.8, ls="--")
-        fig.axes[0].set_title(f"{self.design.name}: crank speed {f:.2f} Hz (dashed)")
+        return frequency_response(self.design, [f * (1 - span) + 2 * span * f * k / (points - 1)
+                                                for k in range(points)])
+
+    def plot(self, ax=None):
+        """The optimized wing's steady period at the crank speed (Fig. 6), from the result's own
+        steady state (nothing is computed; Fig. 10 is ``result.frequency_response().plot()``).
+        ``ax``: three Axes or None for a new Figure; returns the Figure."""
+        if self.steady is None:
+            raise InputError("this result holds no steady state to draw", key="plot")
+        fig = self.steady.plot(ax)
+        fig.axes[0].set_title(f"{self.design.name}: steady state at the crank speed "
+                              f"{self.summary.flap_frequency_hz:.3f} Hz ({self.summary.operating_point})")
         return fig
 
 
 def _method(mission: Mission, method):
+    """The search strategy: ``method`` (a Simultaneous or Iterative object), or the one the mission's
+    ``search.method`` names."""
     if method is None:
-        method = mission.search.method
+        return method_named(mission.search.method)
     if isinstance(method, (Simultaneous, Iterative)):
         return method
-    if method == "simultaneous":
-        return Simultaneous()
-    if method == "iterative":
-        return Iterative()
-    raise InputError(f"{method!r} is not allowed; use 'simultaneous' or 'iterative'", key="method")
+    raise InputError(f"must be a strategy object, Simultaneous(...) or Iterative(...), got {method!r} "
+                     "(method_named() turns a name into one)", key="method")
+
+
+def method_named(name: str):
+    """The strategy object a mission file's ``search.method`` (or ``--method``) names, with its defaults."""
+    strategies = {"simultaneous": Simultaneous, "iterative": Iterative}
+    if name not in strategies:
+        raise InputError(f"{name!r} is not allowed; use 'simultaneous' or 'iterative'", key="method")
+    return strategies[name]()
 
 
 def optimize(mission: Mission | None = None, operating_point: str | None = None, *, method=None,
@@ -173,8 +203,9 @@ def optimize(mission: Mission | None = None, operating_point: str | None = None,
         Default :func:`default_mission` (the paper's 22 g, KP-00 vehicle).
     operating_point : {"peak-power", "peak-efficiency"}, optional
         Default the mission's ``actuator.operating_point``.
-    method : "simultaneous", "iterative", Simultaneous or Iterative, optional
-        Default the mission's ``search.method``.
+    method : Simultaneous or Iterative, optional
+        The search strategy (a frozen settings object). Default: the one the mission's
+        ``search.method`` names, with its default settings.
     start : Design, optional
         Starting design; also supplies what is not a design variable (planform, air, aero model,
         lock law, spar friction, n_strips of the result). Default the embedded default design.
@@ -282,7 +313,7 @@ def _summarise(p: Problem, a: Analysis, values: dict, design: Design, peak: Peak
         tl, tp = sim.mean_lift_N, sim.mean_input_power_W
         dl = abs(tl - steady.mean_lift_N) / abs(steady.mean_lift_N)
         dp = abs(tp - steady.mean_input_power_W) / abs(steady.mean_input_power_W)
-        verified = bool(sim.solver_ok and steady.converged and dl <= req.verify_tolerance
+        verified = bool(sim.converged and steady.converged and dl <= req.verify_tolerance
                         and dp <= req.verify_tolerance)
     lift1 = steady.mean_lift_N if steady is not None else nan
     power1 = steady.mean_input_power_W if steady is not None else nan

@@ -439,7 +439,7 @@ def _same_curve(responses: dict, name: str) -> str:
 
 
 def _frequency_response_figures(run: _Run, sec, responses: dict) -> None:
-    """One Fig. 10 with every design overlaid when ``.plot(axes=, color=, label=)`` allows it,
+    """One Fig. 10 with every design overlaid when ``.plot(ax=, color=, label=)`` allows it,
     else one figure per design."""
     from flapmech.report.figures import figure_of
 
@@ -462,7 +462,7 @@ def _frequency_response_figures(run: _Run, sec, responses: dict) -> None:
             if fig is None:
                 fig = figure_of(resp.plot(color=color, label=label))
             else:
-                resp.plot(axes=fig.axes, color=color, label=label)
+                resp.plot(ax=fig.axes, color=color, label=label)
         except TypeError:  # a plot() without those keywords
             separate.append((name, figure_of(resp.plot())))
     if fig is not None:
@@ -516,10 +516,10 @@ def step_simulation(run: _Run) -> None:
                                                                 sim.cycle_to_cycle_change, sig=2)],
     ]
     page.store(S + "cycles", SIMULATION_CYCLES)
-    page.store(S + "solver_ok", bool(sim.solver_ok))
+    page.store(S + "converged", bool(sim.converged))
     sec.table(["", "default design"], rows)
-    if not sim.solver_ok:
-        sec.note(f"The integrator stopped early: {esc(sim.solver_message)}.", "warning")
+    if not sim.converged:
+        sec.note(f"The integrator stopped early: {esc(sim.message)}.", "warning")
 
     opt = run.optimized()
     rows, area = [], {}

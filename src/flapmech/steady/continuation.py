@@ -32,6 +32,7 @@ from flapmech.dynamics.model import PSI_STAR, Oscillator
 from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import InputError, check_range
+from flapmech.results import figure_axes, jsonable, result_repr
 from flapmech.steady.shooting import MAX_STEPS_PER_HALF_PERIOD, Shooting, _peak, steady_state
 
 
@@ -124,13 +125,24 @@ class FrequencyResponse:
                     points=int(self.frequency_hz.size),
                     converged=self.converged, message=self.message)
 
-    def plot(self, axes=None, color="C3", label=None):
-        """Fig. 10: amplitude, mean lift and input power against frequency; unstable branches dashed."""
-        import matplotlib.pyplot as plt
+    def to_dict(self) -> dict:
+        """The summary and, per point (arclength order), the curve; JSON-safe: what ``flapmech sweep --json`` prints."""
+        return jsonable(dict(self.summary(), frequency_hz=self.frequency_hz, flap_amplitude_deg=self.flap_amplitude_deg,
+                             mean_lift_N=self.mean_lift_N, mean_input_power_W=self.mean_input_power_W,
+                             stable=self.stable, symmetric_orbit=self.symmetric_orbit, model=self.model))
 
-        if axes is None:
-            fig, axes = plt.subplots(3, 1, figsize=(6.5, 7), sharex=True, constrained_layout=True)
-        fig = axes[0].figure
+    def __repr__(self) -> str:
+        return result_repr(f"FrequencyResponse of {self.design_name or 'a design'}, {self.frequency_hz.size} points", dict(
+            peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
+            folds=len(self.fold_frequencies_hz)), "converged", self.converged, self.message)
+
+    def plot(self, ax=None, color="C3", label=None):
+        """Fig. 10: amplitude, mean lift and input power against frequency; unstable branches dashed.
+
+        ``ax``: three Axes to draw on (e.g. another response's figure's axes, to overlay), or None
+        for a new Figure (no pyplot). Returns the Figure.
+        """
+        fig, axes = figure_axes(ax, 3, 1, figsize=(6.5, 7), sharex=True)
         series = (self.flap_amplitude_deg, self.mean_lift_N * 1e3, self.mean_input_power_W)
         labels = ("flap amplitude (deg)", "mean lift, one wing (mN)", "input power, one wing (W)")
         for ax, v, lab in zip(axes, series, labels):

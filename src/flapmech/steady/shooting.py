@@ -26,6 +26,7 @@ from flapmech.dynamics.model import OMEGA, PSI_STAR, Oscillator, outputs_along
 from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import check_range
+from flapmech.results import figure_axes, jsonable, result_repr
 
 
 #: A half period takes a few hundred steps; an iterate that needs this many has left the orbit's
@@ -106,6 +107,16 @@ class SteadyState:
             floquet_max_abs=self.floquet_max_abs, residual=self.residual, iterations=self.iterations,
             message=self.message, symmetric_orbit=self.symmetric_orbit, model=self.model)
 
+    def to_dict(self) -> dict:
+        """:meth:`summary`, JSON-safe (NaN as None): what ``flapmech steady --json`` prints."""
+        return jsonable(self.summary())
+
+    def __repr__(self) -> str:
+        return result_repr(f"SteadyState at {self.frequency_hz:g} Hz", dict(
+            flap_amplitude_deg=self.flap_amplitude_deg, rotation_max_deg=self.rotation_max_deg,
+            mean_lift_N=self.mean_lift_N, mean_input_power_W=self.mean_input_power_W,
+            floquet_max_abs=self.floquet_max_abs, stable=self.stable), "converged", self.converged, self.message)
+
     def to_xarray(self):
         import xarray as xr
 
@@ -114,13 +125,10 @@ class SteadyState:
         attrs = {k: (int(v) if isinstance(v, bool) else v) for k, v in attrs.items()}
         return xr.Dataset({n: ("time_s", getattr(self, n)) for n in names}, coords={"time_s": self.t}, attrs=attrs)
 
-    def plot(self, axes=None):
-        """theta, phi, psi and lift over one steady period (Fig. 6)."""
-        import matplotlib.pyplot as plt
-
-        if axes is None:
-            fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True, constrained_layout=True)
-        fig = axes[0].figure
+    def plot(self, ax=None):
+        """theta, phi, psi and lift over one steady period (Fig. 6) on three Axes ``ax`` or a new
+        Figure (no pyplot); returns the Figure."""
+        fig, axes = figure_axes(ax, 3, 1, figsize=(7, 6), sharex=True)
         tc = (self.t - self.t[0]) * self.frequency_hz
         axes[0].plot(tc, np.degrees(self.theta_rad), lw=2, label=r"$\theta$")
         axes[0].plot(tc, np.degrees(self.phi_rad), "--", color="0.5", label=r"$\phi$")

@@ -111,8 +111,8 @@ def animate(design, frequency_hz: float | None = None, out="wing.gif", frames: i
     if not isinstance(design, Design):
         design = load_design(design)
     sim = simulate(design, frequency_hz, cycles=cycles)
-    if not sim.solver_ok:
-        raise InputError(f"the simulation stopped early ({sim.solver_message}); try another frequency",
+    if not sim.converged:
+        raise InputError(f"the simulation stopped early ({sim.message}); try another frequency",
                          key="frequency_hz")
     f = sim.frequency_hz
     period = 1.0 / f
