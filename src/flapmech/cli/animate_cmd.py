@@ -47,7 +47,10 @@ def animate_command(
     check_range(frames, "--frames", 2, 1000)
     check_range(cycles, "--cycles", 1, 1e4, lo_open=True)
     check_range(fps, "--fps", 1, 100)
+    from flapmech.cli.app import compile_notice
+
     d = resolve_design(design)
+    compile_notice()
     with atomic_output(out) as tmp:
         animate(d, freq, out=tmp, frames=frames, cycles=cycles, fps=fps)
     typer.echo(f"wrote {out}")

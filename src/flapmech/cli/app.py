@@ -43,6 +43,39 @@ def _load_commands() -> None:
         importlib.import_module(name)
 
 
+def progress(text: str) -> None:
+    """One line on stderr saying what a long command is doing, on a terminal only (never in a pipe)."""
+    if sys.stderr.isatty():
+        sys.stderr.write(f"flapmech: {text}\n")
+        sys.stderr.flush()
+
+
+def kernels_cached() -> bool:
+    """Whether numba's on-disk cache holds the integrator kernel, newer than its source.
+
+    ``@njit(cache=True)`` writes ``__pycache__/integrator.integrate-*.nbi`` beside the source (or
+    under ``NUMBA_CACHE_DIR``) the first time; numba recompiles when the source is newer.
+    """
+    import os
+    from pathlib import Path
+
+    import flapmech.dynamics
+
+    src = Path(flapmech.dynamics.__file__).with_name("integrator.py")
+    roots = [src.parent / "__pycache__"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        roots.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+    stamp = src.stat().st_mtime
+    return any(p.stat().st_mtime >= stamp for root in roots if root.is_dir()
+               for p in root.rglob("integrator.integrate-*.nbi"))
+
+
+def compile_notice() -> None:
+    """On a terminal, say so before the first run compiles the kernels (about 25 s, once per install)."""
+    if sys.stderr.isatty() and not kernels_cached():
+        progress("compiling kernels, once, ~25 s (numba caches them for every later run)")
+
+
 def note(text: str) -> None:
     """One ``flapmech: note: ...`` line on stderr (never on stdout, which ``--json`` keeps clean)."""
     sys.stderr.write(f"flapmech: note: {text}\n")

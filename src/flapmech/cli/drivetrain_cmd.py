@@ -73,7 +73,10 @@ def drivetrain_command(
         raise InputError("give either --flywheel or --ripple-target, not both", key="--ripple-target")
     if plot is not None:
         check_output_file(plot, "--plot", FIGURE_SUFFIXES)
+    from flapmech.cli.app import compile_notice
+
     wing = resolve_design(design)
+    compile_notice()
     model = load_motor(motor)
     sizing = None
     if ripple_target is not None:

@@ -61,7 +61,12 @@ def explore_command(
 
     if batch_size is not None and not 1 <= batch_size <= 100_000:
         raise InputError(f"{batch_size} is out of range; allowed [1, 100000]", key="--batch-size")
+    from flapmech.cli.app import compile_notice, progress
+
     study = load_study(spec)
+    if not quiet:
+        compile_notice()
+        progress(f"{study.name}: {study.n_points} points ({study.compute.kind}) on {scheduler}")
     try:
         run = run_study(study, out, scheduler=scheduler, workers=workers, batch_size=batch_size,
                         progress=_progress(not quiet))

@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import all_keys, app, emit_json, resolve_design
+from flapmech.cli.app import all_keys, app, compile_notice, emit_json, resolve_design
 
 design_app = typer.Typer(help="Show, export or validate a design file.", no_args_is_help=True)
 app.add_typer(design_app, name="design")
@@ -36,6 +36,7 @@ def simulate_cmd(
     if plot is not None:
         check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
+    compile_notice()
     sim = simulate(d, freq, cycles)
     if plot is not None:
         save_figure(sim.plot(), plot, "--plot", dpi=150)
@@ -126,6 +127,8 @@ def reproduce_cmd(out: Path = typer.Option(Path("flapmech-report"), "--out", hel
 
     # written into a staging folder beside OUT and moved in when complete: an error or Ctrl-C
     # leaves OUT as it was
+    if not quiet:
+        compile_notice()
     with staged_folder(out, "--out") as stage:
         reproduce(stage, progress=False if quiet else None)
     if not quiet:

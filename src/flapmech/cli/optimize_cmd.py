@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json, resolve_design, resolve_mission
+from flapmech.cli.app import app, compile_notice, emit_json, progress, resolve_design, resolve_mission
 from flapmech.errors import InputError
 
 mission_app = typer.Typer(help="Show, export or validate a mission file (what the optimizer designs for).",
@@ -88,6 +88,9 @@ def optimize_cmd(
     if out is None:  # the default name is known before the search: check it now, not after
         check_output_file(Path(f"{m.name}-{operating_point or m.actuator.operating_point}.toml"), "--out",
                           (".toml",), "design file")
+    compile_notice()
+    progress(f"optimizing {m.name} at {operating_point or m.actuator.operating_point} "
+             f"({method or m.search.method}, {m.search.starts} starts, {m.search.workers} workers)")
     bar = None if json_out else _progress_bar()
     if bar is not None:
         with bar:

@@ -7,7 +7,7 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json, resolve_design
+from flapmech.cli.app import app, compile_notice, emit_json, resolve_design
 from flapmech.cli.model_cmd import DESIGN_ARG, FIGURE_SUFFIXES
 from flapmech.files import atomic_output, check_output_file, save_figure
 from flapmech.errors import ConvergenceError, InputError
@@ -33,6 +33,7 @@ def steady_cmd(
     if plot is not None:
         check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
+    compile_notice()
     ss = steady_state(d, freq)
     if plot is not None and ss.converged:
         save_figure(ss.plot(), plot, "--plot", dpi=150)
@@ -92,6 +93,7 @@ def sweep_cmd(
     if plot is not None:
         check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
+    compile_notice()
     import sys
 
     if sys.stdout.isatty() and not json_out:

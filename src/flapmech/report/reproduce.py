@@ -90,6 +90,8 @@ class _Run:
         if "optimized" not in self.cache:
             from flapmech.optimize import paper_designs
 
+            self.say("optimizing the designs at the motor's peak power and peak efficiency (the default "
+                     "mission; about a minute)")
             self.cache["optimized"] = paper_designs()
         return self.cache["optimized"]
 
@@ -156,7 +158,7 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
     (out / "summary.json").write_text(json.dumps(page.summary, indent=2, sort_keys=False) + "\n")
     report = out / "report.html"
     report.write_text(page.render(), encoding="utf-8")
-    run.say(f"done: {report}")
+    run.say("done")
     return report
 
 
