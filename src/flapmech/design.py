@@ -26,7 +26,7 @@ from typing import Any
 
 from flapmech.errors import InputError
 from flapmech.files import read_toml, write_text
-from flapmech.spec import Section, file_keys, replace_sections, section_from_dict, section_toml, spec
+from flapmech.spec import Section, file_keys, replace_sections, section_from_dict, section_toml, spec, toml_string
 from flapmech.spec import field_table as _field_table
 
 PLANFORMS = ("rectangular", "tapered", "elliptical")
@@ -241,7 +241,7 @@ def load_design(path) -> Design:
 
 def design_to_toml(design: Design) -> str:
     """The design as TOML text that :func:`load_design` reads back to an equal design."""
-    lines = [f'name = "{design.name}"', ""]
+    lines = [f"name = {toml_string(design.name)}", ""]
     for sec in SECTIONS:
         lines += [*section_toml(getattr(design, sec), sec), ""]
     return "\n".join(lines)

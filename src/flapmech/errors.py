@@ -14,18 +14,33 @@ class FlapmechError(Exception):
     """Base class of every error flapmech raises on purpose."""
 
 
+def one_line(text) -> str:
+    """``text`` on one line: characters that are not printable (a newline in a key, an escape
+    character in a file name) shown as Python escapes."""
+    text = str(text)
+    if text.isprintable():
+        return text
+    return "".join(ch if ch.isprintable() else repr(ch)[1:-1] for ch in text)
+
+
 class InputError(FlapmechError, ValueError):
-    """Invalid user input. ``str(err)`` is one line naming the file, the key and what is allowed."""
+    """Invalid user input. ``str(err)`` is one line naming the file, the key and what is allowed.
+
+    ``source`` and ``key`` keep what was given (for re-keying); the message shows them, and the
+    text, with unprintable characters escaped.
+    """
 
     def __init__(self, message: str, *, source: str | None = None, key: str | None = None):
         self.source = source
         self.key = key
         parts = []
         if source:
-            parts.append(str(source))
+            parts.append(one_line(source))
         if key:
-            parts.append(key)
+            parts.append(one_line(key))
         prefix = ": ".join(parts)
+        message = one_line(message)
+        self.message = message  # without the prefix (flapmech.spec.error_message)
         super().__init__(f"{prefix}: {message}" if prefix else message)
 
 

@@ -119,11 +119,7 @@ class Section:
 
 def error_message(err: InputError) -> str:
     """The message of an InputError without its ``source: key:`` prefix."""
-    text = str(err)
-    for part in (err.source, err.key):
-        if part and text.startswith(f"{part}: "):
-            text = text[len(part) + 2:]
-    return text
+    return err.message
 
 
 def check_keys(cls, data: dict, section: str, source: str | None = None) -> None:
@@ -203,20 +199,39 @@ def to_display(value_si: float, unit_si: str, unit: str) -> float:
     return float(ureg.Quantity(value_si, unit_si).to(unit).magnitude)
 
 
+_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n", "\f": "\\f", "\r": "\\r"}
+
+
+def toml_string(text: str) -> str:
+    """``text`` as a TOML basic string: quotes, backslashes and control characters escaped."""
+    out = []
+    for ch in text:
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif ord(ch) < 0x20 or ord(ch) == 0x7F:
+            out.append(f"\\u{ord(ch):04X}")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
+
+
 def toml_value(value, meta) -> str:
     """``value`` as TOML text that :func:`section_from_dict` reads back to the same value.
 
-    Strings quoted, integers as integers, values with a ``toml_unit`` as ``"30 deg"``, other
-    numbers as their SI repr.
+    Strings quoted, integers as integers, values with a ``toml_unit`` as ``"30 deg"`` (when that
+    reads back to the same float; otherwise the SI number), other numbers as their SI repr.
     """
     if isinstance(value, str):
-        return f'"{value}"'
+        return toml_string(value)
     if meta.get("integer"):
         return str(int(value))
     tu = meta.get("toml_unit")
-    if tu:
-        return f'"{to_display(value, meta["unit"], tu):.12g} {tu}"'
-    return repr(float(value))
+    if tu and math.isfinite(value):
+        shown = to_display(value, meta["unit"], tu)
+        for text in (f"{shown:.12g} {tu}", f"{shown!r} {tu}"):
+            if to_si(text, meta["unit"] or "1") == value:  # the file reads back to the same float
+                return f'"{text}"'
+    return repr(float(value))  # SI, exact
 
 
 def section_toml(obj, section: str) -> list[str]:

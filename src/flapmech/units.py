@@ -49,16 +49,17 @@ def to_si(value, unit: str, *, key: str | None = None, source: str | None = None
 
     try:
         q = ureg.Quantity(text)
-    except (pint.errors.PintError, ValueError, TypeError, SyntaxError, AttributeError):
+    except Exception:  # noqa: BLE001 -- pint's parser raises many kinds (TokenError, AssertionError, ...)
         raise InputError(f"cannot read {value!r} as a quantity in {unit}", key=key, source=source) from None
     target = ureg.Unit(unit) if unit != "1" else ureg.dimensionless
     try:
         # radians are dimensionless in pint; "deg" -> rad works through to()
-        x = q.to(target).magnitude
+        x = float(q.to(target).magnitude)
     except pint.errors.DimensionalityError:
         raise InputError(f"{value!r} has the wrong unit; expected a quantity in {unit}", key=key,
                          source=source) from None
-    x = float(x)
+    except Exception:  # noqa: BLE001 -- a magnitude that is not a real number ("1j m"), an overflow
+        raise InputError(f"cannot read {value!r} as a quantity in {unit}", key=key, source=source) from None
     if not math.isfinite(x):
         raise InputError(f"{value!r} is not a finite number", key=key, source=source)
     return x

@@ -83,7 +83,7 @@ def sweep_cmd(
 
     from flapmech.steady import frequency_response
 
-    if points < 2:
+    if not 2 <= points <= 100_000:
         raise InputError(f"{points} is out of range; allowed [2, 100000]", key="--points")
     if not (0 < freq_min < freq_max):
         raise InputError(f"needs 0 < --freq-min < --freq-max, got {freq_min:g} and {freq_max:g} Hz",

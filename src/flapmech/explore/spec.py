@@ -196,7 +196,7 @@ def _flatten(table: dict, source: str, where: str, leaf) -> dict:
     """Dotted keys, written either quoted ("wing.span_m") or bare (wing.span_m, a nested table)."""
     out = {}
     for k, v in table.items():
-        if isinstance(v, dict) and not leaf(v):
+        if isinstance(v, dict) and v and not leaf(v):
             for k2, v2 in v.items():
                 out[f"{k}.{k2}"] = v2
         else:
@@ -309,7 +309,7 @@ def study_from_dict(data: dict, *, source: str = "<study>", text: str = "", base
         try:
             base = apply_changes(base, changes)
         except InputError as err:
-            raise InputError(str(err).split(": ", 1)[1], key=f"fixed.{err.key}" if err.key else "fixed",
+            raise InputError(error_message(err), key=f"fixed.{err.key}" if err.key else "fixed",
                              source=source) from None
 
     sampling = data.get("sampling", "grid")
@@ -341,6 +341,8 @@ def study_from_dict(data: dict, *, source: str = "<study>", text: str = "", base
         raise InputError("needs a [parameters] table with at least one design key", key="parameters", source=source)
     leaf = lambda v: any(k in v for k in ("min", "max", "n", "values", "scale"))  # noqa: E731
     flat = _flatten(raw_params, source, "parameters", leaf)
+    if not flat:
+        raise InputError("needs a [parameters] table with at least one design key", key="parameters", source=source)
     params = tuple(_parameter(k, v, sampling, source) for k, v in flat.items())
     for p in params:
         if p.key in changes:

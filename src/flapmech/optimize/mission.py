@@ -34,7 +34,7 @@ from flapmech.design import Drive, Springs, Wing
 from flapmech.errors import InputError
 from flapmech.files import read_toml, write_text
 from flapmech.spec import (TEXT, Section, check_value, error_message, file_keys, replace_sections,
-                           section_from_dict, section_toml, spec, toml_value)
+                           section_from_dict, section_toml, spec, toml_string, toml_value)
 from flapmech.spec import field_table as _field_table
 from flapmech.units import to_si
 
@@ -382,7 +382,7 @@ def default_mission() -> Mission:
 
 def mission_to_toml(mission: Mission) -> str:
     """The mission as TOML text that :func:`load_mission` reads back to an equal mission."""
-    lines = [f'name = "{mission.name}"', ""]
+    lines = [f"name = {toml_string(mission.name)}", ""]
     for sec in _SECTIONS:
         lines += [*section_toml(getattr(mission, sec), sec), ""]
     lines.append("[bounds]  # [lo, hi]: optimized between; one value: fixed")
