@@ -157,7 +157,7 @@ def mission_show(
     mission: Optional[Path] = MISSION_ARG,
     json_out: bool = typer.Option(False, "--json", help="Print the mission (SI) and what follows from it as JSON."),
 ):
-    """Print a mission with its vehicle mass, weight and the actuator's two operating points."""
+    """Print a mission's keys (marking those the file gave), its vehicle mass and the actuator's two operating points."""
     from flapmech.design import default_design
     from flapmech.optimize.problem import operating_point
 
@@ -166,26 +166,33 @@ def mission_show(
     g = default_design().environment.gravity_m_s2
     mass = m.vehicle.fixed_mass_kg
     if json_out:
-        emit_json(dict(name=m.name, mission=m.to_dict(), vehicle_mass_kg=mass, vehicle_weight_N=mass * g,
+        emit_json(dict(name=m.name, mission=m.to_dict(),
+                       keys_from_file=None if m.keys_from_file is None else sorted(m.keys_from_file),
+                       vehicle_mass_kg=mass, vehicle_weight_N=mass * g,
                        battery_energy_J=m.battery.energy_J, operating_points=ops))
         return
     from rich.console import Console
     from rich.table import Table
 
-    tab = Table(title=f"mission {m.name}")
+    given = m.keys_from_file
+    tab = Table(title=f"mission {m.name}" + ("" if given is None else f" ({mission})"))
     tab.add_column("key")
     tab.add_column("value (SI)", justify="right")
+    tab.add_column("from")
     for sec, vals in m.to_dict().items():
         if isinstance(vals, dict):
             for k, v in vals.items():
-                tab.add_row(f"{sec}.{k}", f"{v:.6g}" if isinstance(v, float) else str(v))
+                key = f"{sec}.{k}"
+                src = "embedded default" if given is None else ("file" if key in given else "default")
+                tab.add_row(key, f"{v:.6g}" if isinstance(v, float) else str(v), src)
         else:
-            tab.add_row(sec, str(vals))
-    tab.add_row("vehicle mass with wings of the allowance", f"{mass * 1e3:.2f} g")
-    tab.add_row("battery energy", f"{m.battery.energy_J:.0f} J")
+            tab.add_row(sec, str(vals), "")
+    tab.add_row("vehicle mass with wings of the allowance", f"{mass * 1e3:.2f} g", "derived")
+    tab.add_row("battery energy", f"{m.battery.energy_J:.0f} J", "derived")
     for name, op in ops.items():
         tab.add_row(f"{name}: crank speed, output power, per wing",
-                    f"{op['crank_speed_hz']:.3f} Hz, {op['actuator_power_W']:.3f} W, {op['power_share_W']:.3f} W")
+                    f"{op['crank_speed_hz']:.3f} Hz, {op['actuator_power_W']:.3f} W, {op['power_share_W']:.3f} W",
+                    "derived")
     Console().print(tab)
 
 
