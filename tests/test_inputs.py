@@ -105,6 +105,9 @@ def files(tmp_path):
     (tmp_path / "afile").write_text("not a folder\n")
     (tmp_path / "notes.nc").write_text("not netCDF\n")
     (tmp_path / "spec.toml").write_text('[parameters]\n"wing.span_m" = {min = "100 mm", max = "160 mm", n = 2}\n')
+    import xarray as xr
+
+    xr.Dataset({"flap_amplitude_deg": ("point", [1.0, 2.0])}).to_netcdf(tmp_path / "curve.nc", engine="scipy")
     return tmp_path
 
 
@@ -128,6 +131,8 @@ CASES = [
     (["explore-plot", "{d}/empty.toml", "--x", "a", "--y", "b"], "not a netCDF3 file"),
     (["explore-plot", "{d}/notes.nc", "--x", "a", "--y", "b"], "not a netCDF3 file"),
     (["explore-plot", "{d}/folder.toml", "--x", "a", "--y", "b"], "is a folder"),
+    (["explore-plot", "{d}/curve.nc", "--x", "a", "--y", "b"], "not study results"),
+    (["explore", "{d}/spec.toml", "--out", "{d}/curve.nc"], "not study results"),
     (["reproduce", "--out", "{d}/afile"], "is a file; expected a folder"),
     (["reproduce", "--out", "{d}/afile/sub"], "is a file, not a folder"),
     (["design", "export", "--out", "{d}/folder.toml"], "is a folder"),
