@@ -22,7 +22,8 @@ from flapmech.explore.spec import study_from_dict
 from flapmech.optimize.mission import _SECTIONS as MISSION_SECTIONS
 from flapmech.optimize.mission import VARIABLE_NAMES, mission_from_dict, mission_to_toml
 
-SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+# derandomized: the same examples on every run (CI stays reproducible); raise max_examples locally to search
+SETTINGS = settings(max_examples=150, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
 
 UNITS = ["", " mm", " m", " cm", " deg", " rad", " g", " kg", " Hz", " kHz", " N*m/rad", " g/m", " g/m**2",
          " kg*m**2", " s", " V", " mA*h", " furlong", " 1/0", " m/s**2", " kg/m**3", " %"]
@@ -144,7 +145,8 @@ def _run(argv, capsys):
     return rc, lines
 
 
-CLI = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+CLI = settings(max_examples=60, deadline=None, derandomize=True,
+               suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 @CLI

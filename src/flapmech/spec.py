@@ -96,7 +96,7 @@ def check_value(value, meta, key: str):
         bad = True
     if meta["hi"] is not None and (x > meta["hi"] or (meta["hi_open"] and x == meta["hi"])):
         bad = True
-    if meta.get("integer") and x != int(x):
+    if meta.get("integer") and not bad and x != int(x):
         bad = True
     if bad:
         raise InputError(f"{value:g} is out of range; allowed {range_text(meta)}", key=key)

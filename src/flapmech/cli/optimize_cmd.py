@@ -96,10 +96,10 @@ def optimize_cmd(
         with bar:
             task = bar.add_task("optimizing", total=1.0)
 
-            def progress(msg, frac):
+            def on_progress(msg, frac):
                 bar.update(task, description=msg, **({} if frac is None else {"completed": frac}))
 
-            res = optimize(m, operating_point, method=strategy, start=start_design, progress=progress)
+            res = optimize(m, operating_point, method=strategy, start=start_design, progress=on_progress)
     else:
         res = optimize(m, operating_point, method=strategy, start=start_design)
     path = out if out is not None else Path(f"{res.design.name}.toml")

@@ -171,5 +171,7 @@ PAPER_VALUES: tuple[PaperValue, ...] = (
     PaperValue("resonance_peak_efficiency", "peak of the frequency response, η* design", "Fig. 10",
                "at the operating speed, 14.0 Hz",
                "frequency_response.designs.peak_efficiency.peak_frequency_hz", "Hz", paper_si=14.0, rel_tol=0.05,
-               kind=ENFORCED, note="the optimizer puts the amplitude peak at the crank speed"),
+               kind=ENFORCED, discrepancy=_OPEN,
+               note="the optimizer requires the peak within 0.5 % of the crank speed; the η* optimum, which "
+                    "cannot lift the vehicle, misses it"),
 )
