@@ -198,3 +198,23 @@ def test_an_atomic_write_keeps_the_old_file_on_failure(tmp_path):
             raise RuntimeError
     assert p.read_text() == "old"
     assert os.listdir(tmp_path) == ["x.txt"]
+
+
+def test_compile_notice_only_on_a_terminal_and_only_before_the_cache_exists(monkeypatch, capsys):
+    import importlib
+    import io
+    import sys
+
+    app = importlib.import_module("flapmech.cli.app")  # the module (flapmech.cli.app is also the Typer)
+
+    class Tty(io.StringIO):
+        def isatty(self):
+            return True
+
+    assert app.kernels_cached()  # this test session has run the kernels
+    for tty, cached, said in ((True, False, True), (True, True, False), (False, False, False)):
+        err = Tty() if tty else io.StringIO()
+        monkeypatch.setattr(sys, "stderr", err)
+        monkeypatch.setattr(app, "kernels_cached", lambda c=cached: c)
+        app.compile_notice()
+        assert ("compiling kernels, once, ~25 s" in err.getvalue()) == said
