@@ -236,3 +236,27 @@ def test_explore_counts_out_of_range(tmp_path, monkeypatch, capsys, argv):
     rc, lines = _run(argv, capsys)
     assert rc == 2 and len(lines) == 1, lines
     assert sorted(p.name for p in tmp_path.iterdir()) == ["spec.toml"]
+
+
+def _motor_tables():
+    from flapmech.actuator.motor import _CATALOGUE_KEYS, _ELECTRICAL_KEYS, _presets_table
+
+    kp00 = _presets_table()["kp00"]
+    keys = st.sampled_from(sorted(set(_ELECTRICAL_KEYS) | set(_CATALOGUE_KEYS) | {"no_load_speed_rpm", "notes"}))
+    # the preset with some keys changed, dropped or added: near-valid tables reach the deeper checks
+    return st.builds(lambda changes, drop: {k: v for k, v in {**kp00, **changes}.items() if k not in drop},
+                     st.dictionaries(st.one_of(keys, st.text(max_size=6)), values, max_size=3),
+                     st.sets(keys, max_size=2))
+
+
+@SETTINGS
+@given(table=_motor_tables())
+def test_motor_file_parser_accepts_or_refuses_in_one_line(table):
+    from flapmech.actuator.motor import MotorGearbox, _motor_from_table
+
+    try:
+        m = _motor_from_table(table, "motor.toml", "motor")
+    except InputError as err:
+        _one_line(err)
+        return
+    assert isinstance(m, MotorGearbox) and m.curves(num=5).operating_points.peak_power_W > 0
