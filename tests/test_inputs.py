@@ -61,6 +61,12 @@ def test_a_design_file_that_names_no_key_is_refused(tmp_path, text):
         load_design(p)
 
 
+def test_a_design_file_with_a_byte_order_mark_reads(tmp_path):
+    p = tmp_path / "bom.toml"
+    p.write_bytes(b"\xef\xbb\xbf[wing]\r\nspan_m = \"120 mm\"\r\n")
+    assert load_design(p).wing.span_m == pytest.approx(0.12)
+
+
 def test_a_mission_file_that_names_no_key_is_refused(tmp_path):
     p = tmp_path / "m.toml"
     p.write_text("")

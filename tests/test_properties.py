@@ -172,7 +172,7 @@ def test_sweep_options_out_of_range_are_one_line(capsys, points, lo):
     assert rc == 2 and len(lines) == 1, lines
 
 
-@CLI
+@settings(CLI, max_examples=20)  # each accepted voltage builds a pint registry in motor_cmd (~0.3 s)
 @given(voltage=st.text(max_size=12))
 def test_motor_voltage_any_text(capsys, voltage):
     rc, lines = _run(["motor", f"--voltage={voltage}", "--json"], capsys)

@@ -48,7 +48,7 @@ def read_text(path, what: str = "a text file") -> str:
     if b"\x00" in data:
         raise InputError(f"is not a text file (binary data); expected {what}", source=src)
     try:
-        return data.decode("utf-8")
+        return data.decode("utf-8-sig")  # a byte-order mark (some Windows editors write one) is dropped
     except UnicodeDecodeError:
         raise InputError(f"is not UTF-8 text; expected {what}", source=src) from None
 
