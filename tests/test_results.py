@@ -124,3 +124,17 @@ def test_motor_steady_state_does_not_clash():
     assert not hasattr(motor, "SteadyState")
     s = motor.load_motor("kp00").steady_state(2 * math.pi * 9.2)
     assert isinstance(s, motor.MotorSteadyState) and s is not flapmech.SteadyState
+
+
+@pytest.mark.parametrize("argv, make", [
+    (["steady", "--json"], lambda d: flapmech.steady_state(d)),
+    (["simulate", "--cycles", "3", "--json"], lambda d: flapmech.simulate(d, cycles=3)),
+    (["sweep", "--freq-min", "8.5", "--freq-max", "10", "--points", "5", "--json"],
+     lambda d: flapmech.frequency_response(d, np.linspace(8.5, 10.0, 5))),
+])
+def test_json_output_is_to_dict(capsys, argv, make):
+    from flapmech.cli import main
+
+    assert main(argv) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert printed == make(flapmech.default_design()).to_dict()
