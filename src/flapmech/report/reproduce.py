@@ -91,7 +91,7 @@ class _Run:
             from flapmech.optimize import paper_designs
 
             self.say("optimizing the designs at the motor's peak power and peak efficiency (the default "
-                     "mission; about a minute)")
+                     "mission; 30-60 s)")
             self.cache["optimized"] = paper_designs()
         return self.cache["optimized"]
 
