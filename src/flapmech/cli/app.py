@@ -76,9 +76,19 @@ def compile_notice() -> None:
         progress("compiling kernels, once, ~25 s (numba caches them for every later run)")
 
 
+_NOTES: list[str] = []
+
+
 def note(text: str) -> None:
-    """One ``flapmech: note: ...`` line on stderr (never on stdout, which ``--json`` keeps clean)."""
-    sys.stderr.write(f"flapmech: note: {text}\n")
+    """A ``flapmech: note: ...`` line for stderr (never stdout, which ``--json`` keeps clean), printed
+    when the command succeeds: a command that fails prints its one error line and nothing else."""
+    _NOTES.append(f"flapmech: note: {text}\n")
+
+
+def _flush_notes(show: bool) -> None:
+    if show:
+        sys.stderr.write("".join(_NOTES))
+    _NOTES.clear()
 
 
 def _note_partial(obj, path, kind: str, show: str) -> None:
@@ -161,17 +171,23 @@ def run(argv: list[str]) -> int:
     Exit status 2: bad input (a file, a key, an option); 1: a solver that did not converge.
     """
     _load_commands()
+    _NOTES.clear()
     try:
         app(args=argv, prog_name="flapmech", standalone_mode=False)
+        _flush_notes(True)
     except ConvergenceError as err:
+        _flush_notes(False)
         sys.stderr.write(f"flapmech: solver did not converge: {_one_line(err)}\n")
         return 1
     except typer.Exit as err:
+        _flush_notes(not err.exit_code)
         return int(err.exit_code or 0)
     except typer.Abort:
+        _flush_notes(False)
         sys.stderr.write("flapmech: aborted\n")
         return 1
     except Exception as err:  # usage errors of the command-line parser
+        _flush_notes(False)
         line = error_line(err)
         if line is not None:
             sys.stderr.write(line + "\n")

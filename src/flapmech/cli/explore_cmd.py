@@ -61,9 +61,14 @@ def explore_command(
 
     if batch_size is not None and not 1 <= batch_size <= 100_000:
         raise InputError(f"{batch_size} is out of range; allowed [1, 100000]", key="--batch-size")
-    from flapmech.cli.app import compile_notice, progress
+    from flapmech.cli.app import compile_notice, note, progress
 
     study = load_study(spec)
+    if study.defaults_taken:
+        meaning = {"base": "base = the embedded default design", "sampling": 'sampling = "grid"',
+                   "compute": "compute = steady at each point's drive frequency",
+                   "batch_size": f"batch_size = {study.batch_size}"}
+        note(f"{spec}: not given, so " + "; ".join(meaning[k] for k in study.defaults_taken))
     if not quiet:
         compile_notice()
         progress(f"{study.name}: {study.n_points} points ({study.compute.kind}) on {scheduler}")

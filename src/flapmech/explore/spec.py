@@ -107,6 +107,8 @@ class Study:
     base_label: str = "default"
     text: str = ""
     source: str = "<study>"
+    #: The top-level keys the spec left to their defaults (base, sampling, compute, batch_size).
+    defaults_taken: tuple[str, ...] = ()
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -353,7 +355,8 @@ def study_from_dict(data: dict, *, source: str = "<study>", text: str = "", base
         raise InputError("a varied drive.frequency_hz is the steady frequency; leave compute.frequency_hz out",
                          key="compute.frequency_hz", source=source)
     study = Study(base=base, parameters=params, sampling=sampling, compute=compute, n_samples=n_samples, seed=seed,
-                  batch_size=batch, name=name, base_label=base_label, text=text, source=source)
+                  batch_size=batch, name=name, base_label=base_label, text=text, source=source,
+                  defaults_taken=tuple(k for k in ("base", "sampling", "compute", "batch_size") if k not in data))
     if study.n_points > 10_000_000:
         raise InputError(f"{study.n_points} points; at most 10000000 in one study", key="parameters", source=source)
     return study
