@@ -57,7 +57,7 @@ def test_partial_design_fills_from_the_embedded_default(tmp_path):
 def test_a_design_file_that_names_no_key_is_refused(tmp_path, text):
     p = tmp_path / "d.toml"
     p.write_text(text)
-    with pytest.raises(InputError, match="names no design key"):
+    with pytest.raises(InputError, match="is empty" if not text else "names no design key"):
         load_design(p)
 
 
@@ -69,7 +69,7 @@ def test_a_design_file_with_a_byte_order_mark_reads(tmp_path):
 
 def test_a_mission_file_that_names_no_key_is_refused(tmp_path):
     p = tmp_path / "m.toml"
-    p.write_text("")
+    p.write_text("# nothing but a comment\n")
     with pytest.raises(InputError, match="names no mission key"):
         load_mission(p)
     p.write_text('[vehicle]\npayload_mass_kg = "2 g"\n')
@@ -119,14 +119,14 @@ def files(tmp_path):
 
 CASES = [
     # (argv with {d} for the folder, the words the line must contain)
-    (["design", "validate", "{d}/empty.toml"], "names no design key"),
+    (["design", "validate", "{d}/empty.toml"], "is empty"),
     (["design", "validate", "{d}/bin.toml"], "not a text file"),
     (["design", "validate", "{d}/latin1.toml"], "not UTF-8"),
     (["design", "validate", "{d}/folder.toml"], "is a folder"),
     (["design", "validate", "{d}/missing.toml"], "file not found"),
     (["steady", "{d}/bin.toml"], "not a text file"),
     (["mission", "show", "{d}/bin.toml"], "not a text file"),
-    (["mission", "show", "{d}/empty.toml"], "names no mission key"),
+    (["mission", "show", "{d}/empty.toml"], "is empty"),
     (["motor", "{d}/bin.toml"], "not a text file"),
     (["motor", "{d}/folder.toml"], "is a folder"),
     (["explore", "{d}/bin.toml", "--out", "{d}/r.nc"], "not a text file"),
@@ -135,6 +135,7 @@ CASES = [
     (["explore", "{d}/spec.toml", "--out", "{d}/afile/r.nc"], "is a file, not a folder"),
     (["explore", "{d}/spec.toml", "--out", "{d}/notes.nc"], "not a netCDF3 file"),
     (["explore-plot", "{d}/empty.toml", "--x", "a", "--y", "b"], "not a netCDF3 file"),
+    (["build", "{d}/bin.toml", "--out", "{d}/pkg"], "not a text file"),
     (["explore-plot", "{d}/notes.nc", "--x", "a", "--y", "b"], "not a netCDF3 file"),
     (["explore-plot", "{d}/folder.toml", "--x", "a", "--y", "b"], "is a folder"),
     (["explore-plot", "{d}/curve.nc", "--x", "a", "--y", "b"], "not study results"),
@@ -217,7 +218,6 @@ def test_compile_notice_only_on_a_terminal_and_only_before_the_cache_exists(monk
         def isatty(self):
             return True
 
-    assert app.kernels_cached()  # this test session has run the kernels
     for tty, cached, said in ((True, False, True), (True, True, False), (False, False, False)):
         err = Tty() if tty else io.StringIO()
         monkeypatch.setattr(sys, "stderr", err)

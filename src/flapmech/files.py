@@ -33,7 +33,7 @@ def read_text(path, what: str = "a text file") -> str:
     if not p.exists():
         raise InputError(f"file not found (expected {what})", source=src)
     if p.is_dir():
-        raise InputError(f"is a folder; expected {what}", source=src)
+        raise InputError(f"is a folder, not a file; expected {what}", source=src)
     if not p.is_file():
         raise InputError(f"is not a regular file; expected {what}", source=src)
     try:
@@ -56,6 +56,8 @@ def read_text(path, what: str = "a text file") -> str:
 def read_toml(path, what: str = "a TOML file") -> tuple[dict, str]:
     """``(table, text)`` of the TOML file ``path``, or one InputError line (missing, folder, binary, malformed)."""
     text = read_text(path, what)
+    if not text.strip():
+        raise InputError(f"is empty; expected {what}", source=str(path))
     try:
         return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as err:

@@ -30,11 +30,13 @@ _COMMAND_MODULES = (
     "flapmech.cli.model_cmd",
     "flapmech.cli.steady_cmd",
     "flapmech.cli.drivetrain_cmd",
+    "flapmech.cli.drivetrain_sweep_cmd",
     "flapmech.cli.animate_cmd",
     "flapmech.cli.explore_cmd",
     "flapmech.cli.optimize_cmd",
     "flapmech.cli.motor_cmd",
     "flapmech.cli.linkage_cmd",
+    "flapmech.cli.build_cmd",
 )
 
 
@@ -51,23 +53,21 @@ def progress(text: str) -> None:
 
 
 def kernels_cached() -> bool:
-    """Whether numba's on-disk cache holds the integrator kernel, newer than its source.
+    """Whether numba's on-disk cache holds the integrator kernel.
 
     ``@njit(cache=True)`` writes ``__pycache__/integrator.integrate-*.nbi`` beside the source (or
-    under ``NUMBA_CACHE_DIR``) the first time; numba recompiles when the source is newer.
+    under ``NUMBA_CACHE_DIR``) the first time; ``flapmech._kernel_cache`` removes the files at
+    import when any kernel source changed, so a file that is there is current.
     """
     import os
     from pathlib import Path
 
-    import flapmech.dynamics
+    import flapmech.hybrid
 
-    src = Path(flapmech.dynamics.__file__).with_name("integrator.py")
-    roots = [src.parent / "__pycache__"]
+    roots = [Path(flapmech.hybrid.__file__).parent / "__pycache__"]
     if os.environ.get("NUMBA_CACHE_DIR"):
         roots.append(Path(os.environ["NUMBA_CACHE_DIR"]))
-    stamp = src.stat().st_mtime
-    return any(p.stat().st_mtime >= stamp for root in roots if root.is_dir()
-               for p in root.rglob("integrator.integrate-*.nbi"))
+    return any(True for root in roots if root.is_dir() for _ in root.rglob("integrator.integrate-*.nbi"))
 
 
 def compile_notice() -> None:
@@ -173,8 +173,8 @@ def run(argv: list[str]) -> int:
     _load_commands()
     _NOTES.clear()
     try:
-        app(args=argv, prog_name="flapmech", standalone_mode=False)
-        _flush_notes(True)
+        status = app(args=argv, prog_name="flapmech", standalone_mode=False)
+        _flush_notes(not status)
     except ConvergenceError as err:
         _flush_notes(False)
         sys.stderr.write(f"flapmech: solver did not converge: {_one_line(err)}\n")
@@ -198,4 +198,4 @@ def run(argv: list[str]) -> int:
             sys.stderr.write(f"flapmech: error: {_one_line(err.format_message())}\n")
             return 2
         raise
-    return 0
+    return status if isinstance(status, int) else 0  # a command's typer.Exit(code) comes back as its code
