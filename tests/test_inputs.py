@@ -157,6 +157,10 @@ CASES = [
     (["linkage", "--plot", "{d}/f.toml"], "unknown output type"),
     (["linkage", "--animate", "{d}/folder.toml"], "is a folder"),
     (["drivetrain", "--plot", "{d}/folder.toml"], "is a folder"),
+    (["drivetrain-sweep", "--out", "{d}/folder.toml"], "is a folder"),
+    (["drivetrain-sweep", "--out", "{d}/points.txt"], "unknown output type"),
+    (["drivetrain-sweep", "--plot", "{d}/nodir/f.png"], "does not exist"),
+    (["build", "{d}/empty.toml", "--out", "{d}/pkg"], "is empty"),
     (["animate", "--out", "{d}/nodir/w.gif"], "does not exist"),
 ]
 

@@ -51,9 +51,15 @@ def drivetrain_sweep_command(
 ) -> None:
     from flapmech.actuator.drivetrain import drivetrain_continuation
     from flapmech.actuator.motor import load_motor
-    from flapmech.design import default_design, load_design
+    from flapmech.cli.app import compile_notice, resolve_design
+    from flapmech.cli.model_cmd import FIGURE_SUFFIXES
+    from flapmech.files import atomic_output, check_output_file, save_figure
 
-    wing = default_design() if design is None else load_design(design)
+    if out is not None:
+        check_output_file(out, "--out", (".csv", ".nc"), "points file")
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
+    wing = resolve_design(design)
     model = load_motor(motor)
     if parameter == "voltage_V":
         lo_v, hi_v = voltage_min, voltage_max
@@ -70,9 +76,7 @@ def drivetrain_sweep_command(
     base = 0.0 if parameter == "flywheel_inertia_kg_m2" else float(getattr(model, parameter))
     lo_v = 0.6 * base if lo_v is None else lo_v
     hi_v = 1.4 * base if hi_v is None else hi_v
-    if out is not None and out.suffix.lower() not in (".csv", ".nc"):
-        raise InputError(f"{out}: must end in .csv or .nc", key="--out")
-
+    compile_notice()
     progress = None
     if sys.stderr.isatty() and not as_json:
         def progress(n, value):
@@ -84,12 +88,13 @@ def drivetrain_sweep_command(
     if progress is not None:
         sys.stderr.write("\n")
     if out is not None:
-        if out.suffix.lower() == ".nc":
-            sweep.to_xarray().to_netcdf(out)
-        else:
-            sweep.to_xarray().to_dataframe().to_csv(out, index=False)
+        with atomic_output(out) as tmp:
+            if out.suffix.lower() == ".nc":
+                sweep.to_xarray().to_netcdf(tmp)
+            else:
+                sweep.to_xarray().to_dataframe().to_csv(tmp, index=False)
     if plot is not None:
-        sweep.plot().savefig(plot, dpi=150)
+        save_figure(sweep.plot(), plot, "--plot", dpi=150)
     if as_json:
         emit_json(sweep.to_dict())
         return
