@@ -8,7 +8,8 @@ from typing import Annotated, Optional
 
 import typer
 
-from flapmech.cli.app import _jsonable, app, emit_json
+from flapmech.cli.app import app, emit_json
+from flapmech.results import jsonable
 from flapmech.errors import InputError
 
 _HELP = (
@@ -74,7 +75,7 @@ def build_command(
     files = write_package(pkg, out)
     files.append(out / "build.json")
     payload = pkg.to_dict(files)
-    (out / "build.json").write_text(json.dumps(_jsonable(payload), indent=2) + "\n")
+    (out / "build.json").write_text(json.dumps(jsonable(payload), indent=2) + "\n")
     if as_json:
         emit_json(payload)
     else:

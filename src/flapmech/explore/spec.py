@@ -34,7 +34,6 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-import tomllib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -43,6 +42,7 @@ import numpy as np
 
 from flapmech.design import Design, default_design, design_from_dict, field_metadata, load_design
 from flapmech.errors import InputError
+from flapmech.files import read_toml
 from flapmech.spec import error_message
 from flapmech.units import to_si
 
@@ -107,6 +107,8 @@ class Study:
     base_label: str = "default"
     text: str = ""
     source: str = "<study>"
+    #: The top-level keys the spec left to their defaults (base, sampling, compute, batch_size).
+    defaults_taken: tuple[str, ...] = ()
 
     @property
     def keys(self) -> tuple[str, ...]:
@@ -196,7 +198,7 @@ def _flatten(table: dict, source: str, where: str, leaf) -> dict:
     """Dotted keys, written either quoted ("wing.span_m") or bare (wing.span_m, a nested table)."""
     out = {}
     for k, v in table.items():
-        if isinstance(v, dict) and not leaf(v):
+        if isinstance(v, dict) and v and not leaf(v):
             for k2, v2 in v.items():
                 out[f"{k}.{k2}"] = v2
         else:
@@ -309,7 +311,7 @@ def study_from_dict(data: dict, *, source: str = "<study>", text: str = "", base
         try:
             base = apply_changes(base, changes)
         except InputError as err:
-            raise InputError(str(err).split(": ", 1)[1], key=f"fixed.{err.key}" if err.key else "fixed",
+            raise InputError(error_message(err), key=f"fixed.{err.key}" if err.key else "fixed",
                              source=source) from None
 
     sampling = data.get("sampling", "grid")
@@ -341,6 +343,8 @@ def study_from_dict(data: dict, *, source: str = "<study>", text: str = "", base
         raise InputError("needs a [parameters] table with at least one design key", key="parameters", source=source)
     leaf = lambda v: any(k in v for k in ("min", "max", "n", "values", "scale"))  # noqa: E731
     flat = _flatten(raw_params, source, "parameters", leaf)
+    if not flat:
+        raise InputError("needs a [parameters] table with at least one design key", key="parameters", source=source)
     params = tuple(_parameter(k, v, sampling, source) for k, v in flat.items())
     for p in params:
         if p.key in changes:
@@ -351,7 +355,8 @@ def study_from_dict(data: dict, *, source: str = "<study>", text: str = "", base
         raise InputError("a varied drive.frequency_hz is the steady frequency; leave compute.frequency_hz out",
                          key="compute.frequency_hz", source=source)
     study = Study(base=base, parameters=params, sampling=sampling, compute=compute, n_samples=n_samples, seed=seed,
-                  batch_size=batch, name=name, base_label=base_label, text=text, source=source)
+                  batch_size=batch, name=name, base_label=base_label, text=text, source=source,
+                  defaults_taken=tuple(k for k in ("base", "sampling", "compute", "batch_size") if k not in data))
     if study.n_points > 10_000_000:
         raise InputError(f"{study.n_points} points; at most 10000000 in one study", key="parameters", source=source)
     return study
@@ -395,11 +400,5 @@ def _compute(raw, source: str) -> Compute:
 def load_study(path) -> Study:
     """Read and validate a study spec TOML file (see the module docstring)."""
     p = Path(path)
-    if not p.exists():
-        raise InputError("file not found", source=str(p))
-    text = p.read_text()
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
-        raise InputError(f"malformed TOML ({err})", source=str(p)) from None
+    data, text = read_toml(p, "a study spec TOML file")
     return study_from_dict(data, source=str(p), text=text, base_dir=p.resolve().parent)
