@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import importlib
 import json
-import math
 import sys
 from typing import Any
 
@@ -44,63 +43,160 @@ _COMMAND_MODULES = (
 
 def _load_commands() -> None:
     for name in _COMMAND_MODULES:
-        try:
-            importlib.import_module(name)
-        except ModuleNotFoundError as err:  # a command module not written yet
-            if err.name != name:
-                raise
+        importlib.import_module(name)
 
 
-def _jsonable(obj: Any) -> Any:
-    import numpy as np
+def progress(text: str) -> None:
+    """One line on stderr saying what a long command is doing, on a terminal only (never in a pipe)."""
+    if sys.stderr.isatty():
+        sys.stderr.write(f"flapmech: {text}\n")
+        sys.stderr.flush()
 
-    if isinstance(obj, dict):
-        return {str(k): _jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [_jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return _jsonable(obj.tolist())
-    if isinstance(obj, (np.floating,)):
-        obj = float(obj)
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, (np.bool_,)):
-        return bool(obj)
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None  # JSON has no NaN; null says "not defined"
-    return obj
+
+def kernels_cached() -> bool:
+    """Whether numba's on-disk cache holds the integrator kernel.
+
+    ``@njit(cache=True)`` writes ``__pycache__/integrator.integrate-*.nbi`` beside the source (or
+    under ``NUMBA_CACHE_DIR``) the first time; ``flapmech._kernel_cache`` removes the files at
+    import when any kernel source changed, so a file that is there is current.
+    """
+    import os
+    from pathlib import Path
+
+    import flapmech.hybrid
+
+    roots = [Path(flapmech.hybrid.__file__).parent / "__pycache__"]
+    if os.environ.get("NUMBA_CACHE_DIR"):
+        roots.append(Path(os.environ["NUMBA_CACHE_DIR"]))
+    return any(True for root in roots if root.is_dir() for _ in root.rglob("integrator.integrate-*.nbi"))
+
+
+def compile_notice() -> None:
+    """On a terminal, say so before the first run compiles the kernels (about 25 s, once per install)."""
+    if sys.stderr.isatty() and not kernels_cached():
+        progress("compiling kernels, once, ~25 s (numba caches them for every later run)")
+
+
+_NOTES: list[str] = []
+
+
+def note(text: str) -> None:
+    """A ``flapmech: note: ...`` line for stderr (never stdout, which ``--json`` keeps clean), printed
+    when the command succeeds: a command that fails prints its one error line and nothing else."""
+    _NOTES.append(f"flapmech: note: {text}\n")
+
+
+def _flush_notes(show: bool) -> None:
+    if show:
+        sys.stderr.write("".join(_NOTES))
+    _NOTES.clear()
+
+
+def _note_partial(obj, path, kind: str, show: str) -> None:
+    keys = getattr(obj, "keys_from_file", None)
+    if keys is None:
+        return
+    total = len(all_keys(obj))
+    missing = [k for k in all_keys(obj) if k not in keys]
+    if missing:
+        note(f"{path}: gives {total - len(missing)} of {total} {kind} keys; the other {len(missing)} are the embedded "
+             f"default {kind}'s (`flapmech {show} {path}` marks which)")
+
+
+def all_keys(obj) -> list[str]:
+    """Every dotted key (``section.field``) of a design or a mission that has a value, in file order."""
+    from dataclasses import fields
+
+    out = []
+    for f in fields(obj):
+        sec = getattr(obj, f.name)
+        if f.name == "bounds":
+            out += [f"bounds.{k}" for k in sec.ranges]
+        elif hasattr(sec, "__dataclass_fields__"):
+            out += [f"{f.name}.{g.name}" for g in fields(sec) if getattr(sec, g.name) is not None]
+    return out
+
+
+def resolve_design(path, key: str | None = None):
+    """The design at ``path`` (a note on stderr when the file leaves keys to the default), or the
+    embedded default when ``path`` is None."""
+    from flapmech.design import default_design, load_design
+
+    if path is None:
+        return default_design()
+    d = load_design(path)
+    _note_partial(d, path, "design", "design show")
+    return d
+
+
+def resolve_mission(path):
+    """The mission at ``path`` (with the same note as :func:`resolve_design`), or the embedded default."""
+    from flapmech.optimize.mission import default_mission, load_mission
+
+    if path is None:
+        return default_mission()
+    m = load_mission(path)
+    _note_partial(m, path, "mission", "mission show")
+    return m
 
 
 def emit_json(payload: dict) -> None:
     """Print ``payload`` as one JSON object on stdout (NaN/inf become null)."""
-    sys.stdout.write(json.dumps(_jsonable(payload), indent=2) + "\n")
+    from flapmech.results import jsonable
+
+    sys.stdout.write(json.dumps(jsonable(payload), indent=2) + "\n")
+
+
+def _one_line(text) -> str:
+    return " ".join(str(text).split())
+
+
+def error_line(err: BaseException) -> str | None:
+    """The ``flapmech: error: ...`` line of an error the user caused, or None for a bug.
+
+    flapmech's own :class:`InputError`; and, as a safety net behind :mod:`flapmech.files`, an
+    ``OSError`` on a path (named with what the system says: not found, a folder, permission
+    denied, read-only, no space).
+    """
+    if isinstance(err, InputError):
+        return f"flapmech: error: {_one_line(err)}"
+    if isinstance(err, OSError) and (err.filename or err.strerror):
+        where = f"{err.filename}: " if err.filename else ""
+        return f"flapmech: error: {where}{(err.strerror or str(err)).lower()}"
+    return None
 
 
 def run(argv: list[str]) -> int:
-    """Run the CLI on ``argv``; turn flapmech's errors into one line on stderr and a status."""
+    """Run the CLI on ``argv``; turn flapmech's errors into one line on stderr and a status.
+
+    Exit status 2: bad input (a file, a key, an option); 1: a solver that did not converge.
+    """
     _load_commands()
+    _NOTES.clear()
     try:
         status = app(args=argv, prog_name="flapmech", standalone_mode=False)
-    except InputError as err:
-        sys.stderr.write(f"flapmech: error: {err}\n")
-        return 2
+        _flush_notes(not status)
     except ConvergenceError as err:
-        sys.stderr.write(f"flapmech: solver did not converge: {err}\n")
+        _flush_notes(False)
+        sys.stderr.write(f"flapmech: solver did not converge: {_one_line(err)}\n")
         return 1
-    except FileNotFoundError as err:
-        sys.stderr.write(f"flapmech: error: {err.filename or err}: file not found\n")
-        return 2
     except typer.Exit as err:
+        _flush_notes(not err.exit_code)
         return int(err.exit_code or 0)
     except typer.Abort:
+        _flush_notes(False)
         sys.stderr.write("flapmech: aborted\n")
         return 1
     except Exception as err:  # usage errors of the command-line parser
+        _flush_notes(False)
+        line = error_line(err)
+        if line is not None:
+            sys.stderr.write(line + "\n")
+            return 2
         if type(err).__name__ == "NoArgsIsHelpError":
             return 0  # help was printed
         if hasattr(err, "format_message") and hasattr(err, "exit_code"):
-            msg = " ".join(str(err.format_message()).split())
-            sys.stderr.write(f"flapmech: error: {msg}\n")
+            sys.stderr.write(f"flapmech: error: {_one_line(err.format_message())}\n")
             return 2
         raise
     return status if isinstance(status, int) else 0  # a command's typer.Exit(code) comes back as its code

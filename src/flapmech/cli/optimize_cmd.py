@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json
+from flapmech.cli.app import app, compile_notice, emit_json, progress, resolve_design, resolve_mission
 from flapmech.errors import InputError
 
 mission_app = typer.Typer(help="Show, export or validate a mission file (what the optimizer designs for).",
@@ -23,13 +23,6 @@ MISSION_ARG = typer.Argument(None, metavar="[MISSION]", show_default=False,
 OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
                       "flap_frequency_hz", "power_per_wing_W", "actuator_power_W", "flap_amplitude_deg",
                       "design_file")
-
-
-def resolve_mission(path: Optional[Path]):
-    """The mission at ``path``, or the embedded default."""
-    from flapmech.optimize.mission import default_mission, load_mission
-
-    return default_mission() if path is None else load_mission(path)
 
 
 def _progress_bar():
@@ -77,8 +70,9 @@ def optimize_cmd(
     re-solved at the design's own resolution and re-checked by a transient from rest. An infeasible mission is
     reported (feasible=false, the binding constraint named) with exit status 0.
     """
-    from flapmech.design import load_design
+    from flapmech.files import check_output_file
     from flapmech.optimize import optimize
+    from flapmech.optimize.optimizer import method_named
     from flapmech.optimize.mission import METHODS, OPERATING_POINTS
 
     if operating_point is not None and operating_point not in OPERATING_POINTS:
@@ -86,21 +80,28 @@ def optimize_cmd(
                          key="--operating-point")
     if method is not None and method not in METHODS:
         raise InputError(f"{method!r} is not allowed; use {' or '.join(METHODS)}", key="--method")
-    if out is not None and out.suffix != ".toml":
-        raise InputError(f"{out}: must end in .toml", key="--out")
+    strategy = None if method is None else method_named(method)
+    if out is not None:
+        check_output_file(out, "--out", (".toml",), "design file")
     m = resolve_mission(mission)
-    start_design = load_design(start) if start is not None else None
+    start_design = resolve_design(start) if start is not None else None
+    if out is None:  # the default name is known before the search: check it now, not after
+        check_output_file(Path(f"{m.name}-{operating_point or m.actuator.operating_point}.toml"), "--out",
+                          (".toml",), "design file")
+    compile_notice()
+    progress(f"optimizing {m.name} at {operating_point or m.actuator.operating_point} "
+             f"({method or m.search.method}, {m.search.starts} starts, {m.search.workers} workers)")
     bar = None if json_out else _progress_bar()
     if bar is not None:
         with bar:
             task = bar.add_task("optimizing", total=1.0)
 
-            def progress(msg, frac):
+            def on_progress(msg, frac):
                 bar.update(task, description=msg, **({} if frac is None else {"completed": frac}))
 
-            res = optimize(m, operating_point, method=method, start=start_design, progress=progress)
+            res = optimize(m, operating_point, method=strategy, start=start_design, progress=on_progress)
     else:
-        res = optimize(m, operating_point, method=method, start=start_design)
+        res = optimize(m, operating_point, method=strategy, start=start_design)
     path = out if out is not None else Path(f"{res.design.name}.toml")
     res.save(path)
     s = res.summary
@@ -156,7 +157,7 @@ def mission_show(
     mission: Optional[Path] = MISSION_ARG,
     json_out: bool = typer.Option(False, "--json", help="Print the mission (SI) and what follows from it as JSON."),
 ):
-    """Print a mission with its vehicle mass, weight and the actuator's two operating points."""
+    """Print a mission's keys (marking those the file gave), its vehicle mass and the actuator's two operating points."""
     from flapmech.design import default_design
     from flapmech.optimize.problem import operating_point
 
@@ -165,26 +166,33 @@ def mission_show(
     g = default_design().environment.gravity_m_s2
     mass = m.vehicle.fixed_mass_kg
     if json_out:
-        emit_json(dict(name=m.name, mission=m.to_dict(), vehicle_mass_kg=mass, vehicle_weight_N=mass * g,
+        emit_json(dict(name=m.name, mission=m.to_dict(),
+                       keys_from_file=None if m.keys_from_file is None else sorted(m.keys_from_file),
+                       vehicle_mass_kg=mass, vehicle_weight_N=mass * g,
                        battery_energy_J=m.battery.energy_J, operating_points=ops))
         return
     from rich.console import Console
     from rich.table import Table
 
-    tab = Table(title=f"mission {m.name}")
+    given = m.keys_from_file
+    tab = Table(title=f"mission {m.name}" + ("" if given is None else f" ({mission})"))
     tab.add_column("key")
     tab.add_column("value (SI)", justify="right")
+    tab.add_column("from")
     for sec, vals in m.to_dict().items():
         if isinstance(vals, dict):
             for k, v in vals.items():
-                tab.add_row(f"{sec}.{k}", f"{v:.6g}" if isinstance(v, float) else str(v))
+                key = f"{sec}.{k}"
+                src = "embedded default" if given is None else ("file" if key in given else "default")
+                tab.add_row(key, f"{v:.6g}" if isinstance(v, float) else str(v), src)
         else:
-            tab.add_row(sec, str(vals))
-    tab.add_row("vehicle mass with wings of the allowance", f"{mass * 1e3:.2f} g")
-    tab.add_row("battery energy", f"{m.battery.energy_J:.0f} J")
+            tab.add_row(sec, str(vals), "")
+    tab.add_row("vehicle mass with wings of the allowance", f"{mass * 1e3:.2f} g", "derived")
+    tab.add_row("battery energy", f"{m.battery.energy_J:.0f} J", "derived")
     for name, op in ops.items():
         tab.add_row(f"{name}: crank speed, output power, per wing",
-                    f"{op['crank_speed_hz']:.3f} Hz, {op['actuator_power_W']:.3f} W, {op['power_share_W']:.3f} W")
+                    f"{op['crank_speed_hz']:.3f} Hz, {op['actuator_power_W']:.3f} W, {op['power_share_W']:.3f} W",
+                    "derived")
     Console().print(tab)
 
 
@@ -194,13 +202,16 @@ def mission_export(
     out: Optional[Path] = typer.Option(None, "--out", help="Write here instead of stdout."),
 ):
     """Write a mission as TOML (every key, with units and its meaning), e.g. the embedded default to start from."""
+    from flapmech.files import check_output_file, write_text
     from flapmech.optimize.mission import mission_to_toml
 
+    if out is not None:
+        check_output_file(out, "--out", (".toml",), "mission file")
     text = mission_to_toml(resolve_mission(mission))
     if out is None:
         typer.echo(text, nl=False)
     else:
-        out.write_text(text)
+        write_text(out, text, "--out")
 
 
 @mission_app.command("validate")

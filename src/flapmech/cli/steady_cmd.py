@@ -7,8 +7,9 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json
-from flapmech.cli.model_cmd import DESIGN_ARG, resolve_design
+from flapmech.cli.app import app, compile_notice, emit_json, resolve_design
+from flapmech.cli.model_cmd import DESIGN_ARG, FIGURE_SUFFIXES
+from flapmech.files import atomic_output, check_output_file, save_figure
 from flapmech.errors import ConvergenceError, InputError
 
 STEADY_JSON_KEYS = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "mean_lift_N", "mean_input_power_W",
@@ -29,15 +30,15 @@ def steady_cmd(
     """Periodic steady state of one wing by Newton shooting: amplitude, rotation, lift, power, stability."""
     from flapmech.steady import steady_state
 
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
+    compile_notice()
     ss = steady_state(d, freq)
     if plot is not None and ss.converged:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        ss.plot().savefig(plot, dpi=150)
+        save_figure(ss.plot(), plot, "--plot", dpi=150)
     if json_out:
-        s = ss.summary()
+        s = ss.to_dict()
         out = {k: s[k] for k in STEADY_JSON_KEYS}
         out.update({k: v for k, v in s.items() if k not in out})
         emit_json(out)
@@ -82,12 +83,17 @@ def sweep_cmd(
 
     from flapmech.steady import frequency_response
 
-    if points < 2:
+    if not 2 <= points <= 100_000:
         raise InputError(f"{points} is out of range; allowed [2, 100000]", key="--points")
     if not (0 < freq_min < freq_max):
         raise InputError(f"needs 0 < --freq-min < --freq-max, got {freq_min:g} and {freq_max:g} Hz",
                          key="--freq-min")
+    if out is not None:
+        check_output_file(out, "--out", (".csv", ".nc"), "curve file")
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
+    compile_notice()
     import sys
 
     if sys.stdout.isatty() and not json_out:
@@ -100,21 +106,15 @@ def sweep_cmd(
     else:
         fr = frequency_response(d, np.linspace(freq_min, freq_max, points))
     if out is not None:
-        if out.suffix == ".csv":
-            fr.to_csv(out)
-        elif out.suffix == ".nc":
-            fr.to_xarray().to_netcdf(out)
-        else:
-            raise InputError(f"unknown output type {out.suffix!r}; allowed .csv, .nc", key="--out")
+        with atomic_output(out) as tmp:
+            if out.suffix.lower() == ".csv":
+                fr.to_csv(tmp)
+            else:
+                fr.to_xarray().to_netcdf(tmp)
     if plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        fr.plot().savefig(plot, dpi=150)
+        save_figure(fr.plot(), plot, "--plot", dpi=150)
     if json_out:
-        emit_json(dict(fr.summary(), frequency_hz=fr.frequency_hz, flap_amplitude_deg=fr.flap_amplitude_deg,
-                       mean_lift_N=fr.mean_lift_N, mean_input_power_W=fr.mean_input_power_W,
-                       stable=fr.stable, symmetric_orbit=fr.symmetric_orbit, model=fr.model))
+        emit_json(fr.to_dict())
         return
     typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz "
                f"({fr.frequency_hz.size} points, {fr.message})")
