@@ -225,11 +225,16 @@ def load_design(path) -> Design:
     """Read a design TOML file; keys it leaves out are the embedded default's.
 
     The result's ``keys_from_file`` lists the keys the file gave. A file that gives no design key
-    at all (empty, or only a name) is refused. Raises :class:`InputError` (one line: file, key,
-    allowed range), also for a missing file, a folder or a file that is not text.
+    at all (empty, or only a name) is refused. A vehicle file (:mod:`flapmech.vehicle`) gives its
+    wing design. Raises :class:`InputError` (one line: file, key, allowed range), also for a
+    missing file, a folder or a file that is not text.
     """
+    from flapmech.vehicle import is_vehicle_table, load_vehicle
+
     p = Path(path)
     data, _ = read_toml(p, "a design TOML file")
+    if is_vehicle_table(data):
+        return load_vehicle(p).design
     design = design_from_dict(data, source=str(p))
     keys = file_keys(data, SECTIONS)
     if not keys:

@@ -1,0 +1,390 @@
+"""The vehicle: one wing design and the drive train that flaps it.
+
+A :class:`Vehicle` is a design (its sections ``environment``, ``wing``, ``springs``, ``drive``,
+``aero``, exactly as in :mod:`flapmech.design`) plus the drive-train sections
+
+* ``[motor]``: a motor + gearbox preset or motor file, and optionally another gear ratio;
+* ``[supply]``: the supply voltage and the series resistance of battery and wiring;
+* ``[flywheel]``: on the motor shaft, an inertia or a solid disc (radius, thickness, material);
+  none is allowed;
+* ``[linkage]``: the double four-bar's geometry, both sides written out;
+* ``[startup]``: how the vehicle is switched on (which operating point it reaches).
+
+:meth:`Vehicle.parts` gives what :func:`flapmech.drivetrain_steady_state` takes. Files read and
+write like design files: SI numbers or strings with units, every field declared once with
+:func:`flapmech.spec.spec`, one-line errors naming the file and the key. A file may leave keys
+out: the wing sections' come from the embedded default design, the others from the embedded
+default vehicle (``data/default_vehicle.toml``). Every command that takes a design takes a
+vehicle file as well (:func:`flapmech.design.load_design` returns its wing).
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from functools import lru_cache
+from importlib import resources
+from collections.abc import Mapping
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any, NamedTuple
+
+from flapmech.actuator.drivetrain.solve import STARTS
+from flapmech.design import SECTIONS as DESIGN_SECTIONS
+from flapmech.design import Aero, Design, Drive, Environment, Springs, Wing, design_from_dict
+from flapmech.errors import InputError
+from flapmech.files import read_toml, write_text
+from flapmech.spec import TEXT, Section, file_keys, replace_sections, section_from_dict, section_toml, spec, toml_string
+
+#: Densities (kg/m^3) of the flywheel materials. Steel: structural carbon steel, EN 1993-1-1
+#: Sec. 3.2.6 (as data/materials.toml); brass: CuZn37 / CuZn39Pb3, 8.4-8.5 g/cm^3 (Copper
+#: Development Association data sheets); tungsten: the pure metal at 20 C, CRC Handbook of
+#: Chemistry and Physics (machinable tungsten heavy alloys are 17.0-18.5 g/cm^3).
+FLYWHEEL_MATERIALS: Mapping[str, float] = MappingProxyType({"steel": 7850.0, "brass": 8500.0, "tungsten": 19250.0})
+
+BRANCHES = ("open", "crossed")
+SIDES = ("right", "left")
+
+
+@dataclass(frozen=True)
+class Motor(Section):
+    """The motor and gearbox, referred to the crank (see :class:`flapmech.actuator.motor.MotorGearbox`)."""
+
+    preset: str = spec(TEXT, default="kp00",
+                       doc="a motor preset (`flapmech motor`) or a motor TOML file, relative to this file")
+    gear_ratio: float | None = spec("1", 0, 1e5, lo_open=True, default=None,
+                                    doc="total reduction n replacing the motor's (its output stage n_i kept)")
+
+
+@dataclass(frozen=True)
+class Supply(Section):
+    """The supply; a key left unset keeps the motor's own value."""
+
+    voltage_V: float | None = spec("V", 0, 1000, lo_open=True, default=None,
+                                   doc="supply (open-circuit) voltage, replacing the motor's")
+    series_resistance_ohm: float | None = spec("ohm", 0, 1000, default=None,
+                                               doc="battery + wiring in series with the motor (its battery_resistance_ohm)")
+
+
+@dataclass(frozen=True)
+class Flywheel(Section):
+    """A flywheel on the motor shaft: ``inertia_kg_m2``, or a solid disc (``radius_m`` +
+    ``thickness_m`` + ``material``, inertia m r^2 / 2 and mass rho pi r^2 t), or none."""
+
+    inertia_kg_m2: float | None = spec("kg*m**2", 0, 1, default=None,
+                                       doc="inertia about the motor shaft (mass not known)")
+    radius_m: float | None = spec("m", 0, 0.1, lo_open=True, default=None, doc="radius of a solid disc",
+                                  toml_unit="mm")
+    thickness_m: float | None = spec("m", 0, 0.1, lo_open=True, default=None, doc="thickness of the disc",
+                                     toml_unit="mm")
+    material: str | None = spec("", choices=tuple(FLYWHEEL_MATERIALS), default=None, doc="the disc's material")
+
+    def __post_init__(self):
+        super().__post_init__()
+        disc = {"radius_m": self.radius_m, "thickness_m": self.thickness_m, "material": self.material}
+        given = [k for k, v in disc.items() if v is not None]
+        if self.inertia_kg_m2 is not None and given:
+            raise InputError("give either inertia_kg_m2 or radius_m + thickness_m + material, not both",
+                             key=given[0])
+        missing = [k for k, v in disc.items() if v is None]
+        if given and missing:
+            raise InputError(f"a disc flywheel needs radius_m, thickness_m and material; {missing[0]} is missing",
+                             key=missing[0])
+
+    @property
+    def mass_kg(self) -> float:
+        """Mass (kg): rho pi r^2 t of a disc, 0 without a flywheel, NaN for a bare inertia."""
+        if self.radius_m is not None:
+            return FLYWHEEL_MATERIALS[self.material] * math.pi * self.radius_m ** 2 * self.thickness_m
+        return math.nan if self.inertia_kg_m2 is not None else 0.0
+
+    @property
+    def inertia(self) -> float:
+        """Inertia about the motor shaft (kg m^2): m r^2 / 2 of a solid disc, the given one, or 0."""
+        if self.radius_m is not None:
+            return 0.5 * self.mass_kg * self.radius_m ** 2
+        return 0.0 if self.inertia_kg_m2 is None else self.inertia_kg_m2
+
+
+def _coordinate(doc: str):
+    return spec("m", -1, 1, toml_unit="mm", doc=f"{doc} (body frame: x right, y up, shaft at the origin)")
+
+
+def _length(doc: str):
+    return spec("m", 0, 1, lo_open=True, toml_unit="mm", doc=f"{doc} length")
+
+
+#: How the keys of :class:`~flapmech.actuator.linkage.FourBar`'s errors read in [linkage] (after the side).
+_FOURBAR_KEYS = {"ground_crank_xy_m": "crank_pivot_x_m", "ground_crank_xy_m[0]": "crank_pivot_x_m",
+                 "ground_crank_xy_m[1]": "crank_pivot_y_m", "ground_rocker_xy_m": "rocker_pivot_x_m",
+                 "ground_rocker_xy_m[0]": "rocker_pivot_x_m", "ground_rocker_xy_m[1]": "rocker_pivot_y_m",
+                 "ground_m": "rocker_pivot_x_m"}
+
+
+@dataclass(frozen=True)
+class Linkage(Section):
+    """The double four-bar (paper Sec. IV, Fig. 7), right and left sides written out (SI).
+
+    Frames and signs as :mod:`flapmech.actuator.linkage`: x to the right, y up, the crank shaft
+    turning counter-clockwise seen from the front; a crank pin sits at shaft angle + its phase.
+    Both crank pivots are the shaft (they must coincide) and both four-bars must be crank-rockers.
+    No defaults here: a file's [linkage] is filled from the embedded default vehicle's.
+    """
+
+    right_crank_pivot_x_m: float = _coordinate("right crank pivot x")
+    right_crank_pivot_y_m: float = _coordinate("right crank pivot y")
+    right_rocker_pivot_x_m: float = _coordinate("right rocker pivot x")
+    right_rocker_pivot_y_m: float = _coordinate("right rocker pivot y")
+    right_crank_m: float = _length("right crank")
+    right_coupler_m: float = _length("right coupler")
+    right_rocker_m: float = _length("right rocker")
+    right_branch: str = spec("", choices=BRANCHES, doc="right assembly circuit")
+    right_crank_phase_rad: float = spec("rad", toml_unit="deg", doc="right crank pin on the shaft at shaft angle 0")
+    left_crank_pivot_x_m: float = _coordinate("left crank pivot x")
+    left_crank_pivot_y_m: float = _coordinate("left crank pivot y")
+    left_rocker_pivot_x_m: float = _coordinate("left rocker pivot x")
+    left_rocker_pivot_y_m: float = _coordinate("left rocker pivot y")
+    left_crank_m: float = _length("left crank")
+    left_coupler_m: float = _length("left coupler")
+    left_rocker_m: float = _length("left rocker")
+    left_branch: str = spec("", choices=BRANCHES, doc="left assembly circuit")
+    left_crank_phase_rad: float = spec("rad", toml_unit="deg", doc="left crank pin on the shaft at shaft angle 0")
+
+    def __post_init__(self):
+        super().__post_init__()
+        self.double_fourbar()  # refuses a linkage that cannot be assembled or whose cranks do not turn
+
+    def double_fourbar(self):
+        """The :class:`~flapmech.actuator.linkage.DoubleFourBar` of this geometry (InputError keyed by field)."""
+        from flapmech.actuator.linkage import DoubleFourBar, FourBar
+
+        bars = {}
+        for side in SIDES:
+            g = {f.name[len(side) + 1:]: getattr(self, f.name) for f in fields(self) if f.name.startswith(side + "_")}
+            try:
+                bar = FourBar(ground_crank_xy_m=(g["crank_pivot_x_m"], g["crank_pivot_y_m"]),
+                              ground_rocker_xy_m=(g["rocker_pivot_x_m"], g["rocker_pivot_y_m"]),
+                              crank_m=g["crank_m"], coupler_m=g["coupler_m"], rocker_m=g["rocker_m"],
+                              branch=g["branch"])
+            except InputError as err:
+                raise InputError(err.message, key=f"{side}_{_FOURBAR_KEYS.get(err.key, err.key)}") from None
+            if not bar.is_crank_rocker:
+                raise InputError(f"the {side} four-bar is a {bar.grashof}, not a crank-rocker: its crank does not "
+                                 "turn fully", key=f"{side}_crank_m")
+            bars[side] = bar
+        try:
+            return DoubleFourBar(left=bars["left"], right=bars["right"],
+                                 left_crank_phase_rad=self.left_crank_phase_rad,
+                                 right_crank_phase_rad=self.right_crank_phase_rad)
+        except InputError as err:
+            raise InputError(err.message, key="left_crank_pivot_x_m") from None
+
+
+@dataclass(frozen=True)
+class Startup(Section):
+    """How the vehicle is switched on: which periodic operating point it reaches."""
+
+    mode: str = spec("", choices=STARTS, default="resonant",
+                     doc="resonant: the wings' resonance; rest: switched on at full voltage; ramp: voltage raised from 0")
+    ramp_revolutions: int = spec("1", 1, 1e6, integer=True, default=200, doc="revolutions of the voltage ramp (ramp)")
+
+
+DRIVE_SECTIONS: Mapping[str, type] = MappingProxyType(
+    {"motor": Motor, "supply": Supply, "flywheel": Flywheel, "linkage": Linkage, "startup": Startup})
+"""The drive-train sections of a vehicle file, in file order (a file with any of them is a vehicle)."""
+
+SECTIONS: Mapping[str, type] = MappingProxyType({**DESIGN_SECTIONS, **DRIVE_SECTIONS})
+"""Every section of a vehicle, in file order: the design's, then the drive train's."""
+
+
+class VehicleParts(NamedTuple):
+    """What :func:`flapmech.drivetrain_steady_state` takes, from a vehicle."""
+
+    design: Design
+    motor: Any  # MotorGearbox, with the vehicle's gear ratio, voltage and series resistance
+    linkage: Any  # DoubleFourBar
+    flywheel_inertia_kg_m2: float
+
+
+def _default_linkage() -> Linkage:
+    return default_vehicle().linkage
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A wing design and its drive train, validated (SI inside; build one with
+    :func:`default_vehicle`, :func:`load_vehicle` or :meth:`replace`).
+
+    ``Vehicle()`` is the embedded default vehicle but for its name.
+    """
+
+    name: str = "vehicle"
+    environment: Environment = field(default_factory=Environment)
+    wing: Wing = field(default_factory=Wing)
+    springs: Springs = field(default_factory=Springs)
+    drive: Drive = field(default_factory=Drive)
+    aero: Aero = field(default_factory=Aero)
+    motor: Motor = field(default_factory=Motor)
+    supply: Supply = field(default_factory=Supply)
+    flywheel: Flywheel = field(default_factory=Flywheel)
+    linkage: Linkage = field(default_factory=_default_linkage)
+    startup: Startup = field(default_factory=Startup)
+    #: The dotted keys a vehicle file gave (None when not read from a file); not part of the identity.
+    keys_from_file: frozenset | None = field(default=None, compare=False, repr=False)
+    #: The folder a relative motor file is looked up in (the vehicle file's); not part of the identity.
+    folder: Path | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def design(self) -> Design:
+        """The wing part: a :class:`~flapmech.design.Design` named like the vehicle."""
+        keys = None if self.keys_from_file is None else frozenset(
+            k for k in self.keys_from_file if k.split(".")[0] in DESIGN_SECTIONS)
+        return Design(name=self.name, keys_from_file=keys, **{s: getattr(self, s) for s in DESIGN_SECTIONS})
+
+    def motor_gearbox(self):
+        """The :class:`~flapmech.actuator.motor.MotorGearbox` of ``[motor]`` with ``[supply]`` and the
+        gear ratio applied (InputError keyed ``motor.preset`` for an unknown preset or file)."""
+        from flapmech.actuator.motor import load_motor
+
+        preset = self.motor.preset
+        if self.folder is not None and (preset.endswith(".toml") or "/" in preset) and not Path(preset).is_absolute():
+            preset = str(self.folder / preset)
+        try:
+            m = load_motor(preset)
+        except InputError as err:
+            raise InputError(err.message, source=err.source, key="motor.preset" if err.key == "motor" else err.key) from None
+        changes = {k: v for k, v in (("gear_ratio", self.motor.gear_ratio), ("voltage_V", self.supply.voltage_V),
+                                     ("battery_resistance_ohm", self.supply.series_resistance_ohm)) if v is not None}
+        try:
+            return replace(m, **changes)
+        except InputError as err:
+            key = {"voltage_V": "supply.voltage_V", "battery_resistance_ohm": "supply.series_resistance_ohm",
+                   "gear_ratio": "motor.gear_ratio"}.get(err.key, f"motor.{err.key}")
+            raise InputError(err.message, key=key) from None
+
+    @property
+    def flywheel_inertia_kg_m2(self) -> float:
+        """The flywheel's inertia about the motor shaft (kg m^2), 0 without one."""
+        return self.flywheel.inertia
+
+    @property
+    def flywheel_mass_kg(self) -> float:
+        """The flywheel's mass (kg): 0 without one, NaN when only its inertia is given."""
+        return self.flywheel.mass_kg
+
+    def parts(self) -> VehicleParts:
+        """(design, motor, linkage, flywheel_inertia_kg_m2) for :func:`flapmech.drivetrain_steady_state`."""
+        return VehicleParts(self.design, self.motor_gearbox(), self.linkage.double_fourbar(),
+                            self.flywheel_inertia_kg_m2)
+
+    def drivetrain_steady_state(self, **options):
+        """The coupled drive train's periodic steady state from the vehicle's start-up
+        (:func:`flapmech.drivetrain_steady_state` on :meth:`parts`; ``options`` passed on)."""
+        from flapmech.actuator.drivetrain import drivetrain_steady_state
+
+        design, motor, linkage, fw = self.parts()
+        kwargs = dict(flywheel_inertia_kg_m2=fw, start=self.startup.mode, ramp_revolutions=self.startup.ramp_revolutions)
+        return drivetrain_steady_state(design, motor, linkage, **{**kwargs, **options})
+
+    def replace(self, **changes) -> "Vehicle":
+        """A copy with sections or section fields changed: ``replace(flywheel=dict(inertia_kg_m2=1e-9))``."""
+        return replace_sections(self, SECTIONS, changes)
+
+    def to_dict(self) -> dict:
+        """Nested plain dict of SI values (``None`` fields left out), plus the flywheel's inertia and mass."""
+        d: dict[str, Any] = {"name": self.name}
+        for sec in SECTIONS:
+            obj = getattr(self, sec)
+            d[sec] = {f.name: getattr(obj, f.name) for f in fields(obj) if getattr(obj, f.name) is not None}
+        d["flywheel_inertia_kg_m2"] = self.flywheel_inertia_kg_m2
+        d["flywheel_mass_kg"] = self.flywheel_mass_kg
+        return d
+
+
+def is_vehicle_table(data) -> bool:
+    """Whether a parsed file has a drive-train section (then it is read as a vehicle)."""
+    return isinstance(data, dict) and any(k in DRIVE_SECTIONS for k in data)
+
+
+def vehicle_from_dict(data: dict, *, source: str | None = None, folder: Path | None = None) -> Vehicle:
+    """A validated :class:`Vehicle` from a nested dict (e.g. parsed TOML).
+
+    Keys left out take the embedded defaults: the wing sections' from the default design, the
+    others' from the default vehicle (``[flywheel]`` as a whole: a file giving any flywheel key
+    describes the whole flywheel). Unknown sections and keys are refused; errors are
+    :class:`InputError` naming ``source`` and the key. The motor is loaded to check it.
+    """
+    if not isinstance(data, dict):
+        raise InputError("a vehicle must be a table of sections", source=source)
+    for k in data:
+        if k not in SECTIONS and k != "name":
+            raise InputError(f"unknown section or key; allowed: name, {', '.join(SECTIONS)}", key=k, source=source)
+    design = design_from_dict({k: v for k, v in data.items() if k not in DRIVE_SECTIONS}, source=source)
+    kwargs: dict[str, Any] = {s: getattr(design, s) for s in DESIGN_SECTIONS}
+    base = _default_tables()
+    for sec, cls in DRIVE_SECTIONS.items():
+        raw = data.get(sec, {})
+        if isinstance(raw, dict) and sec != "flywheel":
+            raw = {**base.get(sec, {}), **raw}
+        kwargs[sec] = section_from_dict(cls, raw, sec, source)
+    vehicle = Vehicle(name=design.name, folder=folder, **kwargs)
+    try:
+        vehicle.motor_gearbox()
+    except InputError as err:
+        raise InputError(err.message, source=err.source or source, key=err.key) from None
+    return vehicle
+
+
+def load_vehicle(path) -> Vehicle:
+    """Read a vehicle TOML file (a design file is a vehicle with the default drive train).
+
+    Keys it leaves out are the embedded defaults'; ``keys_from_file`` lists those it gave. A file
+    that gives no key at all (empty, or only a name) is refused. Raises :class:`InputError` (one
+    line: file, key, allowed range), also for a missing file, a folder or a file that is not text.
+    """
+    p = Path(path)
+    data, _ = read_toml(p, "a vehicle TOML file")
+    vehicle = vehicle_from_dict(data, source=str(p), folder=p.parent)
+    keys = file_keys(data, SECTIONS)
+    if not keys:
+        raise InputError("names no vehicle key; a vehicle file has the sections "
+                         f"{', '.join(f'[{s}]' for s in SECTIONS)} (`flapmech vehicle export` writes a complete one)",
+                         source=str(p))
+    return replace(vehicle, name=data.get("name", p.stem), keys_from_file=keys)
+
+
+def load_vehicle_or_none(path) -> Vehicle | None:
+    """The vehicle in ``path`` if the file has a drive-train section (see :func:`is_vehicle_table`), else None."""
+    data, _ = read_toml(Path(path), "a design or vehicle TOML file")
+    return load_vehicle(path) if is_vehicle_table(data) else None
+
+
+def vehicle_to_toml(vehicle: Vehicle) -> str:
+    """The vehicle as TOML text that :func:`load_vehicle` reads back to an equal vehicle."""
+    lines = [f"name = {toml_string(vehicle.name)}", ""]
+    for sec in SECTIONS:
+        lines += [*section_toml(getattr(vehicle, sec), sec), ""]
+    return "\n".join(lines)
+
+
+def save_vehicle(vehicle: Vehicle, path) -> Path:
+    """Write ``vehicle`` as TOML to ``path`` (atomically) and return the path."""
+    return write_text(path, vehicle_to_toml(vehicle))
+
+
+def default_vehicle() -> Vehicle:
+    """The embedded default (data/default_vehicle.toml): the default design on the KP-00 at its
+    own voltage, no flywheel, the synthesized 30 deg double four-bar, the resonant start-up."""
+    return _default_vehicle()
+
+
+@lru_cache(maxsize=1)
+def _default_tables() -> dict:
+    text = resources.files("flapmech").joinpath("data/default_vehicle.toml").read_text()
+    return tomllib.loads(text)
+
+
+@lru_cache(maxsize=1)
+def _default_vehicle() -> Vehicle:
+    return vehicle_from_dict(_default_tables(), source="<default vehicle>")
