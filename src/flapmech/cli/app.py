@@ -37,6 +37,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.motor_cmd",
     "flapmech.cli.linkage_cmd",
     "flapmech.cli.build_cmd",
+    "flapmech.cli.vehicle_cmd",
 )
 
 

@@ -35,18 +35,20 @@ _HELP = (
 @app.command("drivetrain", help=_HELP)
 def drivetrain_command(
     design: Annotated[Optional[Path], typer.Argument(
-        metavar="[DESIGN]", show_default=False,
-        help="Design TOML file of one wing (both wings are mirror images). Default: the embedded paper "
-             "vehicle. Its drive amplitude is replaced by the linkage's rocker amplitude; its drive "
-             "frequency is not used (the crank runs at whatever speed the motor settles at).")] = None,
-    motor: Annotated[str, typer.Option(
+        metavar="[DESIGN|VEHICLE]", show_default=False,
+        help="Design TOML file of one wing (both wings are mirror images), or a vehicle file (`flapmech "
+             "vehicle`), whose motor, supply, flywheel, linkage and start-up are then used. Default: the "
+             "embedded paper vehicle. The drive amplitude is replaced by the linkage's rocker amplitude; the "
+             "drive frequency is not used (the crank runs at whatever speed the motor settles at).")] = None,
+    motor: Annotated[Optional[str], typer.Option(
         "--motor", metavar="PRESET|FILE",
-        help="Motor + gearbox preset name or motor TOML file (see `flapmech motor`). Default: kp00.")] = "kp00",
+        help="Motor + gearbox preset name or motor TOML file (see `flapmech motor`). Default: kp00. Not "
+             "with a vehicle file (it names its motor).")] = None,
     flywheel: Annotated[Optional[str], typer.Option(
         "--flywheel", metavar="KG_M2",
         help="Flywheel inertia on the motor shaft, in kg m^2 (a bare number) or with units (e.g. "
              "'0.2 g*cm**2'); >= 0. It adds n^2 I_fw to the crank inertia (Eq. 26). Default: 0 (no "
-             "flywheel). Not with --ripple-target.")] = None,
+             "flywheel, or a vehicle file's). Not with --ripple-target.")] = None,
     ripple_target: Annotated[Optional[float], typer.Option(
         "--ripple-target", metavar="X",
         help="Size the flywheel so that the crank-speed ripple (max - min) / mean equals X (a fraction, "
@@ -61,12 +63,13 @@ def drivetrain_command(
         "--plot", metavar="FILE.png",
         help="Also write crank speed, motor current and both wings' flapping angle over one period "
              "against crank angle to this image file. Default: no figure.")] = None,
-    start: Annotated[str, typer.Option(
+    start: Annotated[Optional[str], typer.Option(
         "--start", metavar="resonant|rest|ramp",
         help="Which operating point to seek (the default vehicle has two stable ones at 3.3 V): 'resonant', "
              "near the wings' resonance from the constant-speed estimate; 'rest', where the vehicle settles "
              "when switched on from rest at full voltage; 'ramp', where it settles when the voltage is raised "
-             "slowly from 0 (in 200 steps, one per revolution). Default: resonant.")] = "resonant",
+             "slowly from 0 (in 200 steps, one per revolution, or a vehicle file's ramp_revolutions). Default: "
+             "resonant, or a vehicle file's [startup] mode.")] = None,
 ) -> None:
     """Periodic steady state of the coupled drive train (see ``_HELP``)."""
     from flapmech.actuator.drivetrain import compare_with_ideal_drive, drivetrain_steady_state, size_flywheel
@@ -77,6 +80,13 @@ def drivetrain_command(
 
     from flapmech.actuator.drivetrain.solve import STARTS
 
+    from flapmech.vehicle import load_vehicle_or_none
+
+    vehicle = None if design is None else load_vehicle_or_none(design)
+    if vehicle is not None and motor is not None:
+        raise InputError(f"{design} is a vehicle file and names its motor ([motor], [supply]); change it there",
+                         key="--motor")
+    start = start or (vehicle.startup.mode if vehicle is not None else "resonant")
     if start not in STARTS:
         raise InputError(f"must be one of {', '.join(STARTS)}, got {start!r}", key="--start")
     if flywheel is not None and ripple_target is not None:
@@ -85,22 +95,29 @@ def drivetrain_command(
         check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     from flapmech.cli.app import compile_notice
 
-    wing = resolve_design(design)
+    if vehicle is not None:
+        from flapmech.cli.vehicle_cmd import resolve_vehicle
+
+        vehicle = resolve_vehicle(design)  # with the note on keys left to the defaults
+        wing, model, linkage, fw = vehicle.parts()
+        options = dict(start=start, ramp_revolutions=vehicle.startup.ramp_revolutions)
+    else:
+        wing, model, linkage, fw = resolve_design(design), load_motor(motor or "kp00"), None, 0.0
+        options = dict(start=start)
     compile_notice()
-    model = load_motor(motor)
     sizing = None
     if ripple_target is not None:
         target = check_range(ripple_target, "--ripple-target", 0.0, 10.0, lo_open=True, hi_open=True)
-        sizing = size_flywheel(wing, model, None, target, start=start)
+        sizing = size_flywheel(wing, model, linkage, target, **options)
         result = sizing.result
     else:
-        fw = 0.0 if flywheel is None else _parse_inertia(flywheel)
-        result = drivetrain_steady_state(wing, model, None, flywheel_inertia_kg_m2=fw, start=start)
+        fw = fw if flywheel is None else _parse_inertia(flywheel)
+        result = drivetrain_steady_state(wing, model, linkage, flywheel_inertia_kg_m2=fw, **options)
     if not as_json and not result.converged:
         raise ConvergenceError(
             f"the periodic solve stopped at residual {result.residual:.2e} after {result.iterations} iterations; "
             "try a flywheel (--flywheel), or --json to see the unconverged numbers")
-    ideal = compare_with_ideal_drive(wing, model, None, result=result)
+    ideal = compare_with_ideal_drive(wing, model, linkage, result=result)
     if plot is not None:
         save_figure(result.plot(), plot, "--plot", dpi=150)
     if as_json:
@@ -108,6 +125,8 @@ def drivetrain_command(
         payload["mean_current_A"] = result.mean_current_A
         payload["motor"] = model.name
         payload["design"] = wing.name
+        if vehicle is not None:
+            payload["vehicle"] = str(design)
         payload["ideal_drive"] = ideal.to_dict()
         if sizing is not None:
             payload["flywheel_sizing"] = sizing.to_dict()
