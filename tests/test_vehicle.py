@@ -1,0 +1,231 @@
+"""The vehicle file: a wing design plus motor, supply, flywheel, double four-bar and start-up."""
+
+import dataclasses
+import json
+import math
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+import flapmech
+from flapmech.actuator.linkage import synthesize_double_fourbar
+from flapmech.actuator.motor import load_motor
+from flapmech.cli import main
+from flapmech.design import default_design, load_design, save_design
+from flapmech.errors import InputError
+from flapmech.vehicle import (FLYWHEEL_MATERIALS, SECTIONS, Flywheel, Vehicle, default_vehicle, load_vehicle,
+                              save_vehicle, vehicle_from_dict, vehicle_to_toml)
+
+# A vehicle unlike the default in every drive-train section (its periodic state still converges).
+CUSTOM = """name = "custom"
+[wing]
+span_m = "150 mm"
+[motor]
+preset = "kp00"
+gear_ratio = 24
+[supply]
+voltage_V = "3.1 V"
+series_resistance_ohm = "0.2 ohm"
+[flywheel]
+radius_m = "5 mm"
+thickness_m = "2 mm"
+material = "brass"
+[startup]
+mode = "resonant"
+"""
+
+
+@pytest.fixture(scope="module")
+def custom(tmp_path_factory):
+    p = tmp_path_factory.mktemp("vehicle") / "custom.toml"
+    p.write_text(CUSTOM)
+    return p
+
+
+def test_default_vehicle_is_the_default_design_on_the_kp00_and_the_synthesized_linkage():
+    v = default_vehicle()
+    assert dataclasses.replace(v.design, name="x") == dataclasses.replace(default_design(), name="x")
+    assert Vehicle() == dataclasses.replace(v, name="vehicle")
+    design, motor, linkage, fw = v.parts()
+    assert motor == load_motor("kp00")
+    assert fw == 0.0 and v.flywheel_mass_kg == 0.0
+    assert v.startup.mode == "resonant"
+    synth = synthesize_double_fourbar()
+    assert (linkage.left, linkage.right) == (synth.left, synth.right)
+    # the written-out geometry gives the synthesized linkage's lever kinematics
+    theta = np.linspace(0.0, 2 * np.pi, 721)
+    for got, want in zip(linkage.flap_angles(theta), synth.flap_angles(theta)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+    for got, want in zip(linkage.flap_transmission_ratio(theta), synth.flap_transmission_ratio(theta)):
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-12)
+
+
+def test_round_trip_is_exact(tmp_path, custom):
+    for v in (default_vehicle(), load_vehicle(custom),
+              load_vehicle(custom).replace(flywheel=Flywheel(inertia_kg_m2=3.3e-9),
+                                           startup=dict(mode="ramp", ramp_revolutions=150),
+                                           linkage=dict(right_coupler_m=0.0401, left_coupler_m=0.0401,
+                                                        right_crank_phase_rad=1.0 / 3.0))):
+        p = save_vehicle(v, tmp_path / "v.toml")
+        back = load_vehicle(p)
+        assert back == v
+        assert vehicle_to_toml(back) == vehicle_to_toml(v)
+        assert back.keys_from_file == frozenset(f"{s}.{k}" for s, t in back.to_dict().items()
+                                                if isinstance(t, dict) for k in t)
+
+
+def test_partial_file_takes_the_defaults(custom):
+    v = load_vehicle(custom)
+    d = default_vehicle()
+    assert v.name == "custom"
+    assert v.wing.span_m == pytest.approx(0.15) and v.wing.chord_m == d.wing.chord_m
+    assert v.springs == d.springs and v.linkage == d.linkage
+    assert v.startup.ramp_revolutions == 200
+    assert "wing.span_m" in v.keys_from_file and "wing.chord_m" not in v.keys_from_file
+    motor = v.parts().motor
+    kp00 = load_motor("kp00")
+    assert motor.voltage_V == pytest.approx(3.1)
+    assert motor.battery_resistance_ohm == pytest.approx(0.2)
+    assert motor.total_resistance_ohm == pytest.approx(kp00.resistance_ohm + 0.2)
+    assert motor.gear_ratio == 24 and motor.intermediate_ratio == kp00.intermediate_ratio  # the output stage kept
+    # one linkage key: the others are the default vehicle's
+    one = vehicle_from_dict({"linkage": {"right_coupler_m": "40 mm"}})
+    assert one.linkage.right_coupler_m == pytest.approx(0.04)
+    assert one.linkage.left_coupler_m == d.linkage.left_coupler_m
+
+
+def test_load_design_of_a_vehicle_file_is_its_wing(custom, tmp_path):
+    d = load_design(custom)
+    assert d == load_vehicle(custom).design
+    assert d.wing.span_m == pytest.approx(0.15)
+    assert d.keys_from_file == frozenset({"wing.span_m"})
+    p = tmp_path / "motor_only.toml"
+    p.write_text('[motor]\npreset = "kp00"\n')
+    assert dataclasses.replace(load_design(p), name="x") == dataclasses.replace(default_design(), name="x")
+
+
+def test_flywheel_disc_against_the_hand_formula():
+    r, t = 0.010, 0.002
+    fw = Flywheel(radius_m=r, thickness_m=t, material="steel")
+    mass = 7850.0 * math.pi * r ** 2 * t  # steel 7850 kg/m^3, solid disc
+    assert fw.mass_kg == pytest.approx(4.932300e-3, rel=1e-6)
+    assert fw.mass_kg == pytest.approx(mass, rel=1e-14)
+    # I = integral of r^2 dm over thin rings dm = rho t 2 pi r dr: m r^2 / 2
+    ring_sum, _ = quad(lambda x: x ** 2 * 7850.0 * t * 2 * math.pi * x, 0.0, r, epsabs=0, epsrel=1e-13)
+    assert fw.inertia == pytest.approx(ring_sum, rel=1e-12)
+    assert fw.inertia == pytest.approx(2.466150e-7, rel=1e-6)
+    dense = Flywheel(radius_m=r, thickness_m=t, material="tungsten")
+    assert dense.inertia / fw.inertia == pytest.approx(19250.0 / 7850.0)
+    assert set(FLYWHEEL_MATERIALS) >= {"steel", "brass", "tungsten"}
+    assert Flywheel(inertia_kg_m2=1e-9).inertia == 1e-9 and math.isnan(Flywheel(inertia_kg_m2=1e-9).mass_kg)
+    assert Flywheel().inertia == 0.0 and Flywheel().mass_kg == 0.0
+
+
+BAD = [
+    ('[flywheel]\ninertia_kg_m2 = 1e-9\nradius_m = "5 mm"\n', "flywheel.radius_m", "not both"),
+    ('[flywheel]\nradius_m = "5 mm"\nmaterial = "steel"\n', "flywheel.thickness_m", "missing"),
+    ('[flywheel]\nradius_m = "5 mm"\nthickness_m = "1 mm"\nmaterial = "gold"\n', "flywheel.material", "tungsten"),
+    ('[flywheel]\ninertia_kg_m2 = -1e-9\n', "flywheel.inertia_kg_m2", "allowed"),
+    ('[supply]\nvoltage_V = "-3 V"\n', "supply.voltage_V", "allowed"),
+    ('[supply]\nseries_resistance_ohm = "2 m"\n', "supply.series_resistance_ohm", "ohm"),
+    ('[motor]\npreset = "kp99"\n', "motor.preset", "kp00"),
+    ('[motor]\ngear_ratio = 0\n', "motor.gear_ratio", "allowed"),
+    ('[motor]\nvoltage_V = 3\n', "motor.voltage_V", "unknown key"),
+    ('[startup]\nmode = "fast"\n', "startup.mode", "'rest'"),
+    ('[startup]\nramp_revolutions = 2.5\n', "startup.ramp_revolutions", "allowed"),
+    ('[linkage]\nright_crank_m = "30 mm"\n', "linkage.right_crank_m", "crank-rocker"),
+    ('[linkage]\nleft_branch = "sideways"\n', "linkage.left_branch", "'crossed'"),
+    ('[linkage]\nleft_crank_pivot_x_m = "1 mm"\n', "linkage.left_crank_pivot_x_m", "coincide"),
+    ('[linkage]\nright_rocker_pivot_x_m = "0 mm"\nright_rocker_pivot_y_m = "0 mm"\n',
+     "linkage.right_rocker_pivot_x_m", "coincides"),
+    ('[battery]\nvoltage_V = 3\n', "battery", "allowed: name, environment"),
+    ('name = "only a name"\n', "names no vehicle key", "vehicle export"),
+]
+
+
+@pytest.mark.parametrize("text, key, words", BAD, ids=[b[1] for b in BAD])
+def test_bad_values_get_one_line_naming_the_key(tmp_path, capsys, text, key, words):
+    p = tmp_path / "bad.toml"
+    p.write_text(text)
+    assert main(["vehicle", "validate", str(p)]) == 2
+    cap = capsys.readouterr()
+    lines = cap.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("flapmech: error: ")
+    assert str(p) in lines[0] and key in lines[0] and words in lines[0], lines[0]
+    assert cap.out == ""
+    with pytest.raises(InputError):
+        load_vehicle(p)
+
+
+def test_cli_show_export_validate(tmp_path, capsys, custom):
+    out = tmp_path / "exported.toml"
+    assert main(["vehicle", "export", "--out", str(out)]) == 0
+    assert load_vehicle(out) == default_vehicle()
+    assert main(["vehicle", "export", str(custom)]) == 0
+    assert capsys.readouterr().out == vehicle_to_toml(load_vehicle(custom))
+    assert main(["vehicle", "validate", str(custom)]) == 0
+    assert capsys.readouterr().out.strip() == f"{custom}: valid vehicle 'custom'"
+    assert main(["vehicle", "show", str(custom), "--json"]) == 0
+    cap = capsys.readouterr()
+    shown = json.loads(cap.out)
+    assert "gives 9 of" in cap.err
+    assert shown["keys_from_file"] == sorted(load_vehicle(custom).keys_from_file)
+    assert shown["derived"]["flywheel_mass_kg"] == pytest.approx(8500.0 * math.pi * 0.005 ** 2 * 0.002)
+    assert shown["derived"]["linkage_amplitude_deg"] == pytest.approx(30.0, abs=1e-6)
+    assert set(shown["vehicle"]) >= set(SECTIONS)
+    assert main(["vehicle", "show"]) == 0
+    assert "linkage.right_coupler_m" in capsys.readouterr().out
+
+
+def test_motor_file_is_found_beside_the_vehicle_file(tmp_path, monkeypatch):
+    kp00 = load_motor("kp00")
+    folder = tmp_path / "airframe"
+    folder.mkdir()
+    lines = [f"{f.name} = {getattr(kp00, f.name)!r}" for f in dataclasses.fields(kp00)
+             if f.name not in ("name", "current_limit_A")]
+    (folder / "mymotor.toml").write_text("\n".join(lines).replace("voltage_V = 3.3", "voltage_V = 3.7") + "\n")
+    (folder / "v.toml").write_text('[motor]\npreset = "mymotor.toml"\n')
+    monkeypatch.chdir(tmp_path)
+    motor = load_vehicle("airframe/v.toml").parts().motor
+    assert motor.voltage_V == 3.7 and motor.name == "mymotor"
+
+
+@pytest.fixture(scope="module")
+def drivetrain_pair(custom):
+    """`flapmech drivetrain VEHICLE --json` and drivetrain_steady_state on the vehicle's parts (one solve each)."""
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["drivetrain", str(custom), "--json"]) == 0
+    design, motor, linkage, fw = load_vehicle(custom).parts()
+    direct = flapmech.drivetrain_steady_state(design, motor, linkage, flywheel_inertia_kg_m2=fw, start="resonant")
+    return json.loads(buf.getvalue()), direct
+
+
+def test_drivetrain_cli_on_a_vehicle_is_the_steady_state_of_its_parts(drivetrain_pair, custom):
+    payload, direct = drivetrain_pair
+    assert direct.converged and payload["converged"]
+    assert payload["total_mean_lift_N"] == pytest.approx(direct.total_mean_lift_N, rel=0, abs=1e-9)
+    assert payload["mean_crank_speed_hz"] == pytest.approx(direct.mean_crank_speed_hz, rel=1e-12)
+    assert payload["flywheel_inertia_kg_m2"] == pytest.approx(load_vehicle(custom).flywheel_inertia_kg_m2, rel=1e-15)
+    assert payload["design"] == "custom" and payload["vehicle"] == str(custom)
+
+
+def test_drivetrain_refuses_motor_option_with_a_vehicle(custom, capsys):
+    assert main(["drivetrain", str(custom), "--motor", "kp00"]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 1 and "--motor" in err[0] and "vehicle file" in err[0]
+
+
+def test_steady_on_a_vehicle_file_uses_its_wing(custom, tmp_path, capsys):
+    wing_only = save_design(load_vehicle(custom).design, tmp_path / "wing.toml")
+    results = []
+    for path in (custom, wing_only):
+        assert main(["steady", str(path), "--json"]) == 0
+        results.append(json.loads(capsys.readouterr().out))
+    assert results[0] == results[1]
+    default_lift = flapmech.steady_state(default_design()).mean_lift_N
+    assert results[0]["mean_lift_N"] != pytest.approx(default_lift, rel=1e-6)  # the 150 mm wing, not the default
