@@ -32,10 +32,10 @@ from typing import Any, NamedTuple
 
 from flapmech.actuator.drivetrain.solve import STARTS
 from flapmech.design import SECTIONS as DESIGN_SECTIONS
-from flapmech.design import Aero, Design, Drive, Environment, Springs, Wing, design_from_dict
+from flapmech.design import Aero, Design, Drive, Environment, Springs, Wing, design_from_dict, design_to_toml
 from flapmech.errors import InputError
 from flapmech.files import read_toml, write_text
-from flapmech.spec import TEXT, Section, file_keys, replace_sections, section_from_dict, section_toml, spec, toml_string
+from flapmech.spec import TEXT, Section, file_keys, replace_sections, section_from_dict, section_toml, spec
 
 #: Densities (kg/m^3) of the flywheel materials. Steel: structural carbon steel, EN 1993-1-1
 #: Sec. 3.2.6 (as data/materials.toml); brass: CuZn37 / CuZn39Pb3, 8.4-8.5 g/cm^3 (Copper
@@ -293,8 +293,8 @@ class Vehicle:
 
     def to_dict(self) -> dict:
         """Nested plain dict of SI values (``None`` fields left out), plus the flywheel's inertia and mass."""
-        d: dict[str, Any] = {"name": self.name}
-        for sec in SECTIONS:
+        d = self.design.to_dict()
+        for sec in DRIVE_SECTIONS:
             obj = getattr(self, sec)
             d[sec] = {f.name: getattr(obj, f.name) for f in fields(obj) if getattr(obj, f.name) is not None}
         d["flywheel_inertia_kg_m2"] = self.flywheel_inertia_kg_m2
@@ -362,8 +362,8 @@ def load_vehicle_or_none(path) -> Vehicle | None:
 
 def vehicle_to_toml(vehicle: Vehicle) -> str:
     """The vehicle as TOML text that :func:`load_vehicle` reads back to an equal vehicle."""
-    lines = [f"name = {toml_string(vehicle.name)}", ""]
-    for sec in SECTIONS:
+    lines = [design_to_toml(vehicle.design)]
+    for sec in DRIVE_SECTIONS:
         lines += [*section_toml(getattr(vehicle, sec), sec), ""]
     return "\n".join(lines)
 
