@@ -94,10 +94,12 @@ class DriveTrainSweep:
     points: list = field(default_factory=list, repr=False)  # (u, s) per point, for warm starts
 
     def __repr__(self) -> str:
-        n_st = int(np.sum(self.stable))
-        return (f"DriveTrainSweep({self.parameter}: {self.parameter_value.size} points, {n_st} stable, "
-                f"folds at {np.round(self.fold_values, 4).tolist()}, converged={self.converged}, "
-                f"message={self.message!r})")
+        from flapmech.results import result_repr
+
+        return result_repr("DriveTrainSweep", dict(
+            parameter=self.parameter, points=int(self.parameter_value.size), stable_points=int(np.sum(self.stable)),
+            folds=", ".join(f"{v:.5g}" for v in self.fold_values) or "none"), "converged", self.converged,
+            self.message)
 
     def states_at(self, value: float) -> list[dict]:
         """The operating points where the curve crosses ``value`` (linear between neighbours)."""
@@ -116,11 +118,14 @@ class DriveTrainSweep:
         return out
 
     def to_dict(self) -> dict[str, Any]:
+        """The points (lists along the curve), the folds and the status; JSON-safe."""
+        from flapmech.results import jsonable
+
         out: dict[str, Any] = {"parameter": self.parameter}
         for k in _FIELDS:
             out[k] = getattr(self, k).tolist()
         out.update(fold_values=self.fold_values.tolist(), converged=bool(self.converged), message=self.message)
-        return out
+        return jsonable(out)
 
     def to_xarray(self):
         import xarray as xr
@@ -129,16 +134,12 @@ class DriveTrainSweep:
         return xr.Dataset(data, attrs=dict(parameter=self.parameter, converged=int(self.converged),
                                            message=self.message, fold_values=self.fold_values))
 
-    def plot(self, axes=None):
-        """Mean crank speed, total lift and electrical power against the parameter; unstable dashed."""
-        if axes is None:
-            from matplotlib.backends.backend_agg import FigureCanvasAgg
-            from matplotlib.figure import Figure
+    def plot(self, ax=None):
+        """Mean crank speed, total lift and electrical power against the parameter on three Axes
+        ``ax`` or a new Figure (no pyplot); unstable points dashed, folds marked. Returns the Figure."""
+        from flapmech.results import figure_axes
 
-            fig = Figure(figsize=(7, 7.5), layout="constrained")
-            FigureCanvasAgg(fig)
-            axes = fig.subplots(3, 1, sharex=True)
-        fig = axes[0].figure
+        fig, axes = figure_axes(ax, 3, 1, figsize=(7, 7.5), sharex=True)
         v = self.parameter_value
         rows = ((self.mean_crank_speed_hz, "mean crank speed (Hz)"),
                 (1e3 * self.total_mean_lift_N, "total mean lift (mN)"),

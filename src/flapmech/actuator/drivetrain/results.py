@@ -199,28 +199,50 @@ class DriveTrainSteadyState:
             out["time_s"] = self.time_s
             for k in _HISTORIES:
                 out[k] = getattr(self, k)
-        return out
+        from flapmech.results import jsonable
+
+        return jsonable(out)
 
     def to_xarray(self):
-        """One period of time histories as an ``xarray.Dataset`` along ``time_s``; scalars as attrs."""
+        """One period of time histories as an ``xarray.Dataset`` along ``time_s``; the scalars (and
+        the scalars of the nested objects, as ``section_key``) as attrs."""
         import xarray as xr
 
         attrs: dict[str, Any] = {}
-        for k, v in self.to_dict().items():
+
+        def put(key, v):
             if isinstance(v, dict):
-                attrs.update({f"{k}_{kk}": vv for kk, vv in v.items()})
-            else:
-                attrs[k] = int(v) if isinstance(v, bool) else v
+                for kk, vv in v.items():
+                    put(f"{key}_{kk}", vv)
+            elif isinstance(v, bool):
+                attrs[key] = int(v)
+            elif isinstance(v, (int, float, str)):
+                attrs[key] = v
+            # lists (the lever's 360 angles) and None (no current limit) are left out of the attrs
+
+        for k, v in self.to_dict().items():
+            put(k, v)
         return xr.Dataset({k: ("time_s", getattr(self, k)) for k in _HISTORIES},
                           coords={"time_s": self.time_s}, attrs=attrs)
 
-    def plot(self, axes=None, against: str = "crank_angle"):
+    def __repr__(self) -> str:
+        from flapmech.results import result_repr
+
+        return result_repr(
+            "DriveTrainSteadyState", dict(
+                mean_crank_speed_hz=self.mean_crank_speed_hz, speed_ripple=self.speed_ripple,
+                total_mean_lift_N=self.total_mean_lift_N, electrical_power_W=self.electrical_power_W,
+                flap_amplitude_deg=self.left.flap_amplitude_deg, stable=self.stable,
+                floquet_max_abs=self.floquet_max_abs, start=self.start),
+            "converged", self.converged, self.message)
+
+    def plot(self, ax=None, against: str = "crank_angle"):
         """Crank speed, motor current and both wings' flapping angle over one period.
 
         Parameters
         ----------
-        axes : sequence of 3 Axes, optional
-            Where to draw; default a new Figure (no pyplot: safe under Agg).
+        ax : sequence of 3 Axes, optional
+            Where to draw; default a new Figure (no pyplot: safe under any backend).
         against : {"crank_angle", "time"}
             Abscissa: crank angle (deg) or time (s).
 
@@ -228,16 +250,11 @@ class DriveTrainSteadyState:
         -------
         matplotlib.figure.Figure
         """
+        from flapmech.results import figure_axes
+
         if against not in ("crank_angle", "time"):
             raise InputError(f"must be 'crank_angle' or 'time', got {against!r}", key="against")
-        if axes is None:
-            from matplotlib.backends.backend_agg import FigureCanvasAgg
-            from matplotlib.figure import Figure
-
-            fig = Figure(figsize=(7, 7), layout="constrained")
-            FigureCanvasAgg(fig)
-            axes = fig.subplots(3, 1, sharex=True)
-        fig = axes[0].figure
+        fig, axes = figure_axes(ax, 3, 1, figsize=(7, 7), sharex=True)
 
         def closed(v):  # one full period: repeat the section at its end
             return np.append(v, v[0])

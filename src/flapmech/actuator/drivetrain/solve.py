@@ -586,8 +586,7 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                 rev = train.revolution(x, s, rtol=1e-5)
                 x, s = next_state(train, x, rev), rev.s_end
                 n_rev += 1
-            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples, restarts=1,
-                                                     warm=True)
+            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, restarts=1, warm=True)
             n_rev += n_newton
             if nm is not None and nm.converged and abs(x1[0] / TWO_PI - f_h) < 0.25 * f_h:
                 return _result(train, x1, s1, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start,
@@ -606,8 +605,7 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                          ramp_revolutions=ramp_revolutions if start == "ramp" else 0)
         n_rev += n
         start_label = start
-    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples,
-                                           warm=initial is not None)
+    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, warm=initial is not None)
     n_rev += n_newton
     if nm is None or not nm.converged:
         # the lock states at theta_1 = 0 keep changing (a wing switches right at the section):
@@ -660,8 +658,7 @@ def _via_robust_section(train: Train, x, s, tol, max_iterations, samples):
         return None
     back = tr_a.with_section(angle, stop_rad=TWO_PI).revolution(xa, sa)  # on to theta_1 = 2 pi = 0
     x0, s0 = back.y_end[_MAP].copy(), back.s_end
-    x0, s0, nm0, tm0, n0 = solve_section(train, x0, s0, tol, max_iterations, samples=samples, warm=True,
-                                         restarts=1)
+    x0, s0, nm0, tm0, n0 = solve_section(train, x0, s0, tol, max_iterations, warm=True, restarts=1)
     if nm0 is not None and nm0.converged:
         return x0, s0, nm0, tm0, n + n_a + n0 + 2
     return None
@@ -687,10 +684,16 @@ def _inputs(train: Train) -> dict:
 
 def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start) -> DriveTrainSteadyState:
     rev = nm.evaluation.payload[1] if (nm is not None and nm.evaluation is not None) else None
-    if rev is None or rev.samples is None or not np.all(np.isfinite(rev.samples)):
+    if rev is None:
         rev, t, Y, out = train.periodic_samples(x, s, samples)
     else:
-        t, Y = rev.t, rev.samples
+        # the histories, equally spaced over the orbit's own period: the (deterministic) last
+        # revolution retraced once with those sample times
+        t = rev.period_s * np.arange(samples) / samples
+        rev = train.revolution(x, s, t_out=t, t_max=2.0 * rev.period_s)
+        Y = rev.samples
+        if not np.all(np.isfinite(Y)):
+            raise ConvergenceError("drive train: sampling the periodic revolution failed")
         out = np.empty((samples, 6))
         outputs_along(Y, train.P, out)
     # the multipliers of the last iterate that carried the variational equations (within 100 tol)
