@@ -214,10 +214,23 @@ def test_drivetrain_cli_on_a_vehicle_is_the_steady_state_of_its_parts(drivetrain
     assert payload["design"] == "custom" and payload["vehicle"] == str(custom)
 
 
-def test_drivetrain_refuses_motor_option_with_a_vehicle(custom, capsys):
+def test_drivetrain_options_with_a_vehicle(custom, capsys, drivetrain_pair):
     assert main(["drivetrain", str(custom), "--motor", "kp00"]) == 2
     err = capsys.readouterr().err.splitlines()
     assert len(err) == 1 and "--motor" in err[0] and "vehicle file" in err[0]
+    # --flywheel replaces the vehicle's; the rest of the vehicle (its supply, gear ratio) stays
+    assert main(["drivetrain", str(custom), "--json", "--flywheel", "0"]) == 0
+    bare = json.loads(capsys.readouterr().out)
+    design, motor, linkage, _ = load_vehicle(custom).parts()
+    direct = flapmech.drivetrain_steady_state(design, motor, linkage, flywheel_inertia_kg_m2=0.0)
+    assert bare["flywheel_inertia_kg_m2"] == 0.0
+    assert bare["total_mean_lift_N"] == pytest.approx(direct.total_mean_lift_N, rel=0, abs=1e-9)
+    assert bare["speed_ripple"] > 2 * drivetrain_pair[0]["speed_ripple"]  # the flywheel smoothed the crank
+
+
+def test_vehicle_method_is_the_steady_state_of_its_parts(custom, drivetrain_pair):
+    res = load_vehicle(custom).drivetrain_steady_state()
+    assert res.total_mean_lift_N == pytest.approx(drivetrain_pair[1].total_mean_lift_N, rel=0, abs=1e-12)
 
 
 def test_steady_on_a_vehicle_file_uses_its_wing(custom, tmp_path, capsys):
