@@ -38,6 +38,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.linkage_cmd",
     "flapmech.cli.aero_cmd",
     "flapmech.cli.build_cmd",
+    "flapmech.cli.vehicle_cmd",
 )
 
 
