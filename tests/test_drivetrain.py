@@ -122,8 +122,8 @@ def test_section_map_derivative_equals_finite_differences(coupled, motor, linkag
     x, s = coupled.section_state, coupled.section_lock_states
     train = Train(coupled.design, motor, linkage, 0.0, 1e-12, 1e-3)
     rev = train.revolution(x, s, with_var=True)
-    assert rev.Phi.shape == (NV, NV)
-    analytic = rev.Phi[np.ix_(_MAP, _MAP)]
+    assert rev.Phi.shape == (NV, 9)  # d y[:NV](T) / d (section unknowns)
+    analytic = rev.Phi[_MAP]
     w = x[0]
     scale = np.array([w, 1, 1, w, w, 1, 1, w, w])
     fd = np.empty((9, 9))

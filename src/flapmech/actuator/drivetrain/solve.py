@@ -135,7 +135,7 @@ class Train:
         ev = np.zeros(0)
         evi = np.zeros(0, dtype=np.int64)
         sv = np.array(s, dtype=np.int64)
-        Phi = np.eye(NV)
+        Phi = np.eye(NV)[:, _MAP].copy()  # d y[:NV] / d x: only the section unknowns are perturbed
         y_end, t_end, status, n_steps, n_rej, n_ev, _, n_fev = integrate(
             TRAIN, self.P, y0, sv, 0.0, float(t_max), float(rtol), self.atol(w_ref, rtol), period / 200.0,
             period / 40.0, t_out, Y, S, ev, evi, evi, 5_000_000, float(self.capture), bool(with_var), Phi,
@@ -207,9 +207,9 @@ class TrainMap:
         if rev.Phi is None:
             return F, None
         Phi = rev.Phi
-        dx = Phi[np.ix_(_MAP, _MAP)] - np.eye(9)
+        dx = Phi[_MAP] - np.eye(9)
         if self.use_impulse:
-            dx[0] = Phi[Q_IMPULSE, _MAP] * self.w_ref / (TWO_PI * self.train.b)
+            dx[0] = Phi[Q_IMPULSE] * self.w_ref / (TWO_PI * self.train.b)
         Jz = self.sc[:, None] * dx / self.sc[None, :]
         return F, Jz[np.ix_(self.mask, self.mask)]
 
@@ -236,7 +236,7 @@ class TrainMap:
 
     def multipliers(self, rev):
         """Floquet multipliers: eigenvalues of the section map's derivative (free coordinates)."""
-        M = rev.Phi[np.ix_(_MAP, _MAP)][np.ix_(self.mask, self.mask)]
+        M = rev.Phi[_MAP][np.ix_(self.mask, self.mask)]
         return np.linalg.eigvals(M)
 
 
