@@ -134,3 +134,16 @@ def test_cli_start_and_sweep(tmp_path):
     assert rows[0].startswith("parameter_value") and len(rows) > 10
     assert png.read_bytes()[:4] == b"\x89PNG"
     assert main(["drivetrain-sweep", "--voltage-min", "3.4", "--voltage-max", "3.6"]) == 2
+
+
+def test_sampled_lift_carries_every_aero_term():
+    """With every quasi-steady term on, the drive train's lift histories (sampled) average to the
+    running integral of the lift the equations of motion use."""
+    import flapmech
+
+    d = flapmech.default_design().replace(aero=dict(model="whitney2010", terms=[
+        "translation", "rotational_circulation", "rotational_damping", "added_mass"]))
+    r = drivetrain_steady_state(d)
+    assert r.converged, r.message
+    for wing, hist in ((r.left, r.lift_left_N), (r.right, r.lift_right_N)):
+        assert np.mean(hist) == pytest.approx(wing.mean_lift_N, rel=2e-3)

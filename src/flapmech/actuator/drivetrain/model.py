@@ -37,9 +37,8 @@ from numba import njit
 
 from flapmech.actuator.drivetrain.kinematics import LK_STOP, lever_curvature, lever_kinematics
 from flapmech.actuator.motor import eq28_current_scalar
-from flapmech.aerodynamics.blade_element import wing_loads
 from flapmech.dynamics.model import AERO, AERO_ON, KF1, KF2, PSI_STAR, RHO, lock_region, lock_transition, wing_rhs
-from flapmech.dynamics.model import wing_jacobian_into
+from flapmech.dynamics.model import wing_aero, wing_jacobian_into
 from flapmech.dynamics.springs import flap_spring_torque, is_held, lock_state
 from flapmech.dynamics.wing_system import wing_reset_into
 
@@ -241,8 +240,8 @@ def sample_outputs(y, P, out):
     lift_l = 0.0
     lift_r = 0.0
     if p[AERO_ON] != 0.0:
-        lift_l = wing_loads(r, c, dr, y[ML + 1], y[ML + 2], y[ML + 3], p[RHO], int(p[AERO]))[2]
-        lift_r = wing_loads(r, c, dr, y[MR + 1], y[MR + 2], y[MR + 3], p[RHO], int(p[AERO]))[2]
+        lift_l = wing_aero(y[ML + 1], y[ML + 2], y[ML + 3], p, r, c, dr)[2]  # every aero term of the design
+        lift_r = wing_aero(y[MR + 1], y[MR + 2], y[MR + 3], p, r, c, dr)[2]
     out[4] = lift_l
     out[5] = lift_r
 
