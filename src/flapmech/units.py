@@ -56,8 +56,8 @@ def to_si(value, unit: str, *, key: str | None = None, source: str | None = None
         # radians are dimensionless in pint; "deg" -> rad works through to()
         x = q.to(target).magnitude
     except pint.errors.DimensionalityError:
-        raise InputError(f"{value!r} has the wrong unit; expected a quantity in {unit}", key=key,
-                         source=source) from None
+        expected = "a dimensionless number" if unit == "1" else f"a quantity in {unit}"
+        raise InputError(f"{value!r} has the wrong unit; expected {expected}", key=key, source=source) from None
     x = float(x)
     if not math.isfinite(x):
         raise InputError(f"{value!r} is not a finite number", key=key, source=source)

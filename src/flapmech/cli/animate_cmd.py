@@ -7,6 +7,7 @@ from typing import Annotated, Optional
 import typer
 
 from flapmech.cli.app import app
+from flapmech.cli.options import quantity
 
 
 _HELP = (
@@ -26,11 +27,13 @@ def animate_command(
         "--out", "-o", metavar="FILE.gif|FILE.mp4",
         help="Output file: .gif (always available) or .mp4 (needs ffmpeg). Its directory must exist.")] = ...,
     freq: Annotated[Optional[float], typer.Option(
-        "--freq", metavar="HZ", help="Drive frequency in Hz, > 0 (default: the design's).")] = None,
+        "--freq", metavar="HZ", parser=quantity("Hz", "--freq"),
+        help="Drive frequency, e.g. 9.2 or '9.2 Hz', > 0 (default: the design's).")] = None,
     frames: Annotated[int, typer.Option(
         "--frames", help="Frames over the cycle, 2-1000 (about 0.1 s each to draw).")] = 40,
     cycles: Annotated[float, typer.Option(
-        "--cycles", help="Drive periods simulated from rest; the last one is drawn (> 1).")] = 30,
+        "--cycles", parser=quantity("1", "--cycles"),
+        help="Drive periods simulated from rest; the last one is drawn (> 1).")] = 30,
     fps: Annotated[int, typer.Option("--fps", help="Frames per second of the file, 1-100.")] = 20,
 ) -> None:
     """Animate one steady cycle of both wings (see ``_HELP``)."""

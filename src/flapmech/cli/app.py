@@ -19,12 +19,28 @@ from flapmech.errors import ConvergenceError, InputError
 app = typer.Typer(
     name="flapmech",
     help="Design resonant flapping-wing mechanisms for flapping-wing micro air vehicles.\n\n"
-    "All inputs accept SI numbers or strings with units (\"150 mm\", \"30 deg\"); "
-    "outputs are SI unless the key names another unit.",
+    "Every physical quantity, in files and options, accepts a number in the unit its help names or a "
+    "string with units (\"150 mm\", \"30 deg\", --freq \"9.2 Hz\"); counts are plain integers. "
+    "Outputs are SI unless the key names another unit; gf is gram-force, the weight of one gram "
+    "(9.80665 mN).",
     no_args_is_help=True,
     add_completion=False,
     pretty_exceptions_enable=False,
 )
+
+def _version(value: bool) -> None:
+    if value:
+        from flapmech import __version__
+
+        typer.echo(f"flapmech {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(version: bool = typer.Option(False, "--version", is_eager=True, callback=_version,
+                                        help="Print flapmech's version and exit.")) -> None:
+    """Design resonant flapping-wing mechanisms for flapping-wing micro air vehicles."""
+
 
 # Importing a module registers its commands on ``app``.
 _COMMAND_MODULES = (

@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 import typer
 
 from flapmech.cli.app import app, emit_json
+from flapmech.cli.options import quantity
 from flapmech.errors import ConvergenceError, InputError, check_range
 
 
@@ -48,9 +49,9 @@ def drivetrain_command(
              "'0.2 g*cm**2'); >= 0. It adds n^2 I_fw to the crank inertia (Eq. 26). Default: 0 (no "
              "flywheel). Not with --ripple-target.")] = None,
     ripple_target: Annotated[Optional[float], typer.Option(
-        "--ripple-target", metavar="X",
+        "--ripple-target", metavar="X", parser=quantity("1", "--ripple-target"),
         help="Size the flywheel so that the crank-speed ripple (max - min) / mean equals X (a fraction, "
-             "e.g. 0.05 for 5 %), in (0, 10), and report that solution. Default: no sizing. Not with "
+             "e.g. 0.05 or '5 %'), in (0, 10), and report that solution. Default: no sizing. Not with "
              "--flywheel.")] = None,
     as_json: Annotated[bool, typer.Option(
         "--json",

@@ -9,6 +9,7 @@ from typing import Annotated, Optional
 import typer
 
 from flapmech.cli.app import app, emit_json
+from flapmech.cli.options import quantity
 from flapmech.errors import InputError, check_range
 
 
@@ -62,8 +63,9 @@ def linkage_command(
         help=_BOUNDS_HELP.format(what="horizontal distance of each rocker pivot (wing hinge) from "
                                       "the crank shaft", lo=1, hi=40))] = ("1", "40"),
     transmission_deg: Annotated[tuple[float, float], typer.Option(
-        "--transmission-angle-deg", metavar="MIN MAX",
-        help="Allowed transmission angle (between coupler and rocker) over the whole turn, deg; "
+        "--transmission-angle-deg", metavar="MIN MAX", parser=quantity("deg", "--transmission-angle-deg"),
+        help="Allowed transmission angle (between coupler and rocker) over the whole turn, in deg (bare "
+             "numbers) or with units (e.g. '0.7 rad'); "
              "0 < MIN < 90 < MAX < 180.")] = (40.0, 140.0),
     seed: Annotated[int, typer.Option(
         "--seed", help="Seed of the multi-start generator (the result is deterministic for a seed).")] = 0,

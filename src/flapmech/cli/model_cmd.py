@@ -9,6 +9,7 @@ from typing import Optional
 import typer
 
 from flapmech.cli.app import app, emit_json
+from flapmech.cli.options import quantity
 
 design_app = typer.Typer(help="Show, export or validate a design file.", no_args_is_help=True)
 app.add_typer(design_app, name="design")
@@ -33,8 +34,10 @@ def _setup_matplotlib():
 @app.command("simulate")
 def simulate_cmd(
     design: Optional[Path] = DESIGN_ARG,
-    freq: Optional[float] = typer.Option(None, "--freq", help="Drive frequency in Hz (default: the design's)."),
-    cycles: float = typer.Option(20, "--cycles", help="Drive periods to simulate from rest."),
+    freq: Optional[float] = typer.Option(None, "--freq", metavar="HZ", parser=quantity("Hz", "--freq"),
+                                         help="Drive frequency, e.g. 9.2 or '9.2 Hz' (default: the design's)."),
+    cycles: float = typer.Option(20, "--cycles", parser=quantity("1", "--cycles"),
+                                 help="Drive periods to simulate from rest (a number; > 0)."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object (SI) instead of a table."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the Fig. 6 time histories to this PNG/SVG."),
 ):
@@ -69,8 +72,11 @@ def simulate_cmd(
 
 @design_app.command("show")
 def design_show(design: Optional[Path] = DESIGN_ARG,
-                json_out: bool = typer.Option(False, "--json", help="Print the resolved model as JSON (SI).")):
-    """Print a design with its derived mass, inertias and linear natural frequencies."""
+                json_out: bool = typer.Option(False, "--json", help=(
+                    "Print one JSON object (SI): name, design (every key, by section), model (the resolved "
+                    "model: the derived mass, centre of mass and inertias of Eq. 13 with the keys it uses) "
+                    "and natural_frequencies_hz (linear, lock off)."))):
+    """Print every key of a design, then its derived mass, inertias and linear natural frequencies."""
     from flapmech.dynamics.model import Oscillator
 
     d = resolve_design(design)
@@ -84,12 +90,48 @@ def design_show(design: Optional[Path] = DESIGN_ARG,
     from rich.table import Table
 
     tab = Table(title=f"design {d.name}")
-    tab.add_column("key")
-    tab.add_column("value (SI)", justify="right")
-    for k, v in osc.model_dict().items():
-        tab.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v))
-    tab.add_row("natural frequencies (lock off, linear)", ", ".join(f"{x:.3f} Hz" for x in f_n))
+    tab.add_column("key (flapmech design export: what each means)")
+    tab.add_column("value", justify="right")
+    for key, value in design_rows(d, osc):
+        tab.add_row(key, value)
+    tab.add_row("natural frequencies (linear, lock off)", ", ".join(f"{x:.4g} Hz" for x in f_n))
     Console().print(tab)
+
+
+def design_rows(d, osc) -> list[tuple[str, str]]:
+    """(key, value with unit) for every key of ``d``, then every key its model derives (``model.*``)."""
+    from dataclasses import fields
+
+    from flapmech.design import SECTIONS
+    from flapmech.spec import to_display
+
+    rows, names = [], set()
+    for sec in SECTIONS:
+        for f in fields(getattr(d, sec)):
+            v = getattr(getattr(d, sec), f.name)
+            if v is None:
+                continue
+            names.add(f.name)
+            rows.append((f"{sec}.{f.name}", _with_unit(v, f.metadata, to_display)))
+    units = {"wing_mass_kg": ("kg", "g"), "com_chord_offset_m": ("m", "mm")}
+    for k, v in osc.model_dict().items():
+        if k in names or k in ("drive_amplitude_rad", "aero_model"):
+            continue  # the design's own keys, shown above
+        si, shown = units.get(k, ("kg*m**2", None))
+        meta = {"unit": si, "toml_unit": shown}
+        rows.append((f"model.{k}", _with_unit(v, meta, to_display) if isinstance(v, float) else str(v)))
+    return rows
+
+
+def _with_unit(v, meta, to_display) -> str:
+    if isinstance(v, str):
+        return v
+    if meta.get("integer") or isinstance(v, int):
+        return str(int(v))
+    unit = meta.get("toml_unit") or meta["unit"]
+    x = to_display(v, meta["unit"], unit) if meta.get("toml_unit") else v
+    unit = "" if unit == "1" else " " + unit.replace("**", "^").replace("*", " ")
+    return f"{x:.6g}{unit}"
 
 
 @design_app.command("export")

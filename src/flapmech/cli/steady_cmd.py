@@ -9,6 +9,7 @@ import typer
 
 from flapmech.cli.app import app, emit_json
 from flapmech.cli.model_cmd import DESIGN_ARG, resolve_design
+from flapmech.cli.options import quantity
 from flapmech.errors import ConvergenceError, InputError
 
 STEADY_JSON_KEYS = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "mean_lift_N", "mean_input_power_W",
@@ -18,7 +19,8 @@ STEADY_JSON_KEYS = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "m
 @app.command("steady")
 def steady_cmd(
     design: Optional[Path] = DESIGN_ARG,
-    freq: Optional[float] = typer.Option(None, "--freq", help="Drive frequency in Hz (default: the design's)."),
+    freq: Optional[float] = typer.Option(None, "--freq", metavar="HZ", parser=quantity("Hz", "--freq"),
+                                         help="Drive frequency, e.g. 9.2 or '9.2 Hz' (default: the design's)."),
     json_out: bool = typer.Option(False, "--json", help=(
         "Print one JSON object (SI, one wing): frequency_hz, flap_amplitude_deg, rotation_max_deg, mean_lift_N, "
         "mean_input_power_W, converged, stable, floquet_max_abs, model, then mean_aero_power_W, "
@@ -67,9 +69,13 @@ def steady_cmd(
 @app.command("sweep")
 def sweep_cmd(
     design: Optional[Path] = DESIGN_ARG,
-    freq_min: float = typer.Option(..., "--freq-min", help="Lowest drive frequency (Hz)."),
-    freq_max: float = typer.Option(..., "--freq-max", help="Highest drive frequency (Hz)."),
-    points: int = typer.Option(50, "--points", help="Number of frequencies, equally spaced."),
+    freq_min: float = typer.Option(..., "--freq-min", metavar="HZ", parser=quantity("Hz", "--freq-min"),
+                                   help="Lowest drive frequency, e.g. 7 or '7 Hz'."),
+    freq_max: float = typer.Option(..., "--freq-max", metavar="HZ", parser=quantity("Hz", "--freq-max"),
+                                   help="Highest drive frequency, e.g. 12 or '12 Hz'."),
+    points: int = typer.Option(50, "--points", help=(
+        "Number of requested frequencies, equally spaced (a count). Where they are more than 3 % apart "
+        "the continuation adds points between them; the output marks which points were requested.")),
     out: Optional[Path] = typer.Option(None, "--out", help="Write the curve to FILE.csv or FILE.nc."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write Fig. 10 (amplitude, lift, power) to this PNG."),
     json_out: bool = typer.Option(False, "--json", help=(

@@ -1,0 +1,88 @@
+"""Numeric options take units as --help says; --version; `design show` shows every key --json has."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+
+import pytest
+
+import flapmech
+from flapmech.cli.app import run
+
+
+def cli(*argv):
+    out, err = io.StringIO(), io.StringIO()
+    with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+        code = run(list(argv))
+    return code, out.getvalue(), err.getvalue()
+
+
+def test_version():
+    code, out, _ = cli("--version")
+    assert code == 0 and out.strip() == f"flapmech {flapmech.__version__}"
+
+
+@pytest.mark.parametrize("text", ["9.2", "9.2 Hz", "9.2Hz", "0.0092 kHz"])
+def test_frequency_with_units_is_the_same_solve(text):
+    code, out, err = cli("steady", "--freq", text, "--json")
+    assert code == 0, err
+    assert json.loads(out)["frequency_hz"] == pytest.approx(9.2, rel=1e-12)
+
+
+@pytest.mark.parametrize("text, why", [("9.2 kg", "wrong unit"), ("fast", "cannot read"),
+                                       ("552 rpm", "angular speed")])
+def test_frequency_with_a_wrong_unit_is_one_line(text, why):
+    code, out, err = cli("simulate", "--freq", text, "--cycles", "2")
+    assert code == 2 and out == ""
+    assert err.startswith("flapmech: error: ") and "--freq" in err and why in err
+    assert err.count("\n") == 1
+
+
+def test_sweep_limits_take_units():
+    code, out, err = cli("sweep", "--freq-min", "7 Hz", "--freq-max", "0.0075 kHz", "--points", "3", "--json")
+    assert code == 0, err
+    f = json.loads(out)["frequency_hz"]
+    assert min(f) == pytest.approx(7.0) and max(f) == pytest.approx(7.5)
+
+
+def test_a_percentage_is_a_fraction():
+    from flapmech.cli.options import quantity
+
+    assert quantity("1", "--ripple-target")("5 %") == pytest.approx(0.05)
+    assert quantity("deg", "--transmission-angle-deg")("0.5 rad") == pytest.approx(math.degrees(0.5))
+
+
+def _flat(d, prefix=""):
+    for k, v in d.items():
+        if isinstance(v, dict):
+            yield from _flat(v, f"{prefix}{k}.")
+        else:
+            yield f"{prefix}{k}", v
+
+
+def test_design_show_shows_every_key_of_its_json(tmp_path):
+    d = flapmech.default_design().replace(wing=dict(planform="tapered", taper_ratio=0.5))
+    path = tmp_path / "t.toml"
+    flapmech.save_design(d, path)
+    code, out, _ = cli("design", "show", str(path), "--json")
+    data = json.loads(out)
+    code, table, _ = cli("design", "show", str(path))
+    assert code == 0
+    keys = [line.split("│")[1].strip() for line in table.splitlines() if line.startswith("│")]
+    shown = set(keys)
+    for key, _ in _flat(data["design"]):
+        if key != "name":
+            assert key in shown, f"design show omits {key}"
+    for key in data["model"]:
+        section_key = any(k.endswith("." + key) for k in shown)
+        assert section_key or f"model.{key}" in shown or key in ("drive_amplitude_rad", "aero_model"), key
+    assert "wing.taper_ratio" in shown and "drive.frequency_hz" in shown
+    row = {line.split("│")[1].strip(): line.split("│")[2].strip() for line in table.splitlines()
+           if line.startswith("│")}
+    assert row["wing.taper_ratio"] == "0.5"
+    assert row["model.wing_mass_kg"] == f"{data['model']['wing_mass_kg'] * 1e3:.6g} g"
+    f1, f2 = data["natural_frequencies_hz"]
+    assert row["natural frequencies (linear, lock off)"] == f"{f1:.4g} Hz, {f2:.4g} Hz"
