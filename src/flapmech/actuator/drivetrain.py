@@ -967,24 +967,24 @@ class DriveTrainSteadyState:
              else np.append(self.time_s, self.period_s))
         ax = axes[0]
         ax.plot(x, closed(self.crank_speed_rad_s / TWO_PI), color="C0", lw=1.8)
-        ax.axhline(self.mean_crank_speed_hz, color="C0", ls="--", lw=0.8,
-                   label=f"mean {self.mean_crank_speed_hz:.3g} Hz, ripple {100 * self.speed_ripple:.3g} %")
+        from flapmech.viz.style import label_hline, legend_outside
+
+        label_hline(ax, self.mean_crank_speed_hz, f"mean {self.mean_crank_speed_hz:.3g} Hz\nripple "
+                    f"{100 * self.speed_ripple:.3g} %", color="C0", ls="--")
         ax.set_ylabel("crank speed (Hz)")
-        ax.legend(loc="upper right", frameon=False, fontsize="small")
-        ax.set_title(f"coupled drive train, I_fw = {self.flywheel_inertia_kg_m2:.3g} kg m$^2$"
+        ax.set_title(f"coupled drive train, flywheel {self.flywheel_inertia_kg_m2:.3g} kg m$^2$"
                      + ("" if self.converged else " (NOT converged)"))
         ax = axes[1]
         ax.plot(x, closed(self.current_A), color="C3", lw=1.8)
-        ax.axhline(self.mean_current_A, color="C3", ls="--", lw=0.8, label=f"mean {self.mean_current_A:.3g} A")
+        label_hline(ax, self.mean_current_A, f"mean\n{self.mean_current_A:.3g} A", color="C3", ls="--")
         ax.set_ylabel("motor current (A)")
-        ax.legend(loc="upper right", frameon=False, fontsize="small")
         ax = axes[2]
         ax.plot(x, closed(np.degrees(self.theta_left_rad)), color="C0", lw=1.8, label=r"left $\theta$")
         ax.plot(x, closed(np.degrees(self.theta_right_rad)), color="C1", lw=1.2, ls="--", label=r"right $\theta$")
-        ax.plot(x, closed(np.degrees(self.phi_right_rad)), color="0.5", lw=0.8, ls=":", label=r"right lever $\phi$")
+        ax.plot(x, closed(np.degrees(self.phi_right_rad)), color="0.5", lw=0.8, ls=":", label="right lever φ\n(four-bar)")
         ax.set_ylabel("flapping angle (deg)")
         ax.set_xlabel("crank angle (deg)" if against == "crank_angle" else "time (s)")
-        ax.legend(loc="upper right", frameon=False, fontsize="small", ncol=3)
+        legend_outside(ax)
         for a in axes:
             a.grid(alpha=0.3)
         return fig

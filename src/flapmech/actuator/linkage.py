@@ -606,9 +606,10 @@ class DoubleFourBar:
             pts = np.array([jl.crank_pivot, jl.crank_pin, jl.rocker_pin, jl.rocker_pivot]) * 1e3
             (line,) = ax.plot(pts[:, 0], pts[:, 1], "-o", color=color, lw=2, ms=4, label=label)
             artists.append(line)
-        for side in (self.left, self.right):
-            ax.plot(*(np.array(side.ground_rocker_xy_m) * 1e3), "k^", ms=8)
-        ax.plot(*(np.array(self.right.ground_crank_xy_m) * 1e3), "ks", ms=8)
+        for i, side in enumerate((self.left, self.right)):
+            ax.plot(*(np.array(side.ground_rocker_xy_m) * 1e3), "k^", ms=8,
+                    label="rocker pivots (wing hinges)" if i == 0 else None)
+        ax.plot(*(np.array(self.right.ground_crank_xy_m) * 1e3), "ks", ms=8, label="crank shaft")
         # Fix the view to the whole cycle so an animation does not rescale.
         cycle = [np.concatenate(list(j), axis=0) for j in self.joints(_shaft_angles(72))]
         all_pts = np.concatenate(cycle, axis=0)
@@ -619,7 +620,7 @@ class DoubleFourBar:
         ax.set_aspect("equal")
         ax.set_xlabel("x (mm)")
         ax.set_ylabel("y (mm)")
-        ax.legend(loc="best", fontsize="small")
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.14), fontsize="small", frameon=False)
         return artists
 
     def _draw_angles(self, ax):
@@ -634,14 +635,18 @@ class DoubleFourBar:
         ax.set_xticks(range(0, 361, 90))
         ax.set_xlabel("crank shaft angle (deg)")
         ax.set_ylabel("flapping angle about mean, wing up (deg)")
-        ax.set_title(f"HD {100 * self.harmonic_distortion:.2f} %, symmetry error "
-                     f"{self.symmetry_error_deg:.3f} deg", fontsize="medium")
+        ax.figure.suptitle(f"Double four-bar (Fig. 8): harmonic distortion {100 * self.harmonic_distortion:.2f} %, "
+                           f"left - right up to {self.symmetry_error_deg:.3f} deg", fontsize="medium")
         ax.grid(True, alpha=0.3)
-        ax.legend(loc="lower left", fontsize="small")
         # The mismatch is invisible at this scale; show it on its own axis.
         twin = ax.twinx()
-        twin.plot(deg, np.degrees(left - right), color="0.5", lw=0.8)
+        twin.plot(deg, np.degrees(left - right), color="0.5", lw=0.8, label="left - right (right axis)")
         twin.set_ylabel("left - right (deg), grey", color="0.4")
+        h1, l1 = ax.get_legend_handles_labels()
+        h2, l2 = twin.get_legend_handles_labels()
+        from flapmech.viz.style import legend_above
+
+        legend_above(ax, h1 + h2, l1 + l2, ncol=4, fontsize="small")
         twin.tick_params(axis="y", colors="0.4")
         lim = max(3.0 * self.symmetry_error_deg, 1e-3)
         twin.set_ylim(-lim, lim)

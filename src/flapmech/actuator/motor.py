@@ -715,23 +715,21 @@ class MotorCurves:
         h += ax.plot([op.peak_power_crank_hz], [op.peak_power_W], "o", color="red", ms=5,
                      label="operating points")
         ax_eta.plot([op.peak_efficiency_crank_hz], [op.peak_efficiency], "o", color="red", ms=5)
-        arrow = {"arrowstyle": "->", "color": "red", "lw": 1.2}
-        ax.annotate(f"$P_o^*$ = {op.peak_power_W:.2f} W\n@ {op.peak_power_crank_hz:.1f} Hz",
-                    xy=(op.peak_power_crank_hz, op.peak_power_W),
-                    xytext=(op.peak_power_crank_hz * 0.35, op.peak_power_W * 0.55),
-                    arrowprops=arrow, color="red", fontsize=9)
-        ax_eta.annotate(rf"$\eta^*$ = {op.peak_efficiency:.2f}" + f"\n@ {op.peak_efficiency_crank_hz:.1f} Hz",
-                        xy=(op.peak_efficiency_crank_hz, op.peak_efficiency),
-                        xytext=(op.peak_efficiency_crank_hz * 0.80, op.peak_efficiency * 0.35),
-                        arrowprops=arrow, color="red", fontsize=9)
+        from flapmech.viz.style import label_vline, legend_above
+
+        label_vline(ax, op.peak_power_crank_hz, f"$P_o^*$ = {op.peak_power_W:.2f} W\nat {op.peak_power_crank_hz:.1f} Hz",
+                    color="red", lw=0.8)
+        label_vline(ax, op.peak_efficiency_crank_hz,
+                    rf"$\eta^*$ = {op.peak_efficiency:.2f}" + f"\nat {op.peak_efficiency_crank_hz:.1f} Hz",
+                    color="red", lw=0.8)
         ax.set_xlabel("crank speed $\\dot\\theta_1$ (Hz, cycles/s)")
         ax.set_ylabel("output power $P_o$ (W)", color=power_color)
         ax_eta.set_ylabel(r"efficiency $\eta$ (-)", color=eta_color)
         ax.set_xlim(0.0, float(f[-1]))
         ax.set_ylim(0.0, 1.15 * max(op.peak_power_W, op0.peak_power_W))
         ax_eta.set_ylim(0.0, min(1.0, 1.15 * max(op.peak_efficiency, op0.peak_efficiency)))
-        ax.set_title(f"{self.motor.name} at {self.motor.voltage_V:g} V")
-        ax.legend(handles=h, loc="upper left", fontsize=8)
+        ax.figure.suptitle(f"{self.motor.name} at {self.motor.voltage_V:g} V (Fig. 9)", fontsize=11)
+        legend_above(ax, handles=h, labels=[x.get_label() for x in h], bbox_to_anchor=(0.0, 1.12), fontsize=8)
         ax.grid(True, alpha=0.3)
         return ax, ax_eta
 

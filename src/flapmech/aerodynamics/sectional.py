@@ -55,9 +55,10 @@ class SectionalPolar:
         d = np.degrees(self.alpha_rad)
         ax.plot(d, self.lift_coefficient, color="C0", lw=2, label="lift  $C_N\\cos\\alpha$")
         ax.plot(d, self.drag_coefficient, color="C3", lw=2, label="drag  $C_N\\sin\\alpha$")
-        ax.axvline(math.degrees(self.alpha_star_rad), color="k", ls="--", lw=1)
-        ax.annotate(f"$\\alpha^*$ = {math.degrees(self.alpha_star_rad):.0f}°",
-                    (math.degrees(self.alpha_star_rad), 0.05), xytext=(4, 0), textcoords="offset points")
+        from flapmech.viz.style import label_vline, legend_above
+
+        label_vline(ax, math.degrees(self.alpha_star_rad), f"design α* = {math.degrees(self.alpha_star_rad):.0f}°",
+                    ls="--", lw=1)
         ax.set_xlabel("angle of attack $\\alpha$ (deg)")
         ax.set_ylabel("sectional coefficient (per $\\frac{1}{2}\\rho V^2 c\\,dr$)")
         ax.set_xlim(0, 90)
@@ -65,12 +66,12 @@ class SectionalPolar:
         ax2 = ax.twinx()
         ld = self.lift_to_drag
         ax2.plot(d, np.clip(ld, 0, 6), color="C2", lw=1.5, ls="-.", label="L/D")
-        ax2.set_ylabel("L/D (clipped at 6)", color="C2")
+        ax2.set_ylabel("L/D (-, clipped at 6)", color="C2")
         ax2.set_ylim(0, 6)
         h1, l1 = ax.get_legend_handles_labels()
         h2, l2 = ax2.get_legend_handles_labels()
-        ax.legend(h1 + h2, l1 + l2, loc="upper right", frameon=False)
-        ax.set_title(f"Sectional forces, {self.model} model (Fig. 5)")
+        legend_above(ax, h1 + h2, l1 + l2, bbox_to_anchor=(0.0, 1.07))
+        ax.figure.suptitle(f"Sectional forces, {self.model} model (Fig. 5)", fontsize=11)
         return ax
 
 

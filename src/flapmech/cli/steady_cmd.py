@@ -76,12 +76,16 @@ def sweep_cmd(
     points: int = typer.Option(50, "--points", help=(
         "Number of requested frequencies, equally spaced (a count). Where they are more than 3 % apart "
         "the continuation adds points between them; the output marks which points were requested.")),
-    out: Optional[Path] = typer.Option(None, "--out", help="Write the curve to FILE.csv or FILE.nc."),
+    out: Optional[Path] = typer.Option(None, "--out", help=(
+        "Write the curve to FILE.csv or FILE.nc: one row per point, then one per frequency that did not converge "
+        "(NaN values), with the columns converged, stable and requested (0: inserted by the continuation).")),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write Fig. 10 (amplitude, lift, power) to this PNG."),
     json_out: bool = typer.Option(False, "--json", help=(
         "Print the curve and its peak as one JSON object: peak_frequency_hz, peak_amplitude_deg, "
-        "fold_frequencies_hz, points, converged, message, then per point (arclength order) frequency_hz, "
-        "flap_amplitude_deg, mean_lift_N, mean_input_power_W, stable, symmetric_orbit, and the model.")),
+        "fold_frequencies_hz, points, requested (how many frequencies were asked for), failed_frequencies_hz, "
+        "converged, message, then per point (arclength order) frequency_hz, flap_amplitude_deg, mean_lift_N, "
+        "mean_input_power_W, stable, requested (false: inserted by the continuation), symmetric_orbit, and the "
+        "model. Exit status 0 even where frequencies failed (converged is false); without --json that is 1.")),
 ):
     """Frequency response of one wing by continuation (Fig. 10), with the resonance peak located."""
     import numpy as np
@@ -120,7 +124,13 @@ def sweep_cmd(
     if json_out:
         emit_json(dict(fr.summary(), frequency_hz=fr.frequency_hz, flap_amplitude_deg=fr.flap_amplitude_deg,
                        mean_lift_N=fr.mean_lift_N, mean_input_power_W=fr.mean_input_power_W,
-                       stable=fr.stable, symmetric_orbit=fr.symmetric_orbit, model=fr.model))
+                       stable=fr.stable, requested=fr.requested, symmetric_orbit=fr.symmetric_orbit, model=fr.model))
         return
-    typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz "
-               f"({fr.frequency_hz.size} points, {fr.message})")
+    n_req, n_pts = len(fr.requested_frequencies_hz), fr.frequency_hz.size
+    added = f" and {n_pts - int(fr.requested.sum())} the continuation added" if n_pts > fr.requested.sum() else ""
+    typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.2f} deg at {fr.peak_frequency_hz:.3f} Hz; "
+               f"{int(fr.requested.sum())} of {n_req} requested frequencies solved{added}")
+    if not fr.converged:
+        failed = ", ".join(f"{x:.4g}" for x in fr.failed_frequencies_hz)
+        raise ConvergenceError(f"{fr.message}" + (f" (at {failed} Hz; marked converged = 0 in --out and x in --plot)"
+                                                  if failed else ""))

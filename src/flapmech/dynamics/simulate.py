@@ -156,27 +156,27 @@ class Simulation:
             fig, axes = plt.subplots(3, 1, figsize=(7, 6.5), sharex=True, constrained_layout=True)
         else:
             fig = axes[0].figure
+        from flapmech.viz.style import label_hline, legend_outside
+
         m = self.last_cycles(cycles)
         tc = (self.t[m] - self.t[m][0]) * self.frequency_hz
         ax = axes[0]
-        ax.plot(tc, np.degrees(self.theta_rad[m]), color="C0", lw=2, label=r"flapping $\theta$")
-        ax.plot(tc, np.degrees(self.phi_rad[m]), color="0.5", lw=1, ls="--", label=r"drive $\phi$")
-        ax.set_ylabel("angle (deg)")
-        ax.legend(loc="upper right", frameon=False, ncol=2)
+        ax.plot(tc, np.degrees(self.theta_rad[m]), color="C0", lw=2, label="flapping θ")
+        ax.plot(tc, np.degrees(self.phi_rad[m]), color="0.5", lw=1, ls="--", label="drive φ\n(four-bar)")
+        ax.set_ylabel("flapping angle (deg)")
+        legend_outside(ax)
         ax.set_title(f"{self.design.name}: steady flapping at {self.frequency_hz:.3g} Hz (Fig. 6)")
         ax = axes[1]
-        ax.plot(tc, np.degrees(self.psi_rad[m]), color="C1", lw=2, label=r"rotation $\psi$")
+        ax.plot(tc, np.degrees(self.psi_rad[m]), color="C1", lw=2)
         ps = math.degrees(self.design.springs.lock_angle_rad)
         for v in (ps, -ps):
-            ax.axhline(v, color="k", lw=0.8, ls=":")
-        ax.set_ylabel(r"$\psi$ (deg)")
-        ax.legend(loc="upper right", frameon=False)
+            label_hline(ax, v, f"lock {v:+.0f}°")
+        ax.set_ylabel("rotation ψ (deg)")
         ax = axes[2]
-        ax.plot(tc, self.lift_N[m] * 1e3, color="C2", lw=1.5, label="lift")
-        ax.axhline(self.mean_lift_N * 1e3, color="C2", ls="--", lw=1, label=f"mean {self.mean_lift_N*1e3:.1f} mN")
-        ax.set_ylabel("lift (mN)")
+        ax.plot(tc, self.lift_N[m] * 1e3, color="C2", lw=1.5)
+        label_hline(ax, self.mean_lift_N * 1e3, f"mean\n{self.mean_lift_N * 1e3:.1f} mN", color="C2", ls="--")
+        ax.set_ylabel("lift, one wing (mN)")
         ax.set_xlabel("time (drive periods)")
-        ax.legend(loc="upper right", frameon=False)
         for a in axes:
             a.grid(alpha=0.3)
         return fig

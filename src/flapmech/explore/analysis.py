@@ -112,9 +112,22 @@ def best_designs(ds, *, weight_kg=0.022, power_W=0.75, wings=2, top=10) -> tuple
 
 
 def _axis_label(ds, key):
+    """("what it is (unit)", factor to the display unit) of a study parameter."""
     unit = ds[key].attrs.get("units", "")
     lab, fac = display(unit)
-    return (f"{key} ({lab})" if lab else key), fac
+    try:
+        from flapmech.design import field_metadata
+
+        name = field_metadata(key).get("doc") or key
+    except (KeyError, InputError, ValueError):
+        name = key
+    lab = lab.replace("**", "^").replace("*", " ")
+    return f"{name} ({lab or '-'})", fac
+
+
+_NAMES = {"mean_input_power_W": "input power per wing", "flap_amplitude_deg": "flap amplitude",
+          "rotation_max_deg": "largest rotation", "mean_lift_N": "mean lift per wing", "wing_mass_kg": "wing mass",
+          "peak_frequency_hz": "amplitude peak frequency", "frequency_hz": "drive frequency"}
 
 
 MAP_VARS = ("total_lift_gf", "mean_input_power_W", "flap_amplitude_deg")
@@ -129,7 +142,9 @@ def _map_values(ds, name, fz):
     v = ds[name].values.astype(float)
     unit = ds[name].attrs.get("units", "")
     lab, fac = display(unit)
-    return v * fac, f"{name} ({lab})" if lab else name
+    if not lab:
+        lab = {"_W": "W", "_deg": "deg", "_hz": "Hz", "_N": "N"}.get("_" + name.rsplit("_", 1)[-1], "-")
+    return v * fac, f"{_NAMES.get(name, name)} ({lab})"
 
 
 def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None, weight_kg=0.022, power_W=0.75,
@@ -152,7 +167,19 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
         raise InputError("--x and --y must be different parameters", key="--y")
     fz_all = feasibility(ds, weight_kg=weight_kg, power_W=power_W, wings=wings)
     nv = len(variables)
-    fig, axes = plt.subplots(1, nv + 1, figsize=(4.3 * (nv + 1), 4.0), constrained_layout=True)
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    from flapmech.viz.style import label_hline, label_vline
+
+    ncol = 2 if nv + 1 > 1 else 1
+    nrow = -(-(nv + 1) // ncol)
+    fig, grid_axes = plt.subplots(nrow, ncol, figsize=(11, 3.9 * nrow + 0.6), layout="constrained", squeeze=False)
+    axes = list(grid_axes.ravel())
+    for extra in axes[nv + 1:]:
+        extra.set_visible(False)
+    axes = axes[:nv + 1]
+    region = dict(colors="none", hatches=["///"])
     xl, xf = _axis_label(ds, x)
     yl, yf = _axis_label(ds, y)
     grid = "point" not in ds.dims
@@ -187,35 +214,40 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
         if grid:
             m = ax.pcolormesh(X, Y, np.ma.masked_invalid(V), shading="nearest", cmap="viridis")
             M = fz["margin"]
-            if np.isfinite(M).sum() >= 4 and min(M.shape) >= 2 and np.nanmax(M) >= 0 >= np.nanmin(M):
-                ax.contour(X, Y, np.ma.masked_invalid(M), levels=[0.0], colors="r", linewidths=2)
+            if np.isfinite(M).sum() >= 4 and min(M.shape) >= 2 and np.nanmax(M) >= 0:
+                # the feasible region: where the interpolated worst margin is >= 0 (contains every
+                # feasible grid point by construction)
+                Mm = np.ma.masked_invalid(M)
+                ax.contourf(X, Y, Mm, levels=[0.0, max(float(np.nanmax(M)), 1e-12) * 1.001], **region)
+                if np.nanmin(M) < 0:
+                    ax.contour(X, Y, Mm, levels=[0.0], colors="r", linewidths=1.5)
             if fz["feasible"].any():
-                ax.plot(X[fz["feasible"]], Y[fz["feasible"]], "r+", ms=7, label="feasible")
+                ax.plot(X[fz["feasible"]], Y[fz["feasible"]], "r+", ms=9, mew=2)
             bad = ~fz["ok"]
             if bad.any():
-                ax.plot(X[bad], Y[bad], "kx", ms=6, label="not solved")
+                ax.plot(X[bad], Y[bad], "kx", ms=7)
         else:
             ok = np.isfinite(V)
             m = ax.scatter(X[ok], Y[ok], c=V[ok], s=28, cmap="viridis")
             if (~fz["ok"]).any():
-                ax.plot(X[~fz["ok"]], Y[~fz["ok"]], "kx", ms=5, label="not solved")
+                ax.plot(X[~fz["ok"]], Y[~fz["ok"]], "kx", ms=7)
             fe = fz["feasible"]
             if fe.any():
-                ax.scatter(X[fe], Y[fe], s=60, facecolors="none", edgecolors="r", label="feasible")
+                ax.plot(X[fe], Y[fe], "r+", ms=9, mew=2)
             M = fz["margin"]
             good = np.isfinite(M)
-            if good.sum() >= 4 and np.nanmax(M) >= 0 >= np.nanmin(M):
+            if good.sum() >= 4 and np.nanmax(M) >= 0:
                 try:
                     tr = mtri.Triangulation(X[good], Y[good])
-                    ax.tricontour(tr, M[good], levels=[0.0], colors="r", linewidths=2)
+                    ax.tricontourf(tr, M[good], levels=[0.0, max(float(np.nanmax(M)), 1e-12) * 1.001], **region)
+                    if np.nanmin(M) < 0:
+                        ax.tricontour(tr, M[good], levels=[0.0], colors="r", linewidths=1.5)
                 except (ValueError, RuntimeError):
-                    pass  # collinear samples: no boundary to draw
-        fig.colorbar(m, ax=ax, shrink=0.85).set_label(label)
+                    pass  # collinear samples: no region to draw
+        fig.colorbar(m, ax=ax, shrink=0.9).set_label(label)
         ax.set_xlabel(xl)
         ax.set_ylabel(yl)
-        ax.set_title(label, fontsize=9)
-        if ax is axes[0] and ax.get_legend_handles_labels()[0]:
-            ax.legend(fontsize=7, loc="best", framealpha=0.7)
+        ax.set_title(label.rsplit(" (", 1)[0], fontsize=10)
     # Pareto panel: over the whole study, not only the cut
     ax = axes[-1]
     ok = fz_all["ok"].ravel()
@@ -227,12 +259,12 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
         fig.colorbar(sc, ax=ax, shrink=0.85).set_label("wing mass (g)")
         f2 = pareto_mask(np.where(ok, L, np.nan), np.where(ok, P, np.nan))
         o = np.argsort(P[f2])
-        ax.step(P[f2][o], L[f2][o], where="post", color="k", lw=1.5, label="Pareto front (lift, power)")
+        ax.step(P[f2][o], L[f2][o], where="post", color="k", lw=1.5)
         f3 = pareto_mask(np.where(ok, L, np.nan), np.where(ok, P, np.nan), np.where(ok, mass, np.nan))
-        ax.scatter(P[f3], L[f3], s=70, facecolors="none", edgecolors="k", lw=0.8, label="front with wing mass")
+        ax.scatter(P[f3], L[f3], s=70, facecolors="none", edgecolors="k", lw=0.8)
     w_gf = weight_kg * 1e3 * float(ds.attrs.get("gravity_m_s2", 9.81)) / 9.80665
-    ax.axhline(w_gf, color="r", ls="--", lw=1)
-    ax.axvline(power_W, color="r", ls="--", lw=1)
+    label_hline(ax, w_gf, f"weight\n{weight_kg * 1e3:g} g", color="r", ls="--", lw=1)
+    label_vline(ax, power_W, f"{power_W:g} W", color="r", ls="--", lw=1)
     xlo, xhi = ax.get_xlim()
     ylo, yhi = ax.get_ylim()
     if power_W > xlo and w_gf < yhi:  # shade the feasible quadrant where it is in view
@@ -241,11 +273,18 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
     ax.set_ylim(ylo, yhi)
     ax.set_xlabel("input power per wing (W)")
     ax.set_ylabel(f"total lift of {wings} wings (gf)")
-    ax.set_title(f"feasible: lift >= {weight_kg * 1e3:g} g, power <= {power_W:g} W", fontsize=9)
-    ax.legend(fontsize=7, loc="lower right")
+    ax.set_title(f"lift against power: feasible is lift >= {weight_kg * 1e3:g} gf, power <= {power_W:g} W",
+                 fontsize=10, pad=14)
     ax.grid(alpha=0.3)
+    keys = [(Patch(facecolor="none", edgecolor="0.2", hatch="///"), "feasible region (worst margin >= 0, "
+             "interpolated)"), (Line2D([], [], color="r", lw=1.5), "its boundary"),
+            (Line2D([], [], color="r", marker="+", ms=9, mew=2, ls="none"), "feasible design"),
+            (Line2D([], [], color="k", marker="x", ms=7, ls="none"), "not solved or unstable"),
+            (Line2D([], [], color="k", lw=1.5), "Pareto front (lift, power)"),
+            (Line2D([], [], color="k", marker="o", mfc="none", ls="none", ms=8), "Pareto front with wing mass")]
+    fig.legend(*zip(*keys), loc="outside lower center", ncol=3, frameon=False, fontsize=9)
     sup = f"{ds.attrs.get('title', 'study')}"
     if title_cut:
         sup += f"  (cut at {title_cut})"
-    fig.suptitle(sup, fontsize=10)
+    fig.suptitle(sup, fontsize=11)
     return fig

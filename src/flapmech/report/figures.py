@@ -85,13 +85,15 @@ def mass_budget_figure(masses_g: dict[str, float]):
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    fig = Figure(figsize=(9, 1.9), layout="constrained")
+    fig = Figure(figsize=(8, 3.2), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
     left = 0.0
     for i, (name, g) in enumerate(masses_g.items()):
         ax.barh([0], [g], left=left, color=f"C{i}", edgecolor="white")
-        ax.text(left + g / 2, 0, f"{name}\n{g:.1f} g", ha="center", va="center", fontsize=8, color="white")
+        wrapped = name.replace(", ", ",\n").replace(" and ", "\nand ")
+        ax.text(left + g / 2, 0, f"{wrapped}\n{g:.1f} g", ha="center",
+                va="center", fontsize=8.5, color="white")
         left += g
     ax.set_xlim(0, left)
     ax.set_yticks([])

@@ -95,58 +95,123 @@ class FrequencyResponse:
     section_time_s: np.ndarray = field(default_factory=lambda: np.zeros(0))
     section_state: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))
     symmetric_orbit: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
+    requested_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    failed_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+    @property
+    def requested(self) -> np.ndarray:
+        """Per point: at one of the frequencies the caller asked for (the others were inserted by the
+        continuation: between requested frequencies more than 3 % apart, arclength steps, folds)."""
+        req = np.asarray(self.requested_frequencies_hz, float)
+        if req.size == 0 or self.frequency_hz.size == 0:
+            return np.asarray(self.at_requested_frequency, bool).copy()
+        near = np.min(np.abs(self.frequency_hz[:, None] - req[None, :]), axis=1) <= 1e-9 * self.frequency_hz
+        return near & np.asarray(self.at_requested_frequency, bool)
+
+    def table(self) -> dict:
+        """The curve as columns, one row per point, then one row per frequency that did not converge
+        (its values NaN): the per-point ``converged``, ``stable`` and ``requested`` flags with them."""
+        n, nf = self.frequency_hz.size, len(self.failed_frequencies_hz)
+        nan = np.full(nf, np.nan)
+        cols = {"frequency_hz": np.concatenate([self.frequency_hz, np.asarray(self.failed_frequencies_hz, float)])}
+        for c in ("flap_amplitude_deg", "rotation_max_deg", "mean_lift_N", "mean_input_power_W", "floquet_max_abs"):
+            cols[c] = np.concatenate([np.asarray(getattr(self, c), float), nan])
+        req = np.asarray(self.requested_frequencies_hz, float)
+        failed_req = (np.array([np.any(np.abs(req - f) <= 1e-9 * f) for f in self.failed_frequencies_hz], bool)
+                      if req.size else np.ones(nf, bool))
+        cols["converged"] = np.concatenate([np.ones(n, bool), np.zeros(nf, bool)])
+        cols["stable"] = np.concatenate([np.asarray(self.stable, bool), np.zeros(nf, bool)])
+        cols["requested"] = np.concatenate([self.requested, failed_req])
+        br = self.branch if len(self.branch) == n else np.zeros(n, int)
+        cols["branch"] = np.concatenate([br, np.zeros(nf, int)])
+        sym = self.symmetric_orbit if len(self.symmetric_orbit) == n else np.ones(n, bool)
+        cols["symmetric_orbit"] = np.concatenate([sym, np.zeros(nf, bool)])
+        return cols
 
     def to_xarray(self):
+        """One ``point`` per row of :meth:`table` (flags as int8: 1 true, 0 false; ``stable`` is 0 where
+        ``converged`` is 0); the peak, folds, message and counts as attributes."""
         import xarray as xr
 
-        names = ("flap_amplitude_deg", "rotation_max_deg", "mean_lift_N", "mean_input_power_W", "floquet_max_abs")
-        ds = xr.Dataset({n: ("point", getattr(self, n)) for n in names},
-                        coords={"point": np.arange(self.frequency_hz.size), "frequency_hz": ("point", self.frequency_hz)})
-        ds["stable"] = ("point", self.stable.astype(np.int8))
-        ds["branch"] = ("point", self.branch.astype(np.int8))
-        ds["at_requested_frequency"] = ("point", self.at_requested_frequency.astype(np.int8))
-        if self.symmetric_orbit.size == self.frequency_hz.size:
-            ds["symmetric_orbit"] = ("point", self.symmetric_orbit.astype(np.int8))
+        cols = self.table()
+        f = cols.pop("frequency_hz")
+        ds = xr.Dataset({k: ("point", v.astype(np.int8) if v.dtype == bool or k == "branch" else v)
+                         for k, v in cols.items()},
+                        coords={"point": np.arange(f.size), "frequency_hz": ("point", f)})
+        ds["at_requested_frequency"] = ("point", np.concatenate(
+            [self.at_requested_frequency, np.zeros(len(self.failed_frequencies_hz), bool)]).astype(np.int8))
         ds.attrs.update(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
                         converged=int(self.converged), message=self.message, design=self.design_name,
-                        fold_frequencies_hz=np.asarray(self.fold_frequencies_hz, float))
+                        fold_frequencies_hz=np.asarray(self.fold_frequencies_hz, float),
+                        requested_frequencies_hz=np.asarray(self.requested_frequencies_hz, float),
+                        n_requested=int(len(self.requested_frequencies_hz)),
+                        n_failed=int(len(self.failed_frequencies_hz)))
         return ds
 
     def to_csv(self, path) -> None:
-        cols = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "mean_lift_N", "mean_input_power_W",
-                "floquet_max_abs", "stable")
-        data = np.column_stack([getattr(self, c).astype(float) for c in cols])
+        """The rows of :meth:`table` (flags 1/0, NaN where a frequency did not converge)."""
+        cols = self.table()
+        data = np.column_stack([v.astype(float) for v in cols.values()])
         np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
 
     def summary(self) -> dict:
         return dict(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
                     fold_frequencies_hz=[float(x) for x in self.fold_frequencies_hz],
                     points=int(self.frequency_hz.size),
+                    requested=int(len(self.requested_frequencies_hz)),
+                    failed_frequencies_hz=[float(x) for x in self.failed_frequencies_hz],
                     converged=self.converged, message=self.message)
 
     def plot(self, axes=None, color="C3", label=None):
-        """Fig. 10: amplitude, mean lift and input power against frequency; unstable branches dashed."""
+        """Fig. 10: amplitude, mean lift and input power against frequency.
+
+        Stable branches solid, unstable ones dashed; a dot at each requested frequency (the line
+        alone where the continuation inserted points); an x on the frequency axis where a requested
+        frequency did not converge; the amplitude peak labelled above the top panel. Several
+        responses can share ``axes`` (each with its ``color`` and ``label``); the legend, beside the
+        top panel, lists them and the line styles.
+        """
         import matplotlib.pyplot as plt
+        from matplotlib.lines import Line2D
+
+        from flapmech.viz.style import label_vline, legend_outside
 
         if axes is None:
-            fig, axes = plt.subplots(3, 1, figsize=(6.5, 7), sharex=True, constrained_layout=True)
+            fig, axes = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True, constrained_layout=True)
         fig = axes[0].figure
         series = (self.flap_amplitude_deg, self.mean_lift_N * 1e3, self.mean_input_power_W)
         labels = ("flap amplitude (deg)", "mean lift, one wing (mN)", "input power, one wing (W)")
+        req = self.requested
         for ax, v, lab in zip(axes, series, labels):
             for seg_stable, idx in _segments(self.stable, self.frequency_hz):
-                ax.plot(self.frequency_hz[idx], v[idx], color=color, lw=2 if seg_stable else 1.2,
-                        ls="-" if seg_stable else "--")
+                ax.plot(self.frequency_hz[idx], v[idx], color=color, lw=2 if seg_stable else 1.4,
+                        ls="-" if seg_stable else (0, (4, 2)))
+            ax.plot(self.frequency_hz[req], v[req], ".", color=color, ms=3.5)
+            for f in self.failed_frequencies_hz:
+                ax.plot([f], [0.04], "x", color="k", ms=7, mew=1.6, transform=ax.get_xaxis_transform(),
+                        clip_on=False)
             ax.set_ylabel(lab)
             ax.grid(alpha=0.3)
-        axes[0].axvline(self.peak_frequency_hz, color=color, lw=0.8, ls=":")
-        axes[0].annotate(f"peak {self.peak_frequency_hz:.3f} Hz", (self.peak_frequency_hz, self.peak_amplitude_deg),
-                         xytext=(5, -12), textcoords="offset points", color=color)
+        if math.isfinite(self.peak_frequency_hz):
+            label_vline(axes[0], self.peak_frequency_hz, f"peak {self.peak_frequency_hz:.3f} Hz", color=color)
+        # the legend: one entry per response drawn on these axes, then the line styles once
+        ax0 = axes[0]
+        entries = getattr(ax0, "_flapmech_entries", {})
         if label:
-            axes[0].plot([], [], color=color, lw=2, label=label)
-            axes[0].legend(frameon=False)
+            entries[label] = Line2D([], [], color=color, lw=2)
+        style = {"stable": Line2D([], [], color="0.3", lw=2), "requested frequency": Line2D(
+            [], [], color="0.3", ls="none", marker=".", ms=6)}
+        if (~np.asarray(self.stable, bool)).any() or "unstable (dashed)" in entries:
+            entries["unstable (dashed)"] = Line2D([], [], color="0.3", lw=1.4, ls=(0, (4, 2)))
+        if len(self.failed_frequencies_hz) or "did not converge" in entries:
+            entries["did not converge"] = Line2D([], [], color="k", ls="none", marker="x", ms=7, mew=1.6)
+        ax0._flapmech_entries = entries
+        shown = {**{k: v for k, v in entries.items() if k not in ("unstable (dashed)", "did not converge")},
+                 **style, **{k: v for k, v in entries.items() if k in ("unstable (dashed)", "did not converge")}}
+        legend_outside(ax0, list(shown.values()), list(shown))
         axes[-1].set_xlabel("drive frequency (Hz)")
-        axes[0].set_title("Frequency response (Fig. 10); dashed: unstable")
+        axes[0].set_title(f"{self.design_name}: frequency response (Fig. 10)" if self.design_name and not label
+                          else "Frequency response (Fig. 10)", pad=16)
         return fig
 
 
@@ -287,6 +352,7 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
     flapping amplitude (on a stable branch) is refined to ``method.peak_rtol`` in frequency.
     """
     fr = np.unique(np.asarray(frequencies_hz, dtype=float).ravel())
+    asked = fr.copy()
     if fr.size < 2:
         raise InputError("needs at least two distinct frequencies", key="frequencies_hz")
     for v in fr:
@@ -327,6 +393,7 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
         branch=np.array([q.branch for q in pts], dtype=int),
         at_requested_frequency=np.array([q.requested for q in pts], dtype=bool),
         symmetric_orbit=np.array([q.symmetric for q in pts], dtype=bool),
+        requested_frequencies_hz=asked, failed_frequencies_hz=np.array(sorted(tracer.failed), dtype=float),
         section_time_s=np.array([q.phase / (2 * math.pi * q.info["frequency_hz"]) for q in pts]),
         section_state=np.array([tracer.curve(q.phase).to_state(q.u)[0] for q in pts]))
 

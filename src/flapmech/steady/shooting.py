@@ -121,19 +121,27 @@ class SteadyState:
         if axes is None:
             fig, axes = plt.subplots(3, 1, figsize=(7, 6), sharex=True, constrained_layout=True)
         fig = axes[0].figure
+        from flapmech.viz.style import label_hline, legend_outside
+
         tc = (self.t - self.t[0]) * self.frequency_hz
-        axes[0].plot(tc, np.degrees(self.theta_rad), lw=2, label=r"$\theta$")
-        axes[0].plot(tc, np.degrees(self.phi_rad), "--", color="0.5", label=r"$\phi$")
-        axes[0].set_ylabel("angle (deg)")
-        axes[0].legend(frameon=False)
+        axes[0].plot(tc, np.degrees(self.theta_rad), lw=2, label="flapping θ")
+        axes[0].plot(tc, np.degrees(self.phi_rad), "--", color="0.5", label="drive φ")
+        axes[0].set_ylabel("flapping angle (deg)")
+        legend_outside(axes[0])
         axes[1].plot(tc, np.degrees(self.psi_rad), color="C1", lw=2)
-        axes[1].set_ylabel(r"$\psi$ (deg)")
+        ps = math.degrees(self.model.get("lock_angle_rad", float("nan")))
+        if math.isfinite(ps):
+            for v in (ps, -ps):
+                label_hline(axes[1], v, f"lock {v:+.0f}°")
+        axes[1].set_ylabel("rotation ψ (deg)")
         axes[2].plot(tc, self.lift_N * 1e3, color="C2")
-        axes[2].axhline(self.mean_lift_N * 1e3, ls="--", color="C2")
-        axes[2].set_ylabel("lift (mN)")
-        axes[2].set_xlabel("time (periods)")
-        axes[0].set_title(f"steady state at {self.frequency_hz:.4g} Hz"
+        label_hline(axes[2], self.mean_lift_N * 1e3, f"mean\n{self.mean_lift_N * 1e3:.1f} mN", color="C2", ls="--")
+        axes[2].set_ylabel("lift, one wing (mN)")
+        axes[2].set_xlabel("time (drive periods)")
+        axes[0].set_title(f"periodic steady state at {self.frequency_hz:.4g} Hz"
                           + ("" if self.converged else " (NOT converged)"))
+        for ax in axes:
+            ax.grid(alpha=0.3)
         return fig
 
 

@@ -101,7 +101,6 @@ def animate(design, frequency_hz: float | None = None, out="wing.gif", frames: i
         The file written.
     """
     from flapmech.design import Design, load_design
-    from flapmech.dynamics.simulate import simulate
 
     path = check_output_path(out)
     n_frames = int(check_range(frames, "frames", 2, 1000))
@@ -110,6 +109,32 @@ def animate(design, frequency_hz: float | None = None, out="wing.gif", frames: i
     check_range(cycles, "cycles", 1, 1e4, lo_open=True)
     if not isinstance(design, Design):
         design = load_design(design)
+    fig, update = _animation(design, frequency_hz, cycles, n_frames, dpi)
+    if path.suffix.lower() == ".gif":
+        _write_gif(fig, update, n_frames, path, fps)
+    else:
+        from matplotlib.animation import FFMpegWriter
+
+        writer = FFMpegWriter(fps=fps)
+        with writer.saving(fig, str(path), dpi):
+            for k in range(n_frames):
+                update(k)
+                writer.grab_frame()
+    return path
+
+
+def frame_figure(design, frequency_hz: float | None = None, frame: int = 0, frames: int = 40, *,
+                 cycles: float = 30, dpi: int = 80):
+    """One frame of :func:`animate` as a matplotlib Figure (frame ``frame`` of ``frames``)."""
+    fig, update = _animation(design, frequency_hz, cycles, int(check_range(frames, "frames", 2, 1000)), dpi)
+    update(int(check_range(frame, "frame", 0, frames - 1)))
+    return fig
+
+
+def _animation(design, frequency_hz, cycles, n_frames, dpi):
+    """Simulate ``design`` and build the animation's figure and per-frame update function."""
+    from flapmech.dynamics.simulate import simulate
+
     sim = simulate(design, frequency_hz, cycles=cycles)
     if not sim.solver_ok:
         raise InputError(f"the simulation stopped early ({sim.solver_message}); try another frequency",
@@ -123,18 +148,7 @@ def animate(design, frequency_hz: float | None = None, out="wing.gif", frames: i
     m = sim.last_cycles(1)
     trace = dict(tc=(sim.t[m] - (t_end - period)) / period, theta=np.degrees(sim.theta_rad[m]),
                  phi=np.degrees(sim.phi_rad[m]), psi=np.degrees(sim.psi_rad[m]))
-    fig, update = _build_figure(design, sim, series, trace, n_frames, dpi)
-    if path.suffix.lower() == ".gif":
-        _write_gif(fig, update, n_frames, path, fps)
-    else:
-        from matplotlib.animation import FFMpegWriter
-
-        writer = FFMpegWriter(fps=fps)
-        with writer.saving(fig, str(path), dpi):
-            for k in range(n_frames):
-                update(k)
-                writer.grab_frame()
-    return path
+    return _build_figure(design, sim, series, trace, n_frames, dpi)
 
 
 def _write_gif(fig, update, n_frames: int, path: Path, fps: int) -> None:
@@ -195,9 +209,9 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
     ax.plot([-lim, lim], [0, 0], [0, 0], color="0.8", lw=0.6)
     ax.plot([0, 0], [-lim, lim], [0, 0], color="0.8", lw=0.6)
     ax.plot([0, 0], [0, 0], [z_lo, 0.15 * r_tip], color="0.3", lw=3)  # the body
-    ax.text(lim, 0, 0, "x forward", fontsize=7, color="0.4")
-    ax.text(0, 0, 0.18 * r_tip, "z up", fontsize=7, color="0.4")
-    ax.text(0, lim, 0, "right", fontsize=7, color="0.4")
+    ax.text(lim, 0, 0, "x forward", fontsize=8, color="0.4")
+    ax.text(0, 0, 0.18 * r_tip, "z up", fontsize=8, color="0.4")
+    ax.text(0, lim, 0, "right", fontsize=8, color="0.4")
 
     plates, spars, levers = [], [], []
     for side, color in ((1, "tab:red"), (-1, "tab:blue")):
@@ -213,7 +227,7 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
     title = fig.text(0.02, 0.95, "", fontsize=9)
     fig.text(0.02, 0.87, f"red: right wing, blue: left (its mirror image)\n"
              f"green: lift, {lift_max * 1e3:.0f} mN drawn {0.6 * r_tip * 1e3:.0f} mm long; "
-             f"dotted: tip circle, R = {r_tip * 1e3:.0f} mm", fontsize=7, color="0.35")
+             f"dotted: tip circle, R = {r_tip * 1e3:.0f} mm", fontsize=8, color="0.35")
 
     # --- top view of the drive: lever (rocker, phi) and holder (theta) -----------------------
     ax_top.set_aspect("equal")
@@ -232,22 +246,23 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
     (holder2d,) = ax_top.plot([], [], color="tab:red", lw=2, label="wing θ")
     (spring2d,) = ax_top.plot([], [], color="tab:orange", lw=1.2, label="spring δ = φ − θ")
     ax_top.plot([0], [0], "ko", ms=4)
-    ax_top.legend(loc="lower center", fontsize=6, frameon=False, ncol=3, handlelength=1.2,
+    ax_top.legend(loc="lower center", fontsize=7.5, frameon=False, ncol=3, handlelength=1.2,
                   bbox_to_anchor=(0.5, -0.28))
-    angle_text = ax_top.text(0.0, -0.18, "", ha="center", fontsize=7)
+    angle_text = ax_top.text(0.0, -0.18, "", ha="center", fontsize=8)
 
     # --- time histories --------------------------------------------------------------------
     ax_t.plot(trace["tc"], trace["theta"], color="tab:red", lw=1.5, label="θ")
     ax_t.plot(trace["tc"], trace["phi"], color="0.45", lw=1, ls="--", label="φ")
     ax_t.plot(trace["tc"], trace["psi"], color="tab:purple", lw=1.2, label="ψ")
     ax_t.set_xlim(0, 1)
-    ax_t.set_xlabel("t / T (last cycle)", fontsize=7)
-    ax_t.set_ylabel("deg", fontsize=7)
-    ax_t.tick_params(labelsize=6)
+    ax_t.set_xlabel("time in the last cycle (periods)", fontsize=8)
+    ax_t.set_ylabel("angle (deg)", fontsize=8)
+    ax_t.tick_params(labelsize=7.5)
     ax_t.set_xticks([0, 0.5, 1])
     ax_t.set_yticks([-90, 0, 90])
     ax_t.grid(alpha=0.3)
-    ax_t.legend(fontsize=6, frameon=False, loc="upper right", ncol=3)
+    ax_t.legend(fontsize=7.5, frameon=False, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3,
+                borderaxespad=0.2)
     cursor = ax_t.axvline(0, color="k", lw=0.8)
 
     def update(k):
