@@ -163,3 +163,16 @@ def reproduce_cmd(out: Path = typer.Option(Path("flapmech-report"), "--out", hel
     path = reproduce(out, progress=False if quiet else None)
     if not quiet:
         typer.echo(f"wrote {path}")
+
+
+@app.command("report")
+def report_cmd(design: Path = typer.Argument(..., help="Design TOML file to report on."),
+               out: Path = typer.Option(Path("flapmech-report"), "--out", help="Output folder."),
+               quiet: bool = typer.Option(False, "--quiet", help="No progress output.")):
+    """Write the report of any design to OUT: mass budget, aerodynamics, its steady state, frequency response,
+    time simulation, motor, linkage, drive train, the design table and the paper's numbers that apply."""
+    from flapmech.report.design import design_report
+
+    path = design_report(design, out, progress=False if quiet else None)
+    if not quiet:
+        typer.echo(f"wrote {path}")

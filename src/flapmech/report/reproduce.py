@@ -47,6 +47,10 @@ PAPER_MASSES_KG = {
 _MASS_KEYS = {"KP-00 motor": "motor", "gearbox": "gearbox", "li-poly cell": "battery",
               "control system": "control", "wings, frame and four-bar": "wings_frame_fourbar"}
 
+#: Sections of the summary whose numbers do not depend on the design (its motor, linkage, the air):
+#: what a report on another design can still hold against the paper.
+DESIGN_FREE = ("mission", "motor", "aerodynamics", "linkage")
+
 SIMULATION_CYCLES = 30
 FREQUENCY_RESPONSE_HZ = np.linspace(5.0, 18.0, 53)  # 0.25 Hz apart: the continuation steps no farther
 
@@ -92,6 +96,11 @@ class _Run:
     t0: float = field(default_factory=time.perf_counter)
     cache: dict = field(default_factory=dict)
     files: list = field(default_factory=list)
+    # what the report is about: the embedded default (reproduce) or a user's design (report/design.py)
+    name: str = "default"
+    label: str = "the default design"
+    paper: bool = True  # the paper's own designs: optimized designs and every paper comparison
+    frequencies_hz: np.ndarray = field(default_factory=lambda: FREQUENCY_RESPONSE_HZ)
 
     def say(self, msg: str) -> None:
         if self.progress:
@@ -121,7 +130,7 @@ class _Run:
 
     def optimized(self) -> dict:
         if "optimized" not in self.cache:
-            self.cache["optimized"] = optimized_designs()
+            self.cache["optimized"] = optimized_designs() if self.paper else {}
         return self.cache["optimized"]
 
 
@@ -185,8 +194,8 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
 def _write_designs(run: _Run) -> None:
     from flapmech.design import save_design
 
-    save_design(run.design, run.out / "design-default.toml")
-    run.files.append("design-default.toml")
+    save_design(run.design, run.out / f"design-{run.name}.toml")
+    run.files.append(f"design-{run.name}.toml")
     for name, d in run.optimized().items():
         save_design(d, run.out / f"design-{name}.toml")
         run.files.append(f"design-{name}.toml")
@@ -224,7 +233,7 @@ def step_mission(run: _Run) -> None:
                      else "<i>as the paper</i>"])
     rows.append(["<b>total</b>", "<b>" + page.num("mission.total_mass_kg", total, "g", scale=1e3) + "</b>",
                  ""])
-    rows.append(["<i>of which two wings of the default design</i>", "",
+    rows.append([f"<i>of which two wings of {esc(run.label)}</i>", "",
                  page.num("mission.default_two_wing_mass_kg", 2 * wing_mass, "g", scale=1e3)])
     sec.table(["component", "paper", "flapmech"], rows)
     sec.p(f"Weight <i>mg</i> = {page.num('mission.weight_N', weight, 'N')} = "
@@ -303,7 +312,7 @@ def step_momentum(run: _Run) -> None:
           "a large amplitude at a low frequency.")
     png = run.save(momentum_figure(lift, rho, (amp, R, p_ideal)), "momentum-hover-power")
     sec.figure(png, "Ideal (induced) hover power of the 22 g vehicle against stroke amplitude and wing length; "
-               "the star is the default design's simulated amplitude and wing length.",
+               f"the star is {esc(run.label)}'s simulated amplitude and wing length.",
                "ideal hover power against stroke amplitude and wing length")
     page.store("momentum.lift_N", lift)
     page.store("momentum.n_wings", 2)
@@ -317,7 +326,7 @@ def step_momentum(run: _Run) -> None:
         rows.append(cells)
     sec.table(["Φ", "R = 80 mm", "R = 130 mm", "R = 160 mm"], rows,
               caption="Ideal hover power (both wings) for the vehicle's weight")
-    sec.p(f"At the default design's amplitude Φ = "
+    sec.p(f"At {esc(run.label)}'s amplitude Φ = "
           f"{page.num('momentum.design_point.stroke_amplitude_rad', amp, 'deg', scale=1 / DEG)} and wing length "
           f"R = {page.num('momentum.design_point.wing_length_m', R, 'mm', scale=1e3)} the induced velocity is "
           f"{page.num('momentum.design_point.induced_velocity_m_s', v_s, 'm/s')} and the ideal power "
@@ -378,7 +387,7 @@ def step_linkage(run: _Run) -> None:
     from flapmech.actuator.linkage import synthesize_double_fourbar
 
     page = run.page
-    lk = synthesize_double_fourbar(30.0)
+    lk = synthesize_double_fourbar(math.degrees(run.design.drive.amplitude_rad))
     sec = page.section("Actuator: the double four-bar (Fig. 8)", "linkage")
     sec.p("Two four-bars on one crank shaft turn its rotation into the two levers' oscillation "
           "φ = Φ<sub>o</sub> sin ωt (Sec. IV, Fig. 7). flapmech synthesizes the link lengths by "
@@ -420,8 +429,8 @@ def step_frequency_response(run: _Run) -> None:
                  "flapmech yet; this section fills in by itself when it is. The time simulation below "
                  "(Fig. 6) gives one point of it.", "pending")
         return
-    designs = {"default": run.design, **run.optimized()}
-    f = FREQUENCY_RESPONSE_HZ
+    designs = {run.name: run.design, **run.optimized()}
+    f = run.frequencies_hz
     page.store("frequency_response.frequencies_hz", [float(x) for x in f])
     sec.p(f"The periodic steady state of one wing traced from "
           f"{page.num('frequency_response.frequency_min_hz', float(f.min()), 'Hz')} to "
@@ -525,12 +534,13 @@ def step_simulation(run: _Run) -> None:
     weight = sum(PAPER_MASSES_KG.values()) * d.environment.gravity_m_s2
     budget = run.motor().operating_points().peak_power_W / 2
     sec = page.section("Oscillator dynamics: steady flapping (Fig. 6)", "simulation")
-    sec.p(f"The default design simulated from rest for {SIMULATION_CYCLES} drive periods at its drive frequency "
+    sec.p(f"{esc(run.label[0].upper() + run.label[1:])} simulated from rest for {SIMULATION_CYCLES} drive periods "
+          f"at its drive frequency "
           f"(Eqs. 17-22 with the blade-element loads of Eqs. 7-11); the numbers are those of the last period "
           f"(Eqs. 23-24).")
     png = run.save(sim.plot(cycles=3), "fig6-steady-cycles")
     sec.figure(png, "Flapping angle θ with the drive φ, rotation ψ against the lock angles "
-               "and lift over the last three drive periods of the default design.",
+               f"and lift over the last three drive periods of {esc(run.label)}.",
                "flapping, rotation and lift over three steady cycles", paper_figure="6")
     S = "simulation."
     rows = [
@@ -554,11 +564,13 @@ def step_simulation(run: _Run) -> None:
     ]
     page.store(S + "cycles", SIMULATION_CYCLES)
     page.store(S + "solver_ok", bool(sim.solver_ok))
-    sec.table(["", "default design"], rows)
+    sec.table(["", run.name], rows)
     if not sim.solver_ok:
         sec.note(f"The integrator stopped early: {esc(sim.solver_message)}.", "warning")
 
     opt = run.optimized()
+    if not opt and not run.paper:
+        return
     if not opt:
         sec.note("The designs optimized at the motor's two operating points (Sec. IV-A) come from the design "
                  "optimizer, which is not in flapmech yet; their rows in the table of the paper's numbers are "
@@ -601,9 +613,9 @@ def step_design_table(run: _Run) -> None:
     from flapmech.dynamics.model import Oscillator
 
     page, d = run.page, run.design
-    designs = {"default": d, **run.optimized()}
+    designs = {run.name: d, **run.optimized()}
     sec = page.section("The design", "design")
-    sec.p(f"Every key of the design files (<code>design-default.toml</code>"
+    sec.p(f"Every key of the design files (<code>design-{esc(run.name)}.toml</code>"
           + "".join(f", <code>design-{esc(n)}.toml</code>" for n in run.optimized())
           + "), in the display unit of the TOML files (the JSON holds SI). Edit a copy "
           "(<code>flapmech design export &gt; my.toml</code>) to make a design of your own.")
@@ -668,7 +680,7 @@ def step_paper_numbers(run: _Run) -> None:
           "explains it), <span class='status pending'>pending</span> until the physics that computes it is in "
           "flapmech.")
     rows, counts = [], {}
-    for pv in PAPER_VALUES:
+    for pv in (PAPER_VALUES if run.paper else [v for v in PAPER_VALUES if v.key.split(".")[0] in DESIGN_FREE]):
         value = pv.flapmech_value(page.summary)
         status = pv.status(value)
         counts[status] = counts.get(status, 0) + 1
