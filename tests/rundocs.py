@@ -149,7 +149,7 @@ def _edit_toml(path: Path, snippet: str) -> None:
                 lines[j] = raw.strip()
                 done = True
                 break
-            if cur == section:
+            if cur == section and t:
                 last_in_section = j
         if not done:
             if last_in_section is None:
@@ -164,7 +164,9 @@ def run_document(doc: Path, update: bool = False, workdir: Path | None = None) -
     text = doc.read_text(encoding="utf-8")
     res = Result()
     work = Path(workdir or tempfile.mkdtemp(prefix="flapmech-docs-"))
-    (work / "examples").symlink_to(ROOT / "examples")
+    work.mkdir(parents=True, exist_ok=True)
+    if not (work / "examples").exists():
+        (work / "examples").symlink_to(ROOT / "examples")
     globs: dict = {"__name__": "__doc__"}
     env = _env()
     where = lambda b: f"{doc.name}:{b.line}"  # noqa: E731
@@ -223,6 +225,7 @@ def run_document(doc: Path, update: bool = False, workdir: Path | None = None) -
                 runner.run(test, out=report.append, clear_globs=False)
             finally:
                 os.chdir(old)
+            globs.update(test.globs)  # DocTest runs on a copy: the next block sees these names
             if runner.failures:
                 res.problems.append(f"{where(b)}: a Python example failed:\n" + "".join(report)[-3000:])
     for m in re.finditer(r"<!--\s*figure:\s*(\S+)\s*->\s*(\S+)\s*-->", text):
