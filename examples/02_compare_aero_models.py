@@ -25,11 +25,13 @@ out.mkdir(parents=True, exist_ok=True)
 models = ("paper", "dickinson1999", "whitney2010")
 design = flapmech.default_design()
 
+from flapmech.viz.style import legend_above  # noqa: E402  (legends above the data, not on it)
+
 fig, (ax_cl, ax_run) = plt.subplots(1, 2, figsize=(11, 4), constrained_layout=True)
 print(f"{'model':15s} {'alpha* deg':>10s} {'max-lift deg':>12s} {'amp deg':>8s} {'lift mN':>8s} {'power W':>8s}")
 for i, model in enumerate(models):
     pol = sectional_polar(model)
-    ax_cl.plot(np.degrees(pol.alpha_rad), pol.lift_coefficient, color=f"C{i}", lw=2, label=f"{model} lift")
+    ax_cl.plot(np.degrees(pol.alpha_rad), pol.lift_coefficient, color=f"C{i}", lw=2, label=model)
     ax_cl.plot(np.degrees(pol.alpha_rad), pol.drag_coefficient, color=f"C{i}", lw=1, ls="--")
     sim = flapmech.simulate(design.replace(aero=dict(model=model)), cycles=30)
     m = sim.last_cycles(1)
@@ -38,13 +40,13 @@ for i, model in enumerate(models):
           f"{sim.flap_amplitude_deg:8.1f} {sim.mean_lift_N * 1e3:8.1f} {sim.mean_input_power_W:8.3f}")
 
 ax_cl.set_xlabel("angle of attack (deg)")
-ax_cl.set_ylabel("sectional coefficient (solid lift, dashed drag)")
-ax_cl.set_title("Fig. 5 for each model")
-ax_cl.legend(frameon=False, fontsize=8)
+ax_cl.set_ylabel("sectional coefficient (-; solid lift, dashed drag)")
+ax_cl.set_title("Fig. 5 for each model", pad=22)
+legend_above(ax_cl)
 ax_run.set_xlabel("time (drive periods, last cycle)")
 ax_run.set_ylabel("lift, one wing (mN)")
-ax_run.set_title(f"{design.name} at {design.drive.frequency_hz:g} Hz")
-ax_run.legend(frameon=False, fontsize=8)
+ax_run.set_title(f"{design.name} at {design.drive.frequency_hz:g} Hz", pad=22)
+legend_above(ax_run)
 for ax in (ax_cl, ax_run):
     ax.grid(alpha=0.3)
 fig.savefig(out / "aero-models.png", dpi=110)

@@ -86,3 +86,32 @@ def test_design_show_shows_every_key_of_its_json(tmp_path):
     assert row["model.wing_mass_kg"] == f"{data['model']['wing_mass_kg'] * 1e3:.6g} g"
     f1, f2 = data["natural_frequencies_hz"]
     assert row["natural frequencies (linear, lock off)"] == f"{f1:.4g} Hz, {f2:.4g} Hz"
+
+
+def test_sweep_export_marks_requested_inserted_and_failed_points(tmp_path):
+    """7 to 7.5 Hz in 3 points is 3.5 % apart: the continuation inserts one point between each pair.
+    The CSV and NetCDF say which points were asked for; a frequency that failed is a NaN row."""
+    import dataclasses
+
+    import numpy as np
+    import xarray as xr
+
+    csv, nc = tmp_path / "fr.csv", tmp_path / "fr.nc"
+    code, out, err = cli("sweep", "--freq-min", "7 Hz", "--freq-max", "7.5 Hz", "--points", "3", "--out", str(csv))
+    assert code == 0, err
+    assert "3 of 3 requested frequencies solved and 2 the continuation added" in out
+    data = np.genfromtxt(csv, delimiter=",", names=True)
+    assert {"converged", "stable", "requested"} <= set(data.dtype.names)
+    req = data["requested"] == 1
+    assert np.allclose(np.sort(data["frequency_hz"][req]), [7.0, 7.25, 7.5])
+    assert (~req).sum() == 2 and np.all(data["converged"] == 1)
+    assert cli("sweep", "--freq-min", "7", "--freq-max", "7.5", "--points", "3", "--out", str(nc))[0] == 0
+    ds = xr.open_dataset(nc)
+    assert int(ds["requested"].sum()) == 3 and ds.attrs["n_requested"] == 3 and ds.attrs["n_failed"] == 0
+
+    fr = flapmech.frequency_response(flapmech.default_design(), [7.0, 7.25, 7.5])
+    failed = dataclasses.replace(fr, failed_frequencies_hz=np.array([7.3]), converged=False)
+    t = failed.table()
+    assert t["frequency_hz"][-1] == 7.3 and np.isnan(t["flap_amplitude_deg"][-1])
+    assert not t["converged"][-1] and not t["stable"][-1] and not t["requested"][-1]  # 7.3 was not asked for
+    assert t["converged"][:-1].all() and t["requested"].sum() == 3

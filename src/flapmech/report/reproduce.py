@@ -498,15 +498,22 @@ def _frequency_response_figures(run: _Run, sec, responses: dict) -> None:
     groups: dict[int, list[str]] = {}
     for name, resp in responses.items():
         groups.setdefault(id(resp), []).append(name)
+    # a design whose curve coincides with a later one's (the default is the peak-power optimum to
+    # the optimizer's tolerance) is not drawn under it, where no one could see it: the later
+    # curve's label names both
+    twins: dict[str, list[str]] = {}
+    for name in responses:
+        twin = _same_curve(responses, name)
+        if twin:
+            twins.setdefault(twin, []).append(name)
+    hidden = {n for names in twins.values() for n in names}
     for i, (name, resp) in enumerate(responses.items()):
         names = groups[id(resp)]
-        if name != names[-1]:
+        if name != names[-1] or name in hidden:
             continue  # drawn once, under the last of its names
         color = _RESPONSE_COLORS.get(name, f"C{i}")
-        label = name if len(names) == 1 else f"{name} (= {', '.join(names[:-1])})"
-        twin = _same_curve(responses, name)
-        if twin:  # the default is the peak-power optimum to the optimizer's tolerance: say so
-            label = f"{label} (drawn under {twin})"
+        same = names[:-1] + twins.get(name, [])
+        label = name if not same else f"{name} (= {', '.join(same)})"
         try:
             if fig is None:
                 fig = figure_of(resp.plot(color=color, label=label))
