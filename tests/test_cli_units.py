@@ -115,3 +115,19 @@ def test_sweep_export_marks_requested_inserted_and_failed_points(tmp_path):
     assert t["frequency_hz"][-1] == 7.3 and np.isnan(t["flap_amplitude_deg"][-1])
     assert not t["converged"][-1] and not t["stable"][-1] and not t["requested"][-1]  # 7.3 was not asked for
     assert t["converged"][:-1].all() and t["requested"].sum() == 3
+
+
+def test_no_option_is_a_bare_float():
+    """A float option would refuse "9.2 Hz": every physical quantity goes through a units parser
+    (cli/options.py) or is read as a string with units by its command; counts are integers."""
+    from flapmech.cli.docgen import command_tree, walk
+
+    def is_float(p):
+        d = p.type_descriptor
+        ann = d.annotation
+        return (ann is float or getattr(ann, "__args__", None) and float in ann.__args__) and \
+            getattr(d.parameter_info, "parser", None) is None
+
+    bare = [f"{' '.join(path)} {p.opts[0]}" for path, cmd in walk(command_tree()) for p in cmd.params if is_float(p)]
+    assert any(p.type_descriptor.annotation is float for _, cmd in walk(command_tree()) for p in cmd.params)
+    assert not bare, bare
