@@ -16,6 +16,23 @@ MIN_FONT_PT = 7.0
 UNIT = re.compile(r"\([^()]*(\([^()]*\))?[^()]*\)")  # "(deg)", "(Hz, cycles/s)", "(N m/rad)"
 
 
+#: Entries whose computation takes a minute: drawn here from a result of the same type with an
+#: S-shaped curve (plot() never computes, so the drawing is the same code).
+SYNTHETIC = ("drivetrain-sweep",)
+
+
+def _synthetic_sweep():
+    from flapmech.actuator.drivetrain.continuation import DriveTrainSweep
+
+    s = np.linspace(0.0, 1.0, 200)
+    v = 3.25 + 24 * (s - 0.5) ** 3 - (s - 0.5)  # folds where dv/ds = 0
+    stable = 72 * (s - 0.5) ** 2 - 1 > 0
+    folds = np.array([3.25 + 24 * x ** 3 - x for x in (-1 / 72 ** 0.5, 1 / 72 ** 0.5)])
+    f = 7 + 19 * s
+    return DriveTrainSweep("voltage_V", v, f, 0.26 * np.sin(np.pi * s), 1 + 3 * s, 0.5 * s, 60 + 20 * s,
+                           0.5 + stable * 0.0 + (~stable) * 1.0, stable, np.zeros(s.size, int), folds, True, "ok")
+
+
 @pytest.fixture(scope="module")
 def figures(tmp_path_factory):
     import matplotlib
@@ -26,7 +43,7 @@ def figures(tmp_path_factory):
     d = default_design()
     out = {}
     for name, fn in gallery.FIGURES.items():
-        fig = fn(d)
+        fig = _synthetic_sweep().plot() if name in SYNTHETIC else fn(d)
         if not hasattr(fig.canvas, "get_renderer"):  # a bare Figure: give it the Agg canvas savefig uses
             from matplotlib.backends.backend_agg import FigureCanvasAgg
 

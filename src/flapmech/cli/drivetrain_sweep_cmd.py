@@ -8,6 +8,7 @@ from typing import Annotated, Optional
 import typer
 
 from flapmech.cli.app import app, emit_json
+from flapmech.cli.options import quantity
 from flapmech.errors import InputError
 
 _HELP = (
@@ -28,20 +29,26 @@ def drivetrain_sweep_command(
     motor: Annotated[str, typer.Option(
         "--motor", metavar="PRESET|FILE", help="Motor + gearbox preset or TOML file. Default: kp00.")] = "kp00",
     voltage_min: Annotated[Optional[float], typer.Option(
-        "--voltage-min", metavar="V", help="Lowest supply voltage (V), > 0, at most the motor's. "
-                                           "Default: 0.6 x the motor's voltage.")] = None,
+        "--voltage-min", metavar="V", parser=quantity("V", "--voltage-min"),
+        help="Lowest supply voltage, e.g. 2 or '2 V', > 0, at most the motor's. "
+             "Default: 0.6 x the motor's voltage.")] = None,
     voltage_max: Annotated[Optional[float], typer.Option(
-        "--voltage-max", metavar="V", help="Highest supply voltage (V), at least the motor's. "
-                                           "Default: 1.4 x the motor's voltage.")] = None,
+        "--voltage-max", metavar="V", parser=quantity("V", "--voltage-max"),
+        help="Highest supply voltage, e.g. 4.5 or '4.5 V', at least the motor's. "
+             "Default: 1.4 x the motor's voltage.")] = None,
     parameter: Annotated[str, typer.Option(
         "--parameter", metavar="NAME",
         help="Continue in this motor field instead of the voltage (e.g. gear_ratio), with --min/--max.")]
         = "voltage_V",
     value_min: Annotated[Optional[float], typer.Option(
-        "--min", metavar="X", help="With --parameter: the lowest value (its unit). Default: 0.6 x the motor's.")]
+        "--min", metavar="X", parser=quantity(None, "--min"),
+        help="With --parameter: the lowest value, in the field's SI unit or with units. "
+             "Default: 0.6 x the motor's.")]
         = None,
     value_max: Annotated[Optional[float], typer.Option(
-        "--max", metavar="X", help="With --parameter: the highest value. Default: 1.4 x the motor's.")] = None,
+        "--max", metavar="X", parser=quantity(None, "--max"),
+        help="With --parameter: the highest value, in the field's SI unit or with units. "
+             "Default: 1.4 x the motor's.")] = None,
     out: Annotated[Optional[Path], typer.Option(
         "--out", metavar="FILE.csv|FILE.nc", help="Write the points (one row each) as CSV or NetCDF.")] = None,
     plot: Annotated[Optional[Path], typer.Option(

@@ -14,13 +14,14 @@ from flapmech.errors import InputError
 from flapmech.units import to_si
 
 
-def quantity(unit: str, key: str, bare_unit: str | None = None):
+def quantity(unit: str | None, key: str, bare_unit: str | None = None):
     """A parser for a physical-quantity option.
 
     Parameters
     ----------
-    unit : str
-        The SI unit the command receives (pint syntax, ``"1"`` dimensionless).
+    unit : str or None
+        The SI unit the command receives (pint syntax, ``"1"`` dimensionless); None: whatever unit
+        is given, converted to its SI base units (for an option whose unit depends on another).
     key : str
         The option's name, for error messages (``"--freq"``).
     bare_unit : str, optional
@@ -40,9 +41,26 @@ def quantity(unit: str, key: str, bare_unit: str | None = None):
             # pint reads rpm as 2 pi rad/min, so "552 rpm" would be 57.8 Hz: refuse angular speeds
             raise typer.BadParameter(f"{value!r} is an angular speed; give cycles per second, e.g. '9.2 Hz'")
         try:
+            if unit is None:  # any quantity, to its SI base units
+                return _to_base(text)
             return to_si(text, unit)
         except InputError as err:  # the parser names the option: "Invalid value for '--freq': ..."
             raise typer.BadParameter(str(err)) from None
 
     parse.__name__ = f"quantity_in_{unit}"
     return parse
+
+
+def _to_base(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        pass
+    import pint
+
+    from flapmech.units import _registry
+
+    try:
+        return float(_registry().Quantity(text).to_base_units().magnitude)
+    except (pint.errors.PintError, ValueError, TypeError, SyntaxError, AttributeError):
+        raise InputError(f"cannot read {text!r} as a number or a quantity") from None

@@ -103,6 +103,13 @@ def _drivetrain(design):
     return _fig(drivetrain_steady_state(design).plot())
 
 
+@_entry("drivetrain-sweep")
+def _drivetrain_sweep(design):
+    from flapmech.actuator.drivetrain import drivetrain_continuation
+
+    return _fig(drivetrain_continuation(design, value_range=(2.0, 4.5)).plot())
+
+
 @_entry("momentum-hover-power")
 def _momentum(design):
     from flapmech.aerodynamics.momentum import ideal_hover_power_W

@@ -153,13 +153,20 @@ class DriveTrainSweep:
                 ax.axvline(fv, color="0.6", lw=0.8, ls=":")
             ax.set_ylabel(label)
             ax.grid(alpha=0.3)
-        axes[0].plot([], [], color="C0", label="stable")
-        axes[0].plot([], [], color="C3", ls="--", label="unstable")
-        axes[0].plot([], [], color="0.6", ls=":", label="fold")
-        axes[0].legend(loc="best", frameon=False, fontsize="small")
-        axes[-1].set_xlabel(self.parameter)
+        from matplotlib.lines import Line2D
+
+        from flapmech.viz.style import legend_outside
+
+        for k, fv in enumerate(self.fold_values):
+            axes[0].annotate(f"fold {k + 1}", xy=(fv, 1.0), xycoords=("data", "axes fraction"), xytext=(0, 3),
+                             textcoords="offset points", ha="center", va="bottom", fontsize=8, color="0.4")
+        legend_outside(axes[0], [Line2D([], [], color="C0", lw=1.8), Line2D([], [], color="C3", ls="--", lw=1.8),
+                                 Line2D([], [], color="0.6", ls=":")], ["stable", "unstable", "fold"])
+        names = {"voltage_V": "supply voltage (V)", "flywheel_inertia_kg_m2": "flywheel inertia (kg m^2)",
+                 "gear_ratio": "gear ratio (-)"}
+        axes[-1].set_xlabel(names.get(self.parameter, f"{self.parameter} (SI)"))
         axes[0].set_title("coupled drive train: periodic operating points" + ("" if self.converged
-                                                                              else " (stopped early)"))
+                                                                              else " (stopped early)"), pad=16)
         return fig
 
 
