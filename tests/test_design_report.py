@@ -49,7 +49,7 @@ def test_it_is_about_the_design_given(built):
     assert flapmech.load_design(built["out"] / "design-my-tapered-wing.toml") == d
     f = s["frequency_response"]["frequencies_hz"]
     assert min(f) < d.drive.frequency_hz < max(f)
-    assert s["drive_train"]["converged"] is True
+    assert s["drive_train"]["resonant"]["converged"] is True
 
 
 def test_paper_comparison_only_where_it_does_not_depend_on_the_design(built):

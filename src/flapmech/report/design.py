@@ -134,7 +134,8 @@ def step_steady_state(run) -> None:
 
 
 def step_drive_train(run) -> None:
-    """The coupled drive train (motor, crank, double four-bar, both wings) against the ideal drive."""
+    """The coupled drive train (motor, crank, double four-bar, both wings): the operating points it
+    settles at from a resonant guess and from rest, each against the ideal drive at its mean speed."""
     from flapmech.actuator.drivetrain import compare_with_ideal_drive, drivetrain_steady_state
 
     page, d = run.page, run.design
@@ -142,30 +143,48 @@ def step_drive_train(run) -> None:
     sec.p("The optimizer and the paper (Sec. IV) drive the wings by a sinusoid at a constant crank speed. "
           "Here the KP-00's electrics, the crank's inertia and friction and the real double four-bar drive both "
           "wings, and the crank runs at whatever speed the torques settle it at; the ideal drive runs at that "
-          "mean speed.")
-    res = drivetrain_steady_state(d, run.motor())
-    page.store("drive_train.converged", bool(res.converged))
-    if not res.converged:
-        sec.note(f"<b>The coupled solve did not converge</b> (residual {res.residual:.2e} after {res.iterations} "
-                 "iterations); try a flywheel with <code>flapmech drivetrain --ripple-target</code>.", "warning")
+          "mean speed. A drive train can have more than one stable operating point: the one near the wings' "
+          "resonance and the one a start from rest reaches can differ (the Sommerfeld effect).")
+    found = []
+    for start in ("resonant", "rest"):
+        res = drivetrain_steady_state(d, run.motor(), start=start)
+        page.store(f"drive_train.{start}.converged", bool(res.converged))
+        if not res.converged:
+            sec.note(f"<b>From the {start} start the coupled solve did not converge</b> (residual "
+                     f"{res.residual:.2e} after {res.iterations} iterations).", "warning")
+            continue
+        if any(abs(res.mean_crank_speed_hz / r.mean_crank_speed_hz - 1) < 1e-3 for _, r in found):
+            page.store(f"drive_train.{start}.same_as", found[0][0])
+            continue
+        found.append((start, res))
+    if not found:
         return
-    ideal = compare_with_ideal_drive(d, run.motor(), result=res)
-    D = "drive_train."
-    amp = 0.5 * (res.left.flap_amplitude_deg + res.right.flap_amplitude_deg)
-    rows = [
-        ["mean crank speed", page.num(D + "mean_crank_speed_hz", res.mean_crank_speed_hz, "Hz"),
-         page.num(D + "ideal.frequency_hz", ideal.frequency_hz, "Hz")],
-        ["speed ripple (max − min) / mean", page.num(D + "speed_ripple", res.speed_ripple, "%", scale=100), "0 %"],
-        ["electrical input power", page.num(D + "electrical_power_W", res.electrical_power_W, "W"), "&ndash;"],
-        ["wing input power, both", page.num(D + "wing_input_power_W", res.wing_input_power_W, "W"),
-         page.num(D + "ideal.wing_input_power_W", ideal.ideal_wing_input_power_W, "W")],
-        ["flapping amplitude", page.num(D + "flap_amplitude_rad", math.radians(amp), "deg", scale=1 / DEG),
-         page.num(D + "ideal.flap_amplitude_rad", math.radians(ideal.ideal_flap_amplitude_deg), "deg",
-                  scale=1 / DEG)],
-        ["total mean lift", page.num(D + "total_mean_lift_N", res.total_mean_lift_N, "gf", scale=1 / GF),
-         page.num(D + "ideal.total_mean_lift_N", ideal.ideal_total_mean_lift_N, "gf", scale=1 / GF)],
-    ]
-    sec.table(["", "coupled", "ideal drive"], rows)
+    rows = {k: [label] for k, label in (("f", "mean crank speed"), ("ripple", "speed ripple (max − min) / mean"),
+                                        ("pe", "electrical input power"), ("pw", "wing input power, both"),
+                                        ("amp", "flapping amplitude"), ("lift", "total mean lift"),
+                                        ("stable", "stable"))}
+    header = [""]
+    for start, res in found:
+        D = f"drive_train.{start}."
+        ideal = compare_with_ideal_drive(d, run.motor(), result=res)
+        amp = 0.5 * (res.left.flap_amplitude_deg + res.right.flap_amplitude_deg)
+        header += [f"from {start}", "ideal drive"]
+        rows["f"] += [page.num(D + "mean_crank_speed_hz", res.mean_crank_speed_hz, "Hz"),
+                      page.num(D + "ideal.frequency_hz", ideal.frequency_hz, "Hz")]
+        rows["ripple"] += [page.num(D + "speed_ripple", res.speed_ripple, "%", scale=100), "0 %"]
+        rows["pe"] += [page.num(D + "electrical_power_W", res.electrical_power_W, "W"), "&ndash;"]
+        rows["pw"] += [page.num(D + "wing_input_power_W", res.wing_input_power_W, "W"),
+                       page.num(D + "ideal.wing_input_power_W", ideal.ideal_wing_input_power_W, "W")]
+        rows["amp"] += [page.num(D + "flap_amplitude_rad", math.radians(amp), "deg", scale=1 / DEG),
+                        page.num(D + "ideal.flap_amplitude_rad", math.radians(ideal.ideal_flap_amplitude_deg), "deg",
+                                 scale=1 / DEG)]
+        rows["lift"] += [page.num(D + "total_mean_lift_N", res.total_mean_lift_N, "gf", scale=1 / GF),
+                         page.num(D + "ideal.total_mean_lift_N", ideal.ideal_total_mean_lift_N, "gf", scale=1 / GF)]
+        stable = getattr(res, "stable", None)
+        rows["stable"] += [page.num(D + "stable", bool(stable)) if stable is not None else "&ndash;", ""]
+    sec.table(header, list(rows.values()))
+    start, res = found[0]
     png = run.save(res.plot(), "drive-train")
-    sec.figure(png, "Crank speed, motor current and both wings' flapping over one crank revolution of the coupled "
-               "drive train.", "crank speed, current and flapping angle against crank angle")
+    sec.figure(png, f"Crank speed, motor current and both wings' flapping over one crank revolution of the coupled "
+               f"drive train (the operating point from the {start} start).",
+               "crank speed, current and flapping angle against crank angle")
