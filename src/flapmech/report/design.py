@@ -96,8 +96,7 @@ def step_steady_state(run) -> None:
 
     page, d = run.page, run.design
     ss = steady_state(d)
-    weight = sum(rp.PAPER_MASSES_KG.values()) * d.environment.gravity_m_s2
-    budget = run.motor().operating_points().peak_power_W / 2
+    weight, budget = run.weight_N(), run.power_budget_per_wing_W()
     sec = page.section("The design's periodic steady state", "steady-state")
     sec.p(f"The periodic orbit of one wing at the design's drive frequency, found by Newton shooting "
           f"(Eqs. 17-22), its stability from the Floquet multipliers. The vehicle of Sec. IV-A weighs "

@@ -128,6 +128,14 @@ class _Run:
             self.cache["motor"] = load_motor("kp00")
         return self.cache["motor"]
 
+    def weight_N(self) -> float:
+        """The weight of the paper's vehicle (Sec. IV-A) under the design's gravity."""
+        return sum(PAPER_MASSES_KG.values()) * self.design.environment.gravity_m_s2
+
+    def power_budget_per_wing_W(self) -> float:
+        """Half the motor's peak output power: what one wing may draw."""
+        return self.motor().operating_points().peak_power_W / 2
+
     def optimized(self) -> dict:
         if "optimized" not in self.cache:
             self.cache["optimized"] = optimized_designs() if self.paper else {}
@@ -538,8 +546,7 @@ def step_simulation(run: _Run) -> None:
 
     page, d = run.page, run.design
     sim = run.simulation()
-    weight = sum(PAPER_MASSES_KG.values()) * d.environment.gravity_m_s2
-    budget = run.motor().operating_points().peak_power_W / 2
+    weight, budget = run.weight_N(), run.power_budget_per_wing_W()
     sec = page.section("Oscillator dynamics: steady flapping (Fig. 6)", "simulation")
     sec.p(f"{esc(run.label[0].upper() + run.label[1:])} simulated from rest for {SIMULATION_CYCLES} drive periods "
           f"at its drive frequency "
