@@ -35,6 +35,7 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -62,6 +63,7 @@ class Result:
     figures: list[tuple[Path, Path]] = field(default_factory=list)
     commands: int = 0
     examples: int = 0
+    seconds: dict = field(default_factory=dict)  # command or block -> wall time (s)
 
 
 def parse(text: str) -> list[Block]:
@@ -196,8 +198,10 @@ def run_document(doc: Path, update: bool = False, workdir: Path | None = None) -
             new_body, changed = [], False
             for cmd, expected in _commands(b.text):
                 res.commands += 1
+                t0 = time.perf_counter()
                 proc = subprocess.run(["bash", "-c", cmd], cwd=work, env=env, capture_output=True, text=True,
                                       timeout=600)
+                res.seconds[cmd.split("#")[0].strip()] = time.perf_counter() - t0
                 actual = _clean(proc.stdout + proc.stderr)
                 shown_failure = (expected.strip().split("\n")[-1].startswith("flapmech: ")
                                  if expected.strip() else False)
@@ -219,12 +223,13 @@ def run_document(doc: Path, update: bool = False, workdir: Path | None = None) -
             test = doctest.DocTestParser().get_doctest(b.text, globs, f"{doc.name}:{b.line}", str(doc), b.line - 1)
             report: list[str] = []
             runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
-            old = Path.cwd()
+            old, t0 = Path.cwd(), time.perf_counter()
             os.chdir(work)
             try:
                 runner.run(test, out=report.append, clear_globs=False)
             finally:
                 os.chdir(old)
+            res.seconds[f"pycon block at line {b.line}"] = time.perf_counter() - t0
             globs.update(test.globs)  # DocTest runs on a copy: the next block sees these names
             if runner.failures:
                 res.problems.append(f"{where(b)}: a Python example failed:\n" + "".join(report)[-3000:])
@@ -262,6 +267,8 @@ def main(argv=None) -> int:
               + (" (outputs rewritten)" if update and res.replacements else ""))
         for p in res.problems:
             print("  " + p.replace("\n", "\n    "))
+        slow = sorted(res.seconds.items(), key=lambda kv: -kv[1])[:5]
+        print("  slowest: " + "; ".join(f"{k[:60]} {v:.1f} s" for k, v in slow))
         bad += bool(res.problems)
     return 1 if bad else 0
 
