@@ -61,7 +61,17 @@ def explore_command(
 
     if batch_size is not None and not 1 <= batch_size <= 100_000:
         raise InputError(f"{batch_size} is out of range; allowed [1, 100000]", key="--batch-size")
+    from flapmech.cli.app import compile_notice, note, progress
+
     study = load_study(spec)
+    if study.defaults_taken:
+        meaning = {"base": "base = the embedded default design", "sampling": 'sampling = "grid"',
+                   "compute": "compute = steady at each point's drive frequency",
+                   "batch_size": f"batch_size = {study.batch_size}"}
+        note(f"{spec}: not given, so " + "; ".join(meaning[k] for k in study.defaults_taken))
+    if not quiet:
+        compile_notice()
+        progress(f"{study.name}: {study.n_points} points ({study.compute.kind}) on {scheduler}")
     try:
         run = run_study(study, out, scheduler=scheduler, workers=workers, batch_size=batch_size,
                         progress=_progress(not quiet))
@@ -134,6 +144,11 @@ def explore_plot_command(
     from flapmech.explore.results import open_results
     from flapmech.units import to_si
 
+    from flapmech.cli.model_cmd import FIGURE_SUFFIXES
+    from flapmech.files import check_output_file, save_figure
+
+    fig_path = out or results.with_suffix(".png")
+    check_output_file(fig_path, "--out", FIGURE_SUFFIXES)
     weight_kg = to_si(weight, "kg", key="--weight")
     power_W = to_si(power, "W", key="--power")
     if top < 0:
@@ -145,8 +160,7 @@ def explore_plot_command(
         at_si[k] = to_si(v, unit, key="--at")
     fig = plot_study(ds, x, y, variables=tuple(variables) if variables else MAP_VARS, at=at_si,
                      weight_kg=weight_kg, power_W=power_W, wings=wings)
-    fig_path = out or results.with_suffix(".png")
-    fig.savefig(fig_path, dpi=130)
+    save_figure(fig, fig_path, "--out", dpi=130)
     rows, feasible = best_designs(ds, weight_kg=weight_kg, power_W=power_W, wings=wings, top=top)
     keys = parameter_keys(ds)
     title = (f"best feasible designs (lift >= {weight_kg * 1e3:g} g, power <= {power_W:g} W per wing), "

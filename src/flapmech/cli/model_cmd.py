@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json
+from flapmech.cli.app import app, compile_notice, emit_json, resolve_design
 from flapmech.cli.options import quantity
 
 design_app = typer.Typer(help="Show, export or validate a design file.", no_args_is_help=True)
@@ -18,17 +18,8 @@ DESIGN_ARG = typer.Argument(None, help="Design TOML file (default: the embedded 
                             show_default=False)
 
 
-def resolve_design(path: Optional[Path]):
-    """The design at ``path``, or the embedded default."""
-    from flapmech.design import default_design, load_design
-
-    return default_design() if path is None else load_design(path)
-
-
-def _setup_matplotlib():
-    import matplotlib
-
-    matplotlib.use("Agg")
+#: What ``--plot FILE`` may end in (matplotlib's raster and vector formats).
+FIGURE_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".tif", ".tiff", ".webp")
 
 
 @app.command("simulate")
@@ -43,15 +34,17 @@ def simulate_cmd(
 ):
     """Simulate one wing from rest (Fig. 6) and report its last cycle: amplitude, rotation, lift, power."""
     from flapmech.dynamics.simulate import simulate
+    from flapmech.files import check_output_file, save_figure
 
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
+    compile_notice()
     sim = simulate(d, freq, cycles)
     if plot is not None:
-        _setup_matplotlib()
-        fig = sim.plot()
-        fig.savefig(plot, dpi=150)
+        save_figure(sim.plot(), plot, "--plot", dpi=150)
     if json_out:
-        emit_json(sim.summary())
+        emit_json(sim.to_dict())
         return
     from rich.console import Console
     from rich.table import Table
@@ -66,35 +59,42 @@ def simulate_cmd(
     tab.add_row("mean aero power", f"{sim.mean_aero_power_W:.4f} W")
     tab.add_row("cycle-to-cycle change", f"{sim.cycle_to_cycle_change:.2e}")
     Console().print(tab)
-    if not sim.solver_ok:
-        typer.echo(f"warning: integrator stopped early: {sim.solver_message}", err=True)
+    if not sim.converged:
+        typer.echo(f"warning: integrator stopped early: {sim.message}", err=True)
 
 
 @design_app.command("show")
 def design_show(design: Optional[Path] = DESIGN_ARG,
                 json_out: bool = typer.Option(False, "--json", help=(
-                    "Print one JSON object (SI): name, design (every key, by section), model (the resolved "
-                    "model: the derived mass, centre of mass and inertias of Eq. 13 with the keys it uses) "
-                    "and natural_frequencies_hz (linear, lock off)."))):
-    """Print every key of a design, then its derived mass, inertias and linear natural frequencies."""
+                    "Print one JSON object (SI): name, design (every key, by section), keys_from_file (the "
+                    "keys the file gave; null for the embedded default), model (the resolved model: the derived "
+                    "mass, centre of mass and inertias of Eq. 13 with the keys it uses) and "
+                    "natural_frequencies_hz (linear, lock off)."))):
+    """Print every key of a design in its file unit (marking those the file gave), then its derived mass,
+    inertias and linear natural frequencies."""
     from flapmech.dynamics.model import Oscillator
 
     d = resolve_design(design)
     osc = Oscillator.from_design(d)
     f_n = osc.linear_natural_frequencies_hz()
+    given = d.keys_from_file
     if json_out:
-        emit_json(dict(name=d.name, design=d.to_dict(), model=osc.model_dict(),
-                       natural_frequencies_hz=list(f_n)))
+        emit_json(dict(name=d.name, design=d.to_dict(),
+                       keys_from_file=None if given is None else sorted(given),
+                       model=osc.model_dict(), natural_frequencies_hz=list(f_n)))
         return
     from rich.console import Console
     from rich.table import Table
 
-    tab = Table(title=f"design {d.name}")
-    tab.add_column("key (flapmech design export: what each means)")
+    tab = Table(title=f"design {d.name}" + ("" if given is None else f" ({design})"))
+    tab.add_column("key (design export says what each means)")
     tab.add_column("value", justify="right")
+    tab.add_column("from")
     for key, value in design_rows(d, osc):
-        tab.add_row(key, value)
-    tab.add_row("natural frequencies (linear, lock off)", ", ".join(f"{x:.4g} Hz" for x in f_n))
+        src = ("derived" if key.startswith("model.") else "embedded default" if given is None
+               else "file" if key in given else "default")
+        tab.add_row(key, value, src)
+    tab.add_row("natural frequencies (linear, lock off)", ", ".join(f"{x:.4g} Hz" for x in f_n), "derived")
     Console().print(tab)
 
 
@@ -139,12 +139,15 @@ def design_export(design: Optional[Path] = DESIGN_ARG,
                   out: Optional[Path] = typer.Option(None, "--out", help="Write here instead of stdout.")):
     """Write a design as TOML (every key, with units), e.g. the embedded default to start from."""
     from flapmech.design import design_to_toml
+    from flapmech.files import check_output_file, write_text
 
+    if out is not None:
+        check_output_file(out, "--out", (".toml",), "design file")
     text = design_to_toml(resolve_design(design))
     if out is None:
         typer.echo(text, nl=False)
     else:
-        out.write_text(text)
+        write_text(out, text, "--out")
 
 
 @design_app.command("validate")
@@ -158,11 +161,17 @@ def design_validate(design: Path = typer.Argument(..., help="Design TOML file to
 def reproduce_cmd(out: Path = typer.Option(Path("flapmech-report"), "--out", help="Output folder."),
                   quiet: bool = typer.Option(False, "--quiet", help="No progress output.")):
     """Reproduce the paper's method on the embedded default and write figures and numbers to OUT."""
+    from flapmech.files import staged_folder
     from flapmech.report.reproduce import reproduce
 
-    path = reproduce(out, progress=False if quiet else None)
+    # written into a staging folder beside OUT and moved in when complete: an error or Ctrl-C
+    # leaves OUT as it was
     if not quiet:
-        typer.echo(f"wrote {path}")
+        compile_notice()
+    with staged_folder(out, "--out") as stage:
+        reproduce(stage, progress=False if quiet else None)
+    if not quiet:
+        typer.echo(f"wrote {out / 'report.html'}")
 
 
 @app.command("report")
@@ -171,8 +180,13 @@ def report_cmd(design: Path = typer.Argument(..., help="Design TOML file to repo
                quiet: bool = typer.Option(False, "--quiet", help="No progress output.")):
     """Write the report of any design to OUT: mass budget, aerodynamics, its steady state, frequency response,
     time simulation, motor, linkage, drive train, the design table and the paper's numbers that apply."""
+    from flapmech.files import staged_folder
     from flapmech.report.design import design_report
 
-    path = design_report(design, out, progress=False if quiet else None)
+    d = resolve_design(design)  # a bad file fails here, before anything is written
     if not quiet:
-        typer.echo(f"wrote {path}")
+        compile_notice()
+    with staged_folder(out, "--out") as stage:
+        design_report(d, stage, progress=False if quiet else None, source=str(design))
+    if not quiet:
+        typer.echo(f"wrote {out / 'report.html'}")

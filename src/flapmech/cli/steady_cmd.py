@@ -7,9 +7,10 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import app, emit_json
-from flapmech.cli.model_cmd import DESIGN_ARG, resolve_design
+from flapmech.cli.app import app, compile_notice, emit_json, resolve_design
+from flapmech.cli.model_cmd import DESIGN_ARG, FIGURE_SUFFIXES
 from flapmech.cli.options import quantity
+from flapmech.files import atomic_output, check_output_file, save_figure
 from flapmech.errors import ConvergenceError, InputError
 
 STEADY_JSON_KEYS = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "mean_lift_N", "mean_input_power_W",
@@ -31,15 +32,15 @@ def steady_cmd(
     """Periodic steady state of one wing by Newton shooting: amplitude, rotation, lift, power, stability."""
     from flapmech.steady import steady_state
 
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
+    compile_notice()
     ss = steady_state(d, freq)
     if plot is not None and ss.converged:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        ss.plot().savefig(plot, dpi=150)
+        save_figure(ss.plot(), plot, "--plot", dpi=150)
     if json_out:
-        s = ss.summary()
+        s = ss.to_dict()
         out = {k: s[k] for k in STEADY_JSON_KEYS}
         out.update({k: v for k, v in s.items() if k not in out})
         emit_json(out)
@@ -82,7 +83,7 @@ def sweep_cmd(
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write Fig. 10 (amplitude, lift, power) to this PNG."),
     json_out: bool = typer.Option(False, "--json", help=(
         "Print the curve and its peak as one JSON object: peak_frequency_hz, peak_amplitude_deg, "
-        "fold_frequencies_hz, points, requested (how many frequencies were asked for), failed_frequencies_hz, "
+        "fold_frequencies_hz, points, n_requested (how many frequencies were asked for), failed_frequencies_hz, "
         "converged, message, then per point (arclength order) frequency_hz, flap_amplitude_deg, mean_lift_N, "
         "mean_input_power_W, stable, requested (false: inserted by the continuation), symmetric_orbit, and the "
         "model. Exit status 0 even where frequencies failed (converged is false); without --json that is 1.")),
@@ -92,12 +93,17 @@ def sweep_cmd(
 
     from flapmech.steady import frequency_response
 
-    if points < 2:
+    if not 2 <= points <= 100_000:
         raise InputError(f"{points} is out of range; allowed [2, 100000]", key="--points")
     if not (0 < freq_min < freq_max):
         raise InputError(f"needs 0 < --freq-min < --freq-max, got {freq_min:g} and {freq_max:g} Hz",
                          key="--freq-min")
+    if out is not None:
+        check_output_file(out, "--out", (".csv", ".nc"), "curve file")
+    if plot is not None:
+        check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     d = resolve_design(design)
+    compile_notice()
     import sys
 
     if sys.stdout.isatty() and not json_out:
@@ -110,21 +116,15 @@ def sweep_cmd(
     else:
         fr = frequency_response(d, np.linspace(freq_min, freq_max, points))
     if out is not None:
-        if out.suffix == ".csv":
-            fr.to_csv(out)
-        elif out.suffix == ".nc":
-            fr.to_xarray().to_netcdf(out)
-        else:
-            raise InputError(f"unknown output type {out.suffix!r}; allowed .csv, .nc", key="--out")
+        with atomic_output(out) as tmp:
+            if out.suffix.lower() == ".csv":
+                fr.to_csv(tmp)
+            else:
+                fr.to_xarray().to_netcdf(tmp)
     if plot is not None:
-        import matplotlib
-
-        matplotlib.use("Agg")
-        fr.plot().savefig(plot, dpi=150)
+        save_figure(fr.plot(), plot, "--plot", dpi=150)
     if json_out:
-        emit_json(dict(fr.summary(), frequency_hz=fr.frequency_hz, flap_amplitude_deg=fr.flap_amplitude_deg,
-                       mean_lift_N=fr.mean_lift_N, mean_input_power_W=fr.mean_input_power_W,
-                       stable=fr.stable, requested=fr.requested, symmetric_orbit=fr.symmetric_orbit, model=fr.model))
+        emit_json(fr.to_dict())
         return
     n_req, n_pts = len(fr.requested_frequencies_hz), fr.frequency_hz.size
     added = f" and {n_pts - int(fr.requested.sum())} the continuation added" if n_pts > fr.requested.sum() else ""

@@ -148,16 +148,18 @@ def _map_values(ds, name, fz):
 
 
 def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None, weight_kg=0.022, power_W=0.75,
-               wings=2):
+               wings=2, ax=None):
     """Maps of ``variables`` over parameters ``x`` and ``y`` with the feasible region outlined, and
     the Pareto front of total lift against input power (coloured by wing mass) as the last panel.
 
     Grids are drawn with pcolormesh; a grid with more than two parameters is cut at ``at``
     ({key: value}, nearest grid value; default the middle of each other axis). Sampled studies
     are drawn as scatter plots, the feasible boundary as a contour through the scattered points.
+    ``ax``: ``len(variables) + 1`` Axes to draw on, or None for a new Figure (no pyplot). Returns the Figure.
     """
-    import matplotlib.pyplot as plt
     from matplotlib import tri as mtri
+
+    from flapmech.results import figure_axes
 
     keys = parameter_keys(ds)
     for k, opt in ((x, "--x"), (y, "--y")):
@@ -174,8 +176,7 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
 
     ncol = 2 if nv + 1 > 1 else 1
     nrow = -(-(nv + 1) // ncol)
-    fig, grid_axes = plt.subplots(nrow, ncol, figsize=(11, 3.9 * nrow + 0.6), layout="constrained", squeeze=False)
-    axes = list(grid_axes.ravel())
+    fig, axes = figure_axes(ax, nrow, ncol, figsize=(11, 3.9 * nrow + 0.6))
     for extra in axes[nv + 1:]:
         extra.set_visible(False)
     axes = axes[:nv + 1]

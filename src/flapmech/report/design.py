@@ -26,11 +26,11 @@ from flapmech.report.comparison import DEG, GF
 from flapmech.report.html import Page, esc
 
 
-def design_report(design, out="flapmech-report", progress: bool | None = None) -> Path:
+def design_report(design, out="flapmech-report", progress: bool | None = None, source: str | None = None) -> Path:
     """Write the report of ``design`` (a Design or a design TOML file) to the folder ``out``.
 
     Returns the path of ``report.html``. ``progress``: one line per step on stdout (default: only
-    when stdout is a terminal).
+    when stdout is a terminal). ``source``: the file the design came from, named on the page.
     """
     import matplotlib
 
@@ -38,7 +38,6 @@ def design_report(design, out="flapmech-report", progress: bool | None = None) -
     from flapmech import __version__
     from flapmech.design import Design, load_design
 
-    source = None
     if not isinstance(design, Design):
         source = str(design)
         design = load_design(design)
@@ -96,10 +95,11 @@ def step_steady_state(run) -> None:
 
     page, d = run.page, run.design
     ss = steady_state(d)
-    weight, budget = run.weight_N(), run.power_budget_per_wing_W()
+    weight, budget = run.vehicle_weight_N(d), run.power_budget_per_wing_W()
     sec = page.section("The design's periodic steady state", "steady-state")
     sec.p(f"The periodic orbit of one wing at the design's drive frequency, found by Newton shooting "
-          f"(Eqs. 17-22), its stability from the Floquet multipliers. The vehicle of Sec. IV-A weighs "
+          f"(Eqs. 17-22), its stability from the Floquet multipliers. The default mission's vehicle with two of "
+          f"these wings weighs "
           f"{page.num('steady_state.vehicle_weight_N', weight, 'gf', scale=1 / GF)}; the motor gives each wing "
           f"{page.num('steady_state.power_budget_per_wing_W', budget, 'W')} at its peak power.")
     page.store("steady_state.converged", bool(ss.converged))

@@ -32,6 +32,7 @@ from flapmech.dynamics.model import PSI_STAR, Oscillator
 from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import InputError, check_range
+from flapmech.results import figure_axes, jsonable, result_repr
 from flapmech.steady.newton import MapEvaluation, Newton, newton
 from flapmech.steady.shooting import MAX_STEPS_PER_HALF_PERIOD, Shooting, _peak, steady_state
 
@@ -159,27 +160,37 @@ class FrequencyResponse:
         return dict(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
                     fold_frequencies_hz=[float(x) for x in self.fold_frequencies_hz],
                     points=int(self.frequency_hz.size),
-                    requested=int(len(self.requested_frequencies_hz)),
+                    n_requested=int(len(self.requested_frequencies_hz)),
                     failed_frequencies_hz=[float(x) for x in self.failed_frequencies_hz],
                     converged=self.converged, message=self.message)
 
-    def plot(self, axes=None, color="C3", label=None):
+    def to_dict(self) -> dict:
+        """The summary and, per point (arclength order), the curve; JSON-safe: what ``flapmech sweep --json`` prints."""
+        return jsonable(dict(self.summary(), frequency_hz=self.frequency_hz, flap_amplitude_deg=self.flap_amplitude_deg,
+                             mean_lift_N=self.mean_lift_N, mean_input_power_W=self.mean_input_power_W,
+                             stable=self.stable, requested=self.requested, symmetric_orbit=self.symmetric_orbit,
+                             model=self.model))
+
+    def __repr__(self) -> str:
+        return result_repr(f"FrequencyResponse of {self.design_name or 'a design'}, {self.frequency_hz.size} points", dict(
+            peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
+            folds=len(self.fold_frequencies_hz)), "converged", self.converged, self.message)
+
+    def plot(self, ax=None, color="C3", label=None):
         """Fig. 10: amplitude, mean lift and input power against frequency.
 
         Stable branches solid, unstable ones dashed; a dot at each requested frequency (the line
         alone where the continuation inserted points); an x on the frequency axis where a requested
-        frequency did not converge; the amplitude peak labelled above the top panel. Several
-        responses can share ``axes`` (each with its ``color`` and ``label``); the legend, beside the
-        top panel, lists them and the line styles.
+        frequency did not converge; the amplitude peak labelled above the top panel. ``ax``: three
+        Axes to draw on (e.g. another response's figure's axes, to overlay, each response with its
+        ``color`` and ``label``; the legend beside the top panel lists them and the line styles), or
+        None for a new Figure (no pyplot). Returns the Figure.
         """
-        import matplotlib.pyplot as plt
         from matplotlib.lines import Line2D
 
         from flapmech.viz.style import label_vline, legend_outside
 
-        if axes is None:
-            fig, axes = plt.subplots(3, 1, figsize=(7.5, 7), sharex=True, constrained_layout=True)
-        fig = axes[0].figure
+        fig, axes = figure_axes(ax, 3, 1, figsize=(7.5, 7), sharex=True)
         series = (self.flap_amplitude_deg, self.mean_lift_N * 1e3, self.mean_input_power_W)
         labels = ("flap amplitude (deg)", "mean lift, one wing (mN)", "input power, one wing (W)")
         req = self.requested

@@ -136,8 +136,8 @@ def _animation(design, frequency_hz, cycles, n_frames, dpi):
     from flapmech.dynamics.simulate import simulate
 
     sim = simulate(design, frequency_hz, cycles=cycles)
-    if not sim.solver_ok:
-        raise InputError(f"the simulation stopped early ({sim.solver_message}); try another frequency",
+    if not sim.converged:
+        raise InputError(f"the simulation stopped early ({sim.message}); try another frequency",
                          key="frequency_hz")
     f = sim.frequency_hz
     period = 1.0 / f

@@ -94,10 +94,12 @@ class DriveTrainSweep:
     points: list = field(default_factory=list, repr=False)  # (u, s) per point, for warm starts
 
     def __repr__(self) -> str:
-        n_st = int(np.sum(self.stable))
-        return (f"DriveTrainSweep({self.parameter}: {self.parameter_value.size} points, {n_st} stable, "
-                f"folds at {np.round(self.fold_values, 4).tolist()}, converged={self.converged}, "
-                f"message={self.message!r})")
+        from flapmech.results import result_repr
+
+        return result_repr("DriveTrainSweep", dict(
+            parameter=self.parameter, points=int(self.parameter_value.size), stable_points=int(np.sum(self.stable)),
+            folds=", ".join(f"{v:.5g}" for v in self.fold_values) or "none"), "converged", self.converged,
+            self.message)
 
     def states_at(self, value: float) -> list[dict]:
         """The operating points where the curve crosses ``value`` (linear between neighbours)."""
@@ -116,11 +118,14 @@ class DriveTrainSweep:
         return out
 
     def to_dict(self) -> dict[str, Any]:
+        """The points (lists along the curve), the folds and the status; JSON-safe."""
+        from flapmech.results import jsonable
+
         out: dict[str, Any] = {"parameter": self.parameter}
         for k in _FIELDS:
             out[k] = getattr(self, k).tolist()
         out.update(fold_values=self.fold_values.tolist(), converged=bool(self.converged), message=self.message)
-        return out
+        return jsonable(out)
 
     def to_xarray(self):
         import xarray as xr
@@ -129,16 +134,12 @@ class DriveTrainSweep:
         return xr.Dataset(data, attrs=dict(parameter=self.parameter, converged=int(self.converged),
                                            message=self.message, fold_values=self.fold_values))
 
-    def plot(self, axes=None):
-        """Mean crank speed, total lift and electrical power against the parameter; unstable dashed."""
-        if axes is None:
-            from matplotlib.backends.backend_agg import FigureCanvasAgg
-            from matplotlib.figure import Figure
+    def plot(self, ax=None):
+        """Mean crank speed, total lift and electrical power against the parameter on three Axes
+        ``ax`` or a new Figure (no pyplot); unstable points dashed, folds marked. Returns the Figure."""
+        from flapmech.results import figure_axes
 
-            fig = Figure(figsize=(7, 7.5), layout="constrained")
-            FigureCanvasAgg(fig)
-            axes = fig.subplots(3, 1, sharex=True)
-        fig = axes[0].figure
+        fig, axes = figure_axes(ax, 3, 1, figsize=(7, 7.5), sharex=True)
         v = self.parameter_value
         rows = ((self.mean_crank_speed_hz, "mean crank speed (Hz)"),
                 (1e3 * self.total_mean_lift_N, "total mean lift (mN)"),
@@ -194,6 +195,9 @@ class _Curve:
             lam = mu * self.lam_ref
             if self.parameter == "flywheel_inertia_kg_m2":
                 fw = lam
+            elif "." in self.parameter:  # a design key, e.g. springs.K_f1_Nm_per_rad
+                section, key = self.parameter.split(".", 1)
+                design = design.replace(**{section: {key: lam}})
             elif self.parameter == "voltage_V":
                 motor = motor.with_voltage(lam)
             else:
@@ -255,30 +259,32 @@ def _natural_step(cur, u, t, method):
 
 
 def _robust_section(res, rtol):
-    """A section crank angle far from every lock switch of both wings, and the orbit's state there.
-
-    The section map keeps the lock states it has at the section; along a continuation they must
-    not change there. The crank angle whose sample is farthest (cyclically) from the nearest
-    change of either wing's lock state is the most robust choice. Returns (angle, x, s), with x
-    refined by Newton on that section's map.
-    """
-    from flapmech.actuator.drivetrain.solve import _MAP, solve_section
+    """A section far from every lock switch (``solve.robust_section``) and the orbit refined there."""
+    from flapmech.actuator.drivetrain.solve import robust_section, solve_section
 
     train = Train(res.design, res.motor, res.linkage, res.flywheel_inertia_kg_m2, rtol, 1e-3)
-    n = 512
-    rev = train.revolution(res.section_state, res.section_lock_states, t_out=res.period_s * np.arange(n) / n)
-    S = rev.lock_samples
-    change = np.any(S != np.roll(S, 1, axis=0), axis=1)
-    if not np.any(change):
-        return 0.0, res.section_state, tuple(res.section_lock_states)
-    idx = np.flatnonzero(change)
-    k = np.arange(n)
-    d = np.min(np.abs(((k[:, None] - idx[None, :]) + n // 2) % n - n // 2), axis=1)  # cyclic distance
-    i = int(np.argmax(d))
-    angle = float(rev.samples[i, 0])
-    x, s = rev.samples[i, _MAP], (int(S[i, 0]), int(S[i, 1]))
+    angle, x, s = robust_section(train, res.section_state, res.section_lock_states, res.period_s)
     x, s, nm, _, _ = solve_section(train.with_section(angle), x, s, 1e-8, 12)
     return angle, x, tuple(s)
+
+
+def parameter_start_value(design, motor, flywheel_inertia_kg_m2, parameter) -> float:
+    """The parameter's own value: the flywheel, a numeric motor field, or a design key ``section.key``."""
+    from flapmech.actuator.motor import MotorGearbox
+
+    if parameter == "flywheel_inertia_kg_m2":
+        return float(flywheel_inertia_kg_m2)
+    if "." in parameter:
+        section, key = parameter.split(".", 1)
+        value = getattr(getattr(design, section, None), key, None)
+        if isinstance(value, (int, float)) and not isinstance(value, bool):
+            return float(value)
+    elif parameter in MotorGearbox.__dataclass_fields__ and isinstance(getattr(motor, parameter), (int, float)):
+        return float(getattr(motor, parameter))
+    names = sorted(k for k in MotorGearbox.__dataclass_fields__ if isinstance(getattr(motor, k), (int, float)))
+    raise InputError(f"must be flywheel_inertia_kg_m2, a numeric motor field ({', '.join(names)}) or a numeric "
+                     f"design key as section.key (e.g. springs.K_f1_Nm_per_rad), got {parameter!r}",
+                     key="parameter")
 
 
 def _tangent(Jz, Fm, t_prev):
@@ -291,12 +297,14 @@ def _tangent(Jz, Fm, t_prev):
     return t
 
 
-def _point_row(tm, x, rev, value):
+def _point_row(tm, x, rev, value, var_rev=None):
+    """The point's quantities from its revolution ``rev``; its multipliers from ``var_rev`` (the
+    last revolution with variational equations, ``rev`` itself by default)."""
     T = rev.period_s
     from flapmech.actuator.drivetrain.model import IL, IR, ML, MR, Q_ELEC, W1
 
     y = rev.y_end
-    mu = tm.multipliers(rev)
+    mu = tm.multipliers(rev if var_rev is None else var_rev)
     Y = rev.samples  # 256 samples over (about) one period
     w = Y[:, W1]
     amp = [math.degrees(float(np.nanmax(np.abs(Y[:, o])))) for o in (ML, MR)]
@@ -319,8 +327,9 @@ def drivetrain_continuation(design=None, motor=None, linkage=None, *, parameter:
         As in :func:`drivetrain_steady_state`; the curve starts at the motor's (or flywheel's)
         own value of ``parameter``, on the operating point that ``start`` seeks.
     parameter : str
-        ``"voltage_V"``, another numeric field of the motor (e.g. ``"gear_ratio"``), or
-        ``"flywheel_inertia_kg_m2"``.
+        ``"voltage_V"``, another numeric field of the motor (e.g. ``"gear_ratio"``),
+        ``"flywheel_inertia_kg_m2"``, or a numeric design key as ``section.key`` (e.g.
+        ``"springs.K_f1_Nm_per_rad"``).
     value_range : (float, float)
         The range of the parameter. From each start's operating point (at the motor's own value of
         the parameter, which must lie in the range) the curve is followed up and down until it
@@ -337,17 +346,8 @@ def drivetrain_continuation(design=None, motor=None, linkage=None, *, parameter:
     -------
     DriveTrainSweep
     """
-    from flapmech.actuator.motor import MotorGearbox
-
     design, motor, linkage = resolve_parts(design, motor, linkage)
-    if parameter == "flywheel_inertia_kg_m2":
-        lam0 = float(flywheel_inertia_kg_m2)
-    elif parameter in MotorGearbox.__dataclass_fields__ and isinstance(getattr(motor, parameter), (int, float)):
-        lam0 = float(getattr(motor, parameter))
-    else:
-        names = sorted(k for k in MotorGearbox.__dataclass_fields__ if isinstance(getattr(motor, k), (int, float)))
-        raise InputError(f"must be flywheel_inertia_kg_m2 or a numeric motor field ({', '.join(names)}), "
-                         f"got {parameter!r}", key="parameter")
+    lam0 = parameter_start_value(design, motor, flywheel_inertia_kg_m2, parameter)
     if value_range is None or len(value_range) != 2:
         raise InputError("is needed: (lowest, highest) value of the parameter", key="value_range")
     lo, hi = (check_range(v, "value_range", 0.0, lo_open=True) for v in value_range)
@@ -417,24 +417,31 @@ def _trace(cur, x0, lam0, lam_ref, direction, lo, hi, method, progress, paramete
         u_pred = u + h * t
         Fm_pred = Fm
 
-        def evaluate(v, with_var, fine, u_pred=u_pred, t=t, Fm_pred=Fm_pred):
-            res = cur.evaluate(v, with_var=True)
+        last_var = {}
+
+        def evaluate(v, with_var, fine, u_pred=u_pred, t=t, Fm_pred=Fm_pred, last_var=last_var):
+            res = cur.evaluate(v, with_var=with_var)
             if res is None:
                 return None
-            _, evp = res
+            tm_v, evp = res
             F = np.concatenate([evp.F, [t @ (v - u_pred)]])
+            if not with_var:
+                return MapEvaluation(F, None, res)
+            last_var.update(J=evp.J, tm=tm_v, rev=evp.payload[1])
             J = np.vstack([np.column_stack([evp.J, Fm_pred]), t])  # the parameter column frozen (a chord)
             return MapEvaluation(F, J, res)
 
+        # the last iterate, predicted to converge, is integrated without variational equations:
+        # its tangent and multipliers are those of the iterate before it (within 100 tol)
         nm = newton(evaluate, u_pred, Newton(tol=method.tol, max_iter=method.max_corrector, max_step=max(h, 0.05),
-                                             coarse_until=0.0, skip_last_variational=False), fine_from_start=True)
-        ok = nm.converged and np.linalg.norm(nm.z - u_pred) <= max(0.5 * h, 10 * method.tol)
+                                             coarse_until=0.0, skip_last_variational=True), fine_from_start=True)
+        ok = nm.converged and np.linalg.norm(nm.z - u_pred) <= max(0.5 * h, 10 * method.tol) and "J" in last_var
         if ok:
             tm_new, ev_new = nm.evaluation.payload
             Fm_new = cur.f_mu(nm.z, ev_new.F)
             ok = Fm_new is not None
         if ok:
-            t_new = _tangent(ev_new.J, Fm_new, t)
+            t_new = _tangent(last_var["J"], Fm_new, t)
             ok = t_new @ t > 0.5  # turned by more than 60 deg in one step: it jumped to another branch
         if not ok:
             if skipping:
@@ -473,7 +480,7 @@ def _trace(cur, x0, lam0, lam_ref, direction, lo, hi, method, progress, paramete
             folds.append(float((u[-1] + w * (nm.z[-1] - u[-1])) * lam_ref))
         u, t, Fm = nm.z, t_new, Fm_new
         lam = float(u[-1] * lam_ref)
-        rows.append(_point_row(tm_new, tm_new.to_x(u[:-1]), ev_new.payload[1], lam))
+        rows.append(_point_row(tm_new, tm_new.to_x(u[:-1]), ev_new.payload[1], lam, last_var["rev"]))
         pts.append(u.copy())
         if progress is not None:
             progress(len(rows), lam)

@@ -44,6 +44,7 @@ from flapmech.hybrid.systems import TRAIN
 from flapmech.steady.newton import MapEvaluation, Newton, newton
 
 STARTS = ("resonant", "rest", "ramp")
+SEED_REVOLUTIONS = 3  # revolutions marched from the one-harmonic seed before Newton
 _MAP = np.array([W1, ML, ML + 1, ML + 2, ML + 3, MR, MR + 1, MR + 2, MR + 3])  # section unknowns in y
 _KINK_IDX = np.array(KINKS, dtype=np.int64)
 
@@ -85,12 +86,13 @@ class Train:
         self.kinks = _KINK_IDX if self.osc.params[AERO_ON] != 0.0 else np.zeros(0, dtype=np.int64)
         _, self.b = motor.load_line
 
-    def with_section(self, crank_angle_rad: float) -> "Train":
-        """The same train with its section at ``crank_angle_rad`` (revolutions start and end there)."""
+    def with_section(self, crank_angle_rad: float, stop_rad: float | None = None) -> "Train":
+        """The same train with its section at ``crank_angle_rad`` (revolutions start there and end
+        there one turn later, or at ``stop_rad``)."""
         out = object.__new__(Train)
         out.__dict__.update(self.__dict__)
         out.lk = self.lk.copy()
-        out.lk[LK_STOP] = crank_angle_rad + TWO_PI
+        out.lk[LK_STOP] = crank_angle_rad + TWO_PI if stop_rad is None else stop_rad
         out.P = self.P[:5] + (out.lk,)
         out.section_angle_rad = float(crank_angle_rad)
         return out
@@ -485,7 +487,7 @@ def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rt
 def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=None, *,
                             flywheel_inertia_kg_m2: float = 0.0, start: str = "resonant",
                             initial: DriveTrainSteadyState | None = None,
-                            initial_crank_speed_hz: float | None = None, transient_revolutions: int = 3,
+                            initial_crank_speed_hz: float | None = None, transient_revolutions: int = 60,
                             settle_revolutions: int = 400, ramp_revolutions: int = 200,
                             rtol: float = 1e-7, tol: float = 1e-6, max_iterations: int = 25,
                             samples: int = 720, capture: float = 1e-3) -> DriveTrainSteadyState:
@@ -515,7 +517,9 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         With ``start="resonant"``: the constant-speed guess at this crank speed (Hz) instead of
         the power balance; picks another periodic orbit where there are several.
     transient_revolutions : int
-        Revolutions of the coupled model integrated after the constant-speed guess, >= 0.
+        Revolutions of the coupled model integrated at most after the constant-speed guess (where
+        the one-harmonic seed did not converge), stopping once the crank speed changes by less
+        than 1e-4 a revolution; >= 0.
     settle_revolutions, ramp_revolutions : int
         For ``start="rest"|"ramp"``: revolutions at most to settle, and revolutions of the ramp.
     rtol : float
@@ -578,7 +582,11 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
             # the cheap seed: one-harmonic balance of the wings; kept where Newton lands near it
             x = np.concatenate([[TWO_PI * f_h], *(2 * [harmonic_wing_state(train, f_h)])])
             s = (int(lock_state(x[2], train.psi_star)),) * 2
-            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples, restarts=1)
+            for _ in range(SEED_REVOLUTIONS):  # the crank's speed profile settles within a revolution
+                rev = train.revolution(x, s, rtol=1e-5)
+                x, s = next_state(train, x, rev), rev.s_end
+                n_rev += 1
+            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, restarts=1, warm=True)
             n_rev += n_newton
             if nm is not None and nm.converged and abs(x1[0] / TWO_PI - f_h) < 0.25 * f_h:
                 return _result(train, x1, s1, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start,
@@ -586,10 +594,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         f0, y0 = constant_speed_guess(train, initial_crank_speed_hz)
         x = np.concatenate([[TWO_PI * f0], y0, y0])
         s = (int(lock_state(y0[1], train.psi_star)),) * 2
-        for _ in range(transient_revolutions):
-            rev = train.revolution(x, s, rtol=1e-6)
-            x, s = next_state(train, x, rev), rev.s_end
-            n_rev += 1
+        x, s, n = settle(train, x, s, transient_revolutions, change_tol=1e-4)
+        n_rev += n
     else:
         # from rest: crank at theta_1 = 0 with a small speed (the section needs omega > 0), wings still
         x = np.zeros(9)
@@ -599,10 +605,63 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                          ramp_revolutions=ramp_revolutions if start == "ramp" else 0)
         n_rev += n
         start_label = start
-    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, samples=samples,
-                                           warm=initial is not None)
+    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, warm=initial is not None)
     n_rev += n_newton
+    if nm is None or not nm.converged:
+        # the lock states at theta_1 = 0 keep changing (a wing switches right at the section):
+        # solve on a section far from every switch, then carry the orbit back to theta_1 = 0
+        got = _via_robust_section(train, x, s, tol, max_iterations, samples)
+        if got is not None:
+            x, s, nm, tm, n = got
+            n_rev += n
     return _result(train, x, s, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start, start_label)
+
+
+def robust_section(train: Train, x, s, period_s: float, n: int = 512):
+    """A section crank angle far from every lock switch of both wings, and the state there.
+
+    A section map keeps the lock states it has at the section; they must not change there from
+    one iterate to the next. The crank angle whose sample is farthest (cyclically) from the
+    nearest change of either wing's lock state, over the revolution from (x, s), is the most robust
+    choice. Returns (angle rad, x, s) there, or None where the revolution fails.
+    """
+    try:
+        rev = train.revolution(x, s, t_out=period_s * np.arange(n) / n)
+    except ConvergenceError:
+        return None
+    S = rev.lock_samples
+    ok = np.all(np.isfinite(rev.samples[:, 0]))
+    change = np.any(S != np.roll(S, 1, axis=0), axis=1)
+    if not ok or not np.any(change):
+        return train.section_angle_rad, np.asarray(x, float), tuple(int(v) for v in s)
+    idx = np.flatnonzero(change)
+    k = np.arange(n)
+    d = np.min(np.abs(((k[:, None] - idx[None, :]) + n // 2) % n - n // 2), axis=1)  # cyclic distance
+    i = int(np.argmax(d))
+    return float(rev.samples[i, TH1]), rev.samples[i, _MAP].copy(), (int(S[i, 0]), int(S[i, 1]))
+
+
+def _via_robust_section(train: Train, x, s, tol, max_iterations, samples):
+    """Solve on a robust section, then the orbit's state at theta_1 = 0 and a warm solve there."""
+    try:
+        x, s, n = settle(train, x, s, 20)
+        period = train.revolution(x, s, rtol=1e-6).period_s
+    except ConvergenceError:
+        return None
+    found = robust_section(train, x, s, period)
+    if found is None:
+        return None
+    angle, xa, sa = found
+    tr_a = train.with_section(angle)
+    xa, sa, nm, tm, n_a = solve_section(tr_a, xa, sa, tol, max_iterations)
+    if nm is None or not nm.converged:
+        return None
+    back = tr_a.with_section(angle, stop_rad=TWO_PI).revolution(xa, sa)  # on to theta_1 = 2 pi = 0
+    x0, s0 = back.y_end[_MAP].copy(), back.s_end
+    x0, s0, nm0, tm0, n0 = solve_section(train, x0, s0, tol, max_iterations, warm=True, restarts=1)
+    if nm0 is not None and nm0.converged:
+        return x0, s0, nm0, tm0, n + n_a + n0 + 2
+    return None
 
 
 def _inputs(train: Train) -> dict:
@@ -625,10 +684,16 @@ def _inputs(train: Train) -> dict:
 
 def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start) -> DriveTrainSteadyState:
     rev = nm.evaluation.payload[1] if (nm is not None and nm.evaluation is not None) else None
-    if rev is None or rev.samples is None or not np.all(np.isfinite(rev.samples)):
+    if rev is None:
         rev, t, Y, out = train.periodic_samples(x, s, samples)
     else:
-        t, Y = rev.t, rev.samples
+        # the histories, equally spaced over the orbit's own period: the (deterministic) last
+        # revolution retraced once with those sample times
+        t = rev.period_s * np.arange(samples) / samples
+        rev = train.revolution(x, s, t_out=t, t_max=2.0 * rev.period_s)
+        Y = rev.samples
+        if not np.all(np.isfinite(Y)):
+            raise ConvergenceError("drive train: sampling the periodic revolution failed")
         out = np.empty((samples, 6))
         outputs_along(Y, train.P, out)
     # the multipliers of the last iterate that carried the variational equations (within 100 tol)
