@@ -9,6 +9,7 @@ from typing import Annotated, Optional
 import typer
 
 from flapmech.cli.app import app, emit_json
+from flapmech.cli.options import quantity
 from flapmech.results import jsonable
 from flapmech.errors import InputError
 
@@ -41,7 +42,7 @@ def build_command(
         help="Springs to consider: auto (the lightest of torsion springs and flexures), torsion or flexure. "
              "Default: auto.")] = "auto",
     safety_factor: Annotated[float, typer.Option(
-        "--safety-factor", metavar="X",
+        "--safety-factor", metavar="X", parser=quantity("1", "--safety-factor"),
         help="Static and fatigue margin a chosen spring should reach, in [1, 100]; a part below it but above 1 "
              "is made and flagged, below 1 at every size it cannot be made. Default: 1.5.")] = 1.5,
     as_json: Annotated[bool, typer.Option(
