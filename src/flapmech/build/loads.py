@@ -156,7 +156,7 @@ class LinkageLoads:
             from matplotlib.backends.backend_agg import FigureCanvasAgg
             from matplotlib.figure import Figure
 
-            fig = Figure(figsize=(8, 9), layout="constrained")
+            fig = Figure(figsize=(9.5, 9), layout="constrained")
             FigureCanvasAgg(fig)
             axes = fig.subplots(4, 1, sharex=True)
         fig = axes[0].figure
@@ -184,9 +184,11 @@ class LinkageLoads:
         ax.set_xlabel("crank shaft angle (deg)")
         ax.set_xlim(0, 360)
         ax.set_xticks(range(0, 361, 90))
+        from flapmech.viz.style import legend_outside
+
         for a in axes:
             a.grid(alpha=0.3)
-            a.legend(loc="upper right", fontsize="x-small", frameon=False, ncol=2)
+            legend_outside(a, fontsize=8)  # beside the curves, not on them
         axes[0].set_title(f"linkage loads over one steady revolution: peak crank torque "
                           f"{1e3 * self.peak_crank_torque_Nm:.3g} mN m", fontsize="medium")
         return fig

@@ -96,11 +96,29 @@ def duffing_design(design):
                           environment=dict(air_density_kg_m3=0.2), drive=dict(amplitude_rad=math.radians(3)))
 
 
-@_entry("drivetrain")
-def _drivetrain(design):
+_SOLVED: dict = {}
+
+
+def _drivetrain_state(design):
+    """The coupled drive train's steady state, solved once for the entries that draw it."""
     from flapmech.actuator.drivetrain import drivetrain_steady_state
 
-    return _fig(drivetrain_steady_state(design).plot())
+    if id(design) not in _SOLVED:
+        _SOLVED.clear()
+        _SOLVED[id(design)] = drivetrain_steady_state(design)
+    return _SOLVED[id(design)]
+
+
+@_entry("drivetrain")
+def _drivetrain(design):
+    return _fig(_drivetrain_state(design).plot())
+
+
+@_entry("build-linkage-loads")
+def _build_loads(design):
+    from flapmech.build.loads import linkage_loads
+
+    return _fig(linkage_loads(_drivetrain_state(design)).plot())
 
 
 @_entry("drivetrain-sweep")
