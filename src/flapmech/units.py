@@ -56,8 +56,8 @@ def to_si(value, unit: str, *, key: str | None = None, source: str | None = None
         # radians are dimensionless in pint; "deg" -> rad works through to()
         x = float(q.to(target).magnitude)
     except pint.errors.DimensionalityError:
-        raise InputError(f"{value!r} has the wrong unit; expected a quantity in {unit}", key=key,
-                         source=source) from None
+        expected = "a dimensionless number" if unit == "1" else f"a quantity in {unit}"
+        raise InputError(f"{value!r} has the wrong unit; expected {expected}", key=key, source=source) from None
     except Exception:  # noqa: BLE001 -- a magnitude that is not a real number ("1j m"), an overflow
         raise InputError(f"cannot read {value!r} as a quantity in {unit}", key=key, source=source) from None
     if not math.isfinite(x):

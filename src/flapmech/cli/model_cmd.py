@@ -8,7 +8,8 @@ from typing import Optional
 
 import typer
 
-from flapmech.cli.app import all_keys, app, compile_notice, emit_json, resolve_design
+from flapmech.cli.app import app, compile_notice, emit_json, resolve_design
+from flapmech.cli.options import quantity
 
 design_app = typer.Typer(help="Show, export or validate a design file.", no_args_is_help=True)
 app.add_typer(design_app, name="design")
@@ -24,8 +25,10 @@ FIGURE_SUFFIXES = (".png", ".svg", ".pdf", ".jpg", ".jpeg", ".eps", ".tif", ".ti
 @app.command("simulate")
 def simulate_cmd(
     design: Optional[Path] = DESIGN_ARG,
-    freq: Optional[float] = typer.Option(None, "--freq", help="Drive frequency in Hz (default: the design's)."),
-    cycles: float = typer.Option(20, "--cycles", help="Drive periods to simulate from rest."),
+    freq: Optional[float] = typer.Option(None, "--freq", metavar="HZ", parser=quantity("Hz", "--freq"),
+                                         help="Drive frequency, e.g. 9.2 or '9.2 Hz' (default: the design's)."),
+    cycles: float = typer.Option(20, "--cycles", parser=quantity("1", "--cycles"),
+                                 help="Drive periods to simulate from rest (a number; > 0)."),
     json_out: bool = typer.Option(False, "--json", help="Print one JSON object (SI) instead of a table."),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the Fig. 6 time histories to this PNG/SVG."),
 ):
@@ -63,9 +66,12 @@ def simulate_cmd(
 @design_app.command("show")
 def design_show(design: Optional[Path] = DESIGN_ARG,
                 json_out: bool = typer.Option(False, "--json", help=(
-                    "Print the design (SI), keys_from_file (the keys the file gave; null for the embedded "
-                    "default), the resolved model and the natural frequencies as JSON."))):
-    """Print a design's keys (marking those the file gave), its derived mass, inertias and natural frequencies."""
+                    "Print one JSON object (SI): name, design (every key, by section), keys_from_file (the "
+                    "keys the file gave; null for the embedded default), model (the resolved model: the derived "
+                    "mass, centre of mass and inertias of Eq. 13 with the keys it uses) and "
+                    "natural_frequencies_hz (linear, lock off)."))):
+    """Print every key of a design in its file unit (marking those the file gave), then its derived mass,
+    inertias and linear natural frequencies."""
     from flapmech.dynamics.model import Oscillator
 
     d = resolve_design(design)
@@ -81,18 +87,51 @@ def design_show(design: Optional[Path] = DESIGN_ARG,
     from rich.table import Table
 
     tab = Table(title=f"design {d.name}" + ("" if given is None else f" ({design})"))
-    tab.add_column("key")
-    tab.add_column("value (SI)", justify="right")
+    tab.add_column("key (design export says what each means)")
+    tab.add_column("value", justify="right")
     tab.add_column("from")
-    for key in all_keys(d):
-        sec, name = key.split(".")
-        v = getattr(getattr(d, sec), name)
-        src = "embedded default" if given is None else ("file" if key in given else "default")
-        tab.add_row(key, f"{v:.6g}" if isinstance(v, float) else str(v), src)
-    for k, v in osc.model_dict().items():
-        tab.add_row(k, f"{v:.6g}" if isinstance(v, float) else str(v), "derived")
-    tab.add_row("natural frequencies (lock off, linear)", ", ".join(f"{x:.3f} Hz" for x in f_n), "derived")
+    for key, value in design_rows(d, osc):
+        src = ("derived" if key.startswith("model.") else "embedded default" if given is None
+               else "file" if key in given else "default")
+        tab.add_row(key, value, src)
+    tab.add_row("natural frequencies (linear, lock off)", ", ".join(f"{x:.4g} Hz" for x in f_n), "derived")
     Console().print(tab)
+
+
+def design_rows(d, osc) -> list[tuple[str, str]]:
+    """(key, value with unit) for every key of ``d``, then every key its model derives (``model.*``)."""
+    from dataclasses import fields
+
+    from flapmech.design import SECTIONS
+    from flapmech.spec import to_display
+
+    rows, names = [], set()
+    for sec in SECTIONS:
+        for f in fields(getattr(d, sec)):
+            v = getattr(getattr(d, sec), f.name)
+            if v is None:
+                continue
+            names.add(f.name)
+            rows.append((f"{sec}.{f.name}", _with_unit(v, f.metadata, to_display)))
+    units = {"wing_mass_kg": ("kg", "g"), "com_chord_offset_m": ("m", "mm")}
+    for k, v in osc.model_dict().items():
+        if k in names or k in ("drive_amplitude_rad", "aero_model"):
+            continue  # the design's own keys, shown above
+        si, shown = units.get(k, ("kg*m**2", None))
+        meta = {"unit": si, "toml_unit": shown}
+        rows.append((f"model.{k}", _with_unit(v, meta, to_display) if isinstance(v, float) else str(v)))
+    return rows
+
+
+def _with_unit(v, meta, to_display) -> str:
+    if isinstance(v, str):
+        return v
+    if meta.get("integer") or isinstance(v, int):
+        return str(int(v))
+    unit = meta.get("toml_unit") or meta["unit"]
+    x = to_display(v, meta["unit"], unit) if meta.get("toml_unit") else v
+    unit = "" if unit == "1" else " " + unit.replace("**", "^").replace("*", " ")
+    return f"{x:.6g}{unit}"
 
 
 @design_app.command("export")
@@ -131,5 +170,23 @@ def reproduce_cmd(out: Path = typer.Option(Path("flapmech-report"), "--out", hel
         compile_notice()
     with staged_folder(out, "--out") as stage:
         reproduce(stage, progress=False if quiet else None)
+    if not quiet:
+        typer.echo(f"wrote {out / 'report.html'}")
+
+
+@app.command("report")
+def report_cmd(design: Path = typer.Argument(..., help="Design TOML file to report on."),
+               out: Path = typer.Option(Path("flapmech-report"), "--out", help="Output folder."),
+               quiet: bool = typer.Option(False, "--quiet", help="No progress output.")):
+    """Write the report of any design to OUT: mass budget, aerodynamics, its steady state, frequency response,
+    time simulation, motor, linkage, drive train, the design table and the paper's numbers that apply."""
+    from flapmech.files import staged_folder
+    from flapmech.report.design import design_report
+
+    d = resolve_design(design)  # a bad file fails here, before anything is written
+    if not quiet:
+        compile_notice()
+    with staged_folder(out, "--out") as stage:
+        design_report(d, stage, progress=False if quiet else None, source=str(design))
     if not quiet:
         typer.echo(f"wrote {out / 'report.html'}")

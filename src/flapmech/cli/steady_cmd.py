@@ -9,6 +9,7 @@ import typer
 
 from flapmech.cli.app import app, compile_notice, emit_json, resolve_design
 from flapmech.cli.model_cmd import DESIGN_ARG, FIGURE_SUFFIXES
+from flapmech.cli.options import quantity
 from flapmech.files import atomic_output, check_output_file, save_figure
 from flapmech.errors import ConvergenceError, InputError
 
@@ -19,7 +20,8 @@ STEADY_JSON_KEYS = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "m
 @app.command("steady")
 def steady_cmd(
     design: Optional[Path] = DESIGN_ARG,
-    freq: Optional[float] = typer.Option(None, "--freq", help="Drive frequency in Hz (default: the design's)."),
+    freq: Optional[float] = typer.Option(None, "--freq", metavar="HZ", parser=quantity("Hz", "--freq"),
+                                         help="Drive frequency, e.g. 9.2 or '9.2 Hz' (default: the design's)."),
     json_out: bool = typer.Option(False, "--json", help=(
         "Print one JSON object (SI, one wing): frequency_hz, flap_amplitude_deg, rotation_max_deg, mean_lift_N, "
         "mean_input_power_W, converged, stable, floquet_max_abs, model, then mean_aero_power_W, "
@@ -68,15 +70,23 @@ def steady_cmd(
 @app.command("sweep")
 def sweep_cmd(
     design: Optional[Path] = DESIGN_ARG,
-    freq_min: float = typer.Option(..., "--freq-min", help="Lowest drive frequency (Hz)."),
-    freq_max: float = typer.Option(..., "--freq-max", help="Highest drive frequency (Hz)."),
-    points: int = typer.Option(50, "--points", help="Number of frequencies, equally spaced."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Write the curve to FILE.csv or FILE.nc."),
+    freq_min: float = typer.Option(..., "--freq-min", metavar="HZ", parser=quantity("Hz", "--freq-min"),
+                                   help="Lowest drive frequency, e.g. 7 or '7 Hz'."),
+    freq_max: float = typer.Option(..., "--freq-max", metavar="HZ", parser=quantity("Hz", "--freq-max"),
+                                   help="Highest drive frequency, e.g. 12 or '12 Hz'."),
+    points: int = typer.Option(50, "--points", help=(
+        "Number of requested frequencies, equally spaced (a count). Where they are more than 3 % apart "
+        "the continuation adds points between them; the output marks which points were requested.")),
+    out: Optional[Path] = typer.Option(None, "--out", help=(
+        "Write the curve to FILE.csv or FILE.nc: one row per point, then one per frequency that did not converge "
+        "(NaN values), with the columns converged, stable and requested (0: inserted by the continuation).")),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write Fig. 10 (amplitude, lift, power) to this PNG."),
     json_out: bool = typer.Option(False, "--json", help=(
         "Print the curve and its peak as one JSON object: peak_frequency_hz, peak_amplitude_deg, "
-        "fold_frequencies_hz, points, converged, message, then per point (arclength order) frequency_hz, "
-        "flap_amplitude_deg, mean_lift_N, mean_input_power_W, stable, symmetric_orbit, and the model.")),
+        "fold_frequencies_hz, points, n_requested (how many frequencies were asked for), failed_frequencies_hz, "
+        "converged, message, then per point (arclength order) frequency_hz, flap_amplitude_deg, mean_lift_N, "
+        "mean_input_power_W, stable, requested (false: inserted by the continuation), symmetric_orbit, and the "
+        "model. Exit status 0 even where frequencies failed (converged is false); without --json that is 1.")),
 ):
     """Frequency response of one wing by continuation (Fig. 10), with the resonance peak located."""
     import numpy as np
@@ -116,5 +126,11 @@ def sweep_cmd(
     if json_out:
         emit_json(fr.to_dict())
         return
-    typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz "
-               f"({fr.frequency_hz.size} points, {fr.message})")
+    n_req, n_pts = len(fr.requested_frequencies_hz), fr.frequency_hz.size
+    added = f" and {n_pts - int(fr.requested.sum())} the continuation added" if n_pts > fr.requested.sum() else ""
+    typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.2f} deg at {fr.peak_frequency_hz:.3f} Hz; "
+               f"{int(fr.requested.sum())} of {n_req} requested frequencies solved{added}")
+    if not fr.converged:
+        failed = ", ".join(f"{x:.4g}" for x in fr.failed_frequencies_hz)
+        raise ConvergenceError(f"{fr.message}" + (f" (at {failed} Hz; marked converged = 0 in --out and x in --plot)"
+                                                  if failed else ""))

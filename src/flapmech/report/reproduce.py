@@ -40,6 +40,10 @@ PAPER_MASSES_KG = {
 _MASS_KEYS = {"KP-00 motor": "motor", "gearbox": "gearbox", "li-poly cell": "battery",
               "control system": "control", "wings, frame and four-bar": "wings_frame_fourbar"}
 
+#: Sections of the summary whose numbers do not depend on the design (its motor, linkage, the air):
+#: what a report on another design can still hold against the paper.
+DESIGN_FREE = ("mission", "motor", "aerodynamics", "linkage")
+
 SIMULATION_CYCLES = 30
 FREQUENCY_RESPONSE_HZ = np.linspace(5.0, 18.0, 53)  # 0.25 Hz apart: the continuation steps no farther
 
@@ -58,6 +62,11 @@ class _Run:
     t0: float = field(default_factory=time.perf_counter)
     cache: dict = field(default_factory=dict)
     files: list = field(default_factory=list)
+    # what the report is about: the embedded default (reproduce) or a user's design (report/design.py)
+    name: str = "default"
+    label: str = "the default design"
+    paper: bool = True  # the paper's own designs: optimized designs and every paper comparison
+    frequencies_hz: np.ndarray = field(default_factory=lambda: FREQUENCY_RESPONSE_HZ)
 
     def say(self, msg: str) -> None:
         if self.progress:
@@ -85,9 +94,16 @@ class _Run:
             self.cache["motor"] = load_motor("kp00")
         return self.cache["motor"]
 
+    def power_budget_per_wing_W(self) -> float:
+        """Half the motor's peak output power: what one wing may draw."""
+        return self.motor().operating_points().peak_power_W / 2
+
     def optimized(self) -> dict:
         """``{"peak-power": Design, "peak-efficiency": Design}`` of the default mission (Sec. IV-A)."""
         if "optimized" not in self.cache:
+            if not self.paper:
+                self.cache["optimized"] = {}
+                return self.cache["optimized"]
             from flapmech.optimize import paper_designs
 
             self.say("optimizing the designs at the motor's peak power and peak efficiency (the default "
@@ -169,8 +185,8 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
 def _write_designs(run: _Run) -> None:
     from flapmech.design import save_design
 
-    save_design(run.design, run.out / "design-default.toml")
-    run.files.append("design-default.toml")
+    save_design(run.design, run.out / f"design-{run.name}.toml")
+    run.files.append(f"design-{run.name}.toml")
     for name, d in run.optimized().items():
         save_design(d, run.out / f"design-{name}.toml")
         run.files.append(f"design-{name}.toml")
@@ -208,7 +224,7 @@ def step_mission(run: _Run) -> None:
                      else "<i>as the paper</i>"])
     rows.append(["<b>total</b>", "<b>" + page.num("mission.total_mass_kg", total, "g", scale=1e3) + "</b>",
                  ""])
-    rows.append(["<i>of which two wings of the default design</i>", "",
+    rows.append([f"<i>of which two wings of {esc(run.label)}</i>", "",
                  page.num("mission.default_two_wing_mass_kg", 2 * wing_mass, "g", scale=1e3)])
     sec.table(["component", "paper", "flapmech"], rows)
     sec.p(f"Weight <i>mg</i> = {page.num('mission.weight_N', weight, 'N')} = "
@@ -287,7 +303,7 @@ def step_momentum(run: _Run) -> None:
           "a large amplitude at a low frequency.")
     png = run.save(momentum_figure(lift, rho, (amp, R, p_ideal)), "momentum-hover-power")
     sec.figure(png, "Ideal (induced) hover power of the 22 g vehicle against stroke amplitude and wing length; "
-               "the star is the default design's simulated amplitude and wing length.",
+               f"the star is {esc(run.label)}'s simulated amplitude and wing length.",
                "ideal hover power against stroke amplitude and wing length")
     page.store("momentum.lift_N", lift)
     page.store("momentum.n_wings", 2)
@@ -301,7 +317,7 @@ def step_momentum(run: _Run) -> None:
         rows.append(cells)
     sec.table(["Φ", "R = 80 mm", "R = 130 mm", "R = 160 mm"], rows,
               caption="Ideal hover power (both wings) for the vehicle's weight")
-    sec.p(f"At the default design's amplitude Φ = "
+    sec.p(f"At {esc(run.label)}'s amplitude Φ = "
           f"{page.num('momentum.design_point.stroke_amplitude_rad', amp, 'deg', scale=1 / DEG)} and wing length "
           f"R = {page.num('momentum.design_point.wing_length_m', R, 'mm', scale=1e3)} the induced velocity is "
           f"{page.num('momentum.design_point.induced_velocity_m_s', v_s, 'm/s')} and the ideal power "
@@ -362,7 +378,7 @@ def step_linkage(run: _Run) -> None:
     from flapmech.actuator.linkage import synthesize_double_fourbar
 
     page = run.page
-    lk = synthesize_double_fourbar(30.0)
+    lk = synthesize_double_fourbar(math.degrees(run.design.drive.amplitude_rad))
     sec = page.section("Actuator: the double four-bar (Fig. 8)", "linkage")
     sec.p("Two four-bars on one crank shaft turn its rotation into the two levers' oscillation "
           "φ = Φ<sub>o</sub> sin ωt (Sec. IV, Fig. 7). flapmech synthesizes the link lengths by "
@@ -398,8 +414,8 @@ def step_frequency_response(run: _Run) -> None:
 
     page = run.page
     sec = page.section("Steady-state frequency response (Fig. 10)", "frequency-response")
-    designs = {"default": run.design, **run.optimized()}
-    f = FREQUENCY_RESPONSE_HZ
+    designs = {run.name: run.design, **run.optimized()}
+    f = run.frequencies_hz
     page.store("frequency_response.frequencies_hz", [float(x) for x in f])
     sec.p(f"The periodic steady state of one wing traced from "
           f"{page.num('frequency_response.frequency_min_hz', float(f.min()), 'Hz')} to "
@@ -455,15 +471,22 @@ def _frequency_response_figures(run: _Run, sec, responses: dict) -> None:
     groups: dict[int, list[str]] = {}
     for name, resp in responses.items():
         groups.setdefault(id(resp), []).append(name)
+    # a design whose curve coincides with a later one's (the default is the peak-power optimum to
+    # the optimizer's tolerance) is not drawn under it, where no one could see it: the later
+    # curve's label names both
+    twins: dict[str, list[str]] = {}
+    for name in responses:
+        twin = _same_curve(responses, name)
+        if twin:
+            twins.setdefault(twin, []).append(name)
+    hidden = {n for names in twins.values() for n in names}
     for i, (name, resp) in enumerate(responses.items()):
         names = groups[id(resp)]
-        if name != names[-1]:
+        if name != names[-1] or name in hidden:
             continue  # drawn once, under the last of its names
         color = _RESPONSE_COLORS.get(name, f"C{i}")
-        label = name if len(names) == 1 else f"{name} (= {', '.join(names[:-1])})"
-        twin = _same_curve(responses, name)
-        if twin:  # the default is the peak-power optimum to the optimizer's tolerance: say so
-            label = f"{label} (drawn under {twin})"
+        same = names[:-1] + twins.get(name, [])
+        label = name if not same else f"{name} (= {', '.join(same)})"
         try:
             if fig is None:
                 fig = figure_of(resp.plot(color=color, label=label))
@@ -489,14 +512,15 @@ def step_simulation(run: _Run) -> None:
     page, d = run.page, run.design
     sim = run.simulation()
     weight = run.vehicle_weight_N(d)
-    budget = run.motor().operating_points().peak_power_W / 2
+    budget = run.power_budget_per_wing_W()
     sec = page.section("Oscillator dynamics: steady flapping (Fig. 6)", "simulation")
-    sec.p(f"The default design simulated from rest for {SIMULATION_CYCLES} drive periods at its drive frequency "
+    sec.p(f"{esc(run.label[0].upper() + run.label[1:])} simulated from rest for {SIMULATION_CYCLES} drive periods "
+          f"at its drive frequency "
           f"(Eqs. 17-22 with the blade-element loads of Eqs. 7-11); the numbers are those of the last period "
           f"(Eqs. 23-24).")
     png = run.save(sim.plot(cycles=3), "fig6-steady-cycles")
     sec.figure(png, "Flapping angle θ with the drive φ, rotation ψ against the lock angles "
-               "and lift over the last three drive periods of the default design.",
+               f"and lift over the last three drive periods of {esc(run.label)}.",
                "flapping, rotation and lift over three steady cycles", paper_figure="6")
     S = "simulation."
     rows = [
@@ -523,11 +547,13 @@ def step_simulation(run: _Run) -> None:
     ]
     page.store(S + "cycles", SIMULATION_CYCLES)
     page.store(S + "converged", bool(sim.converged))
-    sec.table(["", "default design"], rows)
+    sec.table(["", run.name], rows)
     if not sim.converged:
         sec.note(f"The integrator stopped early: {esc(sim.message)}.", "warning")
 
     opt = run.optimized()
+    if not opt:
+        return
     rows, area = [], {}
     for name, od in opt.items():
         s = simulate(od, cycles=SIMULATION_CYCLES)
@@ -565,9 +591,9 @@ def step_design_table(run: _Run) -> None:
     from flapmech.dynamics.model import Oscillator
 
     page, d = run.page, run.design
-    designs = {"default": d, **run.optimized()}
+    designs = {run.name: d, **run.optimized()}
     sec = page.section("The design", "design")
-    sec.p(f"Every key of the design files (<code>design-default.toml</code>"
+    sec.p(f"Every key of the design files (<code>design-{esc(run.name)}.toml</code>"
           + "".join(f", <code>design-{esc(n)}.toml</code>" for n in run.optimized())
           + "), in the display unit of the TOML files (the JSON holds SI). Edit a copy "
           "(<code>flapmech design export &gt; my.toml</code>) to make a design of your own.")
@@ -638,7 +664,7 @@ def step_paper_numbers(run: _Run) -> None:
           "<span class='status differs'>differs</span> with the discrepancy that explains it. Only the "
           "reproduced rows are evidence that flapmech's physics agrees with the paper's.")
     rows, counts = [], {b: 0 for b in BASES}
-    for pv in PAPER_VALUES:
+    for pv in (PAPER_VALUES if run.paper else [v for v in PAPER_VALUES if v.key.split(".")[0] in DESIGN_FREE]):
         value = pv.flapmech_value(page.summary)
         basis = pv.basis(value)
         counts[basis] += 1
