@@ -12,8 +12,11 @@ the map's derivative are the orbit's nontrivial Floquet multipliers.
 Where to start matters: the default vehicle has two stable operating points at 3.3 V
 (docs/paper-discrepancies.md, the constant-speed assumption). ``start`` says which one is sought:
 
-- ``"resonant"``: the constant-speed estimate -- the lowest crank speed where the motor's output
-  power (Eq. 30) falls to what both wings absorb on the ideal drive -- then Newton;
+- ``"resonant"``: the orbit nearest the wings' flapping resonance (``wing_resonance_hz``): the
+  wings on the ideal drive there by one-harmonic balance, three revolutions of the coupled model,
+  then Newton; kept when it lands within 25 % of the resonance, else the constant-speed estimate
+  (the lowest crank speed where the motor's output power, Eq. 30, falls to what both wings absorb
+  on the ideal drive) is the seed;
 - ``"rest"``: switched on from rest at full voltage, integrated revolution by revolution until it
   settles, then Newton from there;
 - ``"ramp"``: the supply voltage raised from 0 in equal steps, one per revolution, over
@@ -316,42 +319,22 @@ def _ideal_wing_state(design: Design, frequency_hz: float, warm, phase: float = 
 
 
 def _harmonic(train: Train, f_hz: float):
-    """(t0, y0, mean input power W of one wing) on the ideal drive at f_hz by one-harmonic balance."""
-    from flapmech.dynamics.model import KF1, PHI0
+    """(t0, y0): one wing's state on the ideal drive at f_hz by one-harmonic balance."""
     from flapmech.steady.shooting import harmonic_guess
 
-    osc = train.osc.at_frequency(f_hz)
-    t0, y0 = harmonic_guess(osc)
-    w = TWO_PI * f_hz
-    lag = w * t0 - 0.5 * math.pi  # theta = A sin(omega t - lag): P = K_f1 A Phi_o omega sin(lag) / 2
-    return t0, y0, 0.5 * osc.params[KF1] * y0[0] * osc.params[PHI0] * w * math.sin(lag)
+    return harmonic_guess(train.osc.at_frequency(f_hz))
 
 
-def harmonic_crossing_hz(train: Train) -> float | None:
-    """The lowest crank speed (Hz) where the motor's output power (Eq. 30) falls to what both wings
-    absorb by one-harmonic balance (``shooting.harmonic_guess``): a seed for the resonant orbit
-    that costs no integration. None where there is no crossing below the no-load speed."""
-    from flapmech.actuator.motor import crank_speed_for_load_rad_s, output_power_W
+def wing_resonance_hz(train: Train) -> float:
+    """The wings' flapping resonance (Hz) with the rotation at the lock: sqrt(K_f1 / J(psi*)) / 2 pi,
+    J(psi*) = J_x sin^2 psi* + J_z cos^2 psi* + J_h, the inertia of Eq. (18) (the seed of the
+    resonant operating point; the one-harmonic balance of ``shooting.harmonic_guess`` uses it too)."""
+    from flapmech.dynamics.model import JH, JX, JZ, KF1
 
-    def surplus(f):
-        return float(output_power_W(train.motor, TWO_PI * f)) - 2.0 * _harmonic(train, f)[2]
-
-    f_nl = crank_speed_for_load_rad_s(train.motor, 0.0) / TWO_PI
-    lo = 0.0
-    for f in f_nl * np.arange(1, 33) / 32.0:
-        if surplus(f) <= 0.0:
-            hi = f
-            break
-        lo = f
-    else:
-        return None
-    for _ in range(30):  # bisection to 1e-9 of the bracket
-        mid = 0.5 * (lo + hi)
-        if surplus(mid) > 0.0:
-            lo = mid
-        else:
-            hi = mid
-    return 0.5 * (lo + hi)
+    p = train.osc.params
+    ps = p[PSI_STAR]
+    J = p[JX] * math.sin(ps) ** 2 + p[JZ] * math.cos(ps) ** 2 + p[JH]
+    return math.sqrt(max(p[KF1], 1e-12) / J) / TWO_PI
 
 
 def section_phase(train: Train) -> float:
@@ -367,7 +350,7 @@ def harmonic_wing_state(train: Train, f_hz: float):
     the ideal drive at rtol 1e-5."""
     from flapmech.dynamics.simulate import run
 
-    t0, y0, _ = _harmonic(train, f_hz)
+    t0, y0 = _harmonic(train, f_hz)
     T = 1.0 / f_hz
     t1 = T * (math.ceil(t0 / T - 1e-9) + 2 + section_phase(train) / TWO_PI)
     tr = run(train.osc.at_frequency(f_hz), y0, t0, t1, rtol=1e-5, atol=1e-8)
@@ -487,7 +470,7 @@ def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rt
 def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=None, *,
                             flywheel_inertia_kg_m2: float = 0.0, start: str = "resonant",
                             initial: DriveTrainSteadyState | None = None,
-                            initial_crank_speed_hz: float | None = None, transient_revolutions: int = 60,
+                            initial_crank_speed_hz: float | None = None, transient_revolutions: int = 3,
                             settle_revolutions: int = 400, ramp_revolutions: int = 200,
                             rtol: float = 1e-7, tol: float = 1e-6, max_iterations: int = 25,
                             samples: int = 720, capture: float = 1e-3) -> DriveTrainSteadyState:
@@ -517,9 +500,9 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         With ``start="resonant"``: the constant-speed guess at this crank speed (Hz) instead of
         the power balance; picks another periodic orbit where there are several.
     transient_revolutions : int
-        Revolutions of the coupled model integrated at most after the constant-speed guess (where
-        the one-harmonic seed did not converge), stopping once the crank speed changes by less
-        than 1e-4 a revolution; >= 0.
+        Revolutions of the coupled model integrated after the constant-speed guess (where the
+        one-harmonic seed did not converge near its speed), >= 0. Few: marching on from there
+        may run away from the resonance to the fast operating point.
     settle_revolutions, ramp_revolutions : int
         For ``start="rest"|"ramp"``: revolutions at most to settle, and revolutions of the ramp.
     rtol : float
@@ -577,9 +560,9 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
             initial_crank_speed_hz = check_range(initial_crank_speed_hz, "initial_crank_speed_hz", 0.0, 1000.0,
                                                  lo_open=True, unit="Hz")
         start_label = start
-        f_h = harmonic_crossing_hz(train) if initial_crank_speed_hz is None else None
+        f_h = wing_resonance_hz(train) if initial_crank_speed_hz is None else None
         if f_h is not None:
-            # the cheap seed: one-harmonic balance of the wings; kept where Newton lands near it
+            # the cheap seed: the wings' resonance, one-harmonic balance there; kept where Newton lands near it
             x = np.concatenate([[TWO_PI * f_h], *(2 * [harmonic_wing_state(train, f_h)])])
             s = (int(lock_state(x[2], train.psi_star)),) * 2
             for _ in range(SEED_REVOLUTIONS):  # the crank's speed profile settles within a revolution
@@ -594,8 +577,10 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         f0, y0 = constant_speed_guess(train, initial_crank_speed_hz)
         x = np.concatenate([[TWO_PI * f0], y0, y0])
         s = (int(lock_state(y0[1], train.psi_star)),) * 2
-        x, s, n = settle(train, x, s, transient_revolutions, change_tol=1e-4)
-        n_rev += n
+        for _ in range(transient_revolutions):  # a few only: marching on may run away from the resonance
+            rev = train.revolution(x, s, rtol=1e-6)
+            x, s = next_state(train, x, rev), rev.s_end
+            n_rev += 1
     else:
         # from rest: crank at theta_1 = 0 with a small speed (the section needs omega > 0), wings still
         x = np.zeros(9)
