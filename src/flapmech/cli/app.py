@@ -9,7 +9,6 @@ from __future__ import annotations
 import importlib
 import json
 import sys
-from typing import Any
 
 import typer
 
@@ -95,8 +94,9 @@ def _note_partial(obj, path, kind: str, show: str) -> None:
     keys = getattr(obj, "keys_from_file", None)
     if keys is None:
         return
-    total = len(all_keys(obj))
-    missing = [k for k in all_keys(obj) if k not in keys]
+    every = all_keys(obj)
+    total = len(every)
+    missing = [k for k in every if k not in keys]
     if missing:
         note(f"{path}: gives {total - len(missing)} of {total} {kind} keys; the other {len(missing)} are the embedded "
              f"default {kind}'s (`flapmech {show} {path}` marks which)")
@@ -116,7 +116,7 @@ def all_keys(obj) -> list[str]:
     return out
 
 
-def resolve_design(path, key: str | None = None):
+def resolve_design(path):
     """The design at ``path`` (a note on stderr when the file leaves keys to the default), or the
     embedded default when ``path`` is None."""
     from flapmech.design import default_design, load_design

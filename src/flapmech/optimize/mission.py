@@ -22,7 +22,6 @@ allowance gives the paper's 22.1 g; the embedded default's 0.31 g wings give 22.
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
