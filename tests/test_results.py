@@ -34,11 +34,12 @@ def results(tmp_path_factory):
         "DoubleFourBar": synthesize_double_fourbar(30.0, n_starts=1),
         "StudyRun": run_study(load_study(spec), scheduler="serial"),
         "OptimizationResult": flapmech.optimize.paper_results()["peak-power"],
+        "DriveTrainSteadyState": flapmech.drivetrain_steady_state(),
     }
 
 
 NAMES = ["Simulation", "SteadyState", "FrequencyResponse", "MotorCurves", "DoubleFourBar", "StudyRun",
-         "OptimizationResult"]
+         "OptimizationResult", "DriveTrainSteadyState"]
 
 
 @pytest.mark.parametrize("name", NAMES)
@@ -95,7 +96,8 @@ def test_plot_without_pyplot_and_on_given_axes(results, name):
     assert sum(len(a.get_lines()) for a in target.axes) > 0
 
 
-@pytest.mark.parametrize("name", ["Simulation", "SteadyState", "FrequencyResponse", "MotorCurves", "StudyRun"])
+@pytest.mark.parametrize("name", ["Simulation", "SteadyState", "FrequencyResponse", "MotorCurves", "StudyRun",
+                                  "DriveTrainSteadyState"])
 def test_to_xarray_where_there_is_an_axis(results, name):
     ds = results[name].to_xarray()
     assert ds.sizes and all(size > 0 for size in ds.sizes.values())
