@@ -1,9 +1,8 @@
 """What every result object shares (see docs/model-reference.md, "Results").
 
 Every result (``Simulation``, ``SteadyState``, ``FrequencyResponse``, ``OptimizationResult``,
-``MotorCurves``, ``DoubleFourBar``, ``StudyRun``, ``DriveTrainSteadyState``) offers ``converged`` (or
-``feasible``) and
-``message``; ``to_dict()``, JSON-safe (NaN as None), which is what ``--json`` prints;
+``MotorCurves``, ``DoubleFourBar``, ``StudyRun``, ``DriveTrainSteadyState``) offers ``converged``
+(or ``feasible``) and ``message``; ``to_dict()``, JSON-safe (NaN as None), which is what ``--json`` prints;
 ``to_xarray()`` where it has a time or frequency axis; ``plot(ax=None)``, which draws on the
 axes given or on a new :class:`matplotlib.figure.Figure` (never pyplot's global state), computes
 nothing new and returns the Figure; and a ``repr`` of a few lines with the key figures.
