@@ -36,6 +36,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.motor_cmd",
     "flapmech.cli.linkage_cmd",
     "flapmech.cli.build_cmd",
+    "flapmech.cli.vehicle_cmd",
 )
 
 
