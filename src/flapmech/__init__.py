@@ -17,6 +17,7 @@ from flapmech._kernel_cache import ensure_consistent as _ensure_kernel_cache
 
 _ensure_kernel_cache()  # before any compiled kernel is loaded from numba's cache
 
+from flapmech.aerodynamics.loads import AeroLoads, aerodynamic_loads  # noqa: E402
 from flapmech.design import Design, default_design, design_from_dict, load_design, save_design  # noqa: E402
 from flapmech.dynamics.model import Oscillator  # noqa: E402
 from flapmech.dynamics.simulate import Simulation, simulate  # noqa: E402
@@ -29,6 +30,8 @@ from flapmech.actuator.drivetrain import (DriveTrainSteadyState, drivetrain_cont
 __version__ = "0.1.0"
 
 __all__ = [
+    "AeroLoads",
+    "aerodynamic_loads",
     "Continuation",
     "ConvergenceError",
     "DriveTrainSteadyState",

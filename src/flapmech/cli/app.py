@@ -35,6 +35,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.optimize_cmd",
     "flapmech.cli.motor_cmd",
     "flapmech.cli.linkage_cmd",
+    "flapmech.cli.aero_cmd",
     "flapmech.cli.build_cmd",
     "flapmech.cli.vehicle_cmd",
 )
