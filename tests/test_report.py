@@ -30,9 +30,9 @@ import flapmech
 from flapmech.report import reproduce as rp
 from flapmech.report.html import Page, format_number, get_nested
 
-SECTION_IDS = ["mission", "aerodynamics", "momentum", "motor", "linkage", "frequency-response", "simulation",
+SECTION_IDS = ["mission", "aerodynamics", "aero-models", "momentum", "motor", "linkage", "frequency-response", "simulation",
                "design", "paper-numbers", "discrepancies"]
-SUMMARY_SECTIONS = ["meta", "mission", "motor", "aerodynamics", "momentum", "linkage", "frequency_response",
+SUMMARY_SECTIONS = ["meta", "mission", "motor", "aerodynamics", "aero_models", "momentum", "linkage", "frequency_response",
                     "simulation", "optimized", "design", "paper_comparison", "paper_comparison_counts",
                     "discrepancies"]
 

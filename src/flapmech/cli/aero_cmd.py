@@ -8,6 +8,7 @@ from typing import Optional
 
 import typer
 
+from flapmech.cli.options import quantity
 from flapmech.cli.app import app, emit_json
 from flapmech.cli.model_cmd import DESIGN_ARG, resolve_design
 from flapmech.errors import InputError
@@ -134,7 +135,9 @@ def loads_cmd(
 @aero_app.command("models")
 def models_cmd(
     design: Optional[Path] = DESIGN_ARG,
-    freq: Optional[float] = typer.Option(None, "--freq", help="Drive frequency in Hz (default: the design's)."),
+    freq: Optional[float] = typer.Option(None, "--freq", metavar="HZ", parser=quantity("Hz", "--freq"),
+                                         help="Drive frequency in Hz, or with units ('9.2 Hz'); default: the "
+                                              "design's."),
     json_out: bool = typer.Option(False, "--json", help=(
         "Print one JSON object: design, frequency_hz, weight_N (default mission's vehicle with this design's "
         "wings), n_wings, then per case model, terms, label, converged, message, flap_amplitude_deg, "

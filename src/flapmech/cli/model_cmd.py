@@ -125,6 +125,8 @@ def design_rows(d, osc) -> list[tuple[str, str]]:
 def _with_unit(v, meta, to_display) -> str:
     if isinstance(v, str):
         return v
+    if isinstance(v, (tuple, list)):  # a list-valued key (aero.terms)
+        return ", ".join(str(x) for x in v)
     if meta.get("integer") or isinstance(v, int):
         return str(int(v))
     unit = meta.get("toml_unit") or meta["unit"]

@@ -41,6 +41,19 @@ def step_aero_models(run) -> None:
     sec.table(["model [terms]", "amplitude", "max rotation", "mean lift", "input power", "lift / weight"], rows,
               caption=f"Steady states of <code>{esc(d.name)}</code> at {res.frequency_hz:.4g} Hz "
                       "(<code>flapmech aero models</code>)")
+    try:
+        ww = res.case("whitney2010", ("translation", "rotational_circulation", "rotational_damping", "added_mass"))
+    except KeyError:
+        ww = None
+    if ww is not None and ww.converged:
+        lw = res.lift_to_weight(ww)
+        page.store("aero_models.whitney2010_all_terms_lifts_weight", bool(lw >= 1.0))
+        sec.p(f"Under Whitney &amp; Wood 2010 with all its terms this design "
+              f"{'still lifts' if lw >= 1.0 else '<b>does not lift</b>'} its vehicle: lift / weight "
+              f"{page.num('aero_models.whitney2010_all_terms_lift_to_weight', lw, '', sig=2)}, mostly the added "
+              "mass (the air's pitch inertia detunes the resonance and the wing no longer reaches its lock; "
+              "docs/paper-discrepancies.md, item 19). The optimizer can design against that model "
+              "(<code>[aero] model</code> and <code>terms</code> in the start design).")
     png = run.save(res.plot(), "aero-models")
     sec.figure(png, "Lift of all wings against the vehicle weight, and input power, under each model.",
                "bar charts of lift and power per aerodynamic model")

@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from flapmech.report.comparison import BASES, DEG, DIFFERS, GF, PAPER_VALUES, PENDING, REPRODUCED
+from flapmech.report.aero_models import step_aero_models
 from flapmech.report.html import Page, esc, pretty_unit
 
 #: Sec. IV-A: the vehicle's components (kg).
@@ -155,6 +156,7 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
 
     steps = (("mission and mass budget", step_mission),
              ("aerodynamics (Fig. 5)", step_aerodynamics),
+             ("aerodynamic models", step_aero_models),
              ("momentum theory (Eqs. 1-6)", step_momentum),
              ("motor and gearbox (Fig. 9)", step_motor),
              ("double four-bar (Fig. 8)", step_linkage),
