@@ -149,12 +149,16 @@ class Train:
         return Revolution(float(t_end), y_end, (int(sv[0]), int(sv[1])), Phi if with_var else None, int(n_fev),
                           int(n_ev), Y, lock_samples=S)
 
-    def periodic_samples(self, x, s, n: int):
-        """The revolution from section state ``x`` with ``n`` equally spaced samples in [0, T)."""
-        rev = self.revolution(x, s)
-        t = rev.period_s * np.arange(n) / n
+    def periodic_samples(self, x, s, n: int, period_s: float | None = None):
+        """The revolution from section state ``x`` with ``n`` equally spaced samples in [0, T).
+
+        ``period_s``: the revolution's period where already known (else one pass finds it).
+        """
+        if period_s is None:
+            period_s = self.revolution(x, s).period_s
+        t = period_s * np.arange(n) / n
         # the integrator is deterministic: the second pass retraces the first and samples it
-        rev = self.revolution(x, s, t_out=t, t_max=2.0 * rev.period_s)
+        rev = self.revolution(x, s, t_out=t, t_max=2.0 * period_s)
         Y = rev.samples
         if not np.all(np.isfinite(Y)):
             raise ConvergenceError("drive train: sampling the periodic revolution failed")
@@ -668,19 +672,10 @@ def _inputs(train: Train) -> dict:
 
 
 def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start) -> DriveTrainSteadyState:
-    rev = nm.evaluation.payload[1] if (nm is not None and nm.evaluation is not None) else None
-    if rev is None:
-        rev, t, Y, out = train.periodic_samples(x, s, samples)
-    else:
-        # the histories, equally spaced over the orbit's own period: the (deterministic) last
-        # revolution retraced once with those sample times
-        t = rev.period_s * np.arange(samples) / samples
-        rev = train.revolution(x, s, t_out=t, t_max=2.0 * rev.period_s)
-        Y = rev.samples
-        if not np.all(np.isfinite(Y)):
-            raise ConvergenceError("drive train: sampling the periodic revolution failed")
-        out = np.empty((samples, 6))
-        outputs_along(Y, train.P, out)
+    last = nm.evaluation.payload[1] if (nm is not None and nm.evaluation is not None) else None
+    # the histories, equally spaced over the orbit's own period: the (deterministic) last
+    # revolution retraced once with those sample times
+    rev, t, Y, out = train.periodic_samples(x, s, samples, None if last is None else last.period_s)
     # the multipliers of the last iterate that carried the variational equations (within 100 tol)
     J_rev = tm.last_var_rev if tm is not None and tm.last_var_rev is not None else train.revolution(
         x, s, with_var=True)
