@@ -46,7 +46,10 @@ class Continuation:
     frequency.  samples : samples per half period used for the amplitude.  max_points : arclength
     steps at most.  arclength : follow folds by pseudo-arclength continuation (False: the natural
     sweep up and, where it jumps, down only).  max_step : longest arclength step, in the scaled
-    unknowns (rad, rad/s over omega_ref, f/f_ref).
+    unknowns (rad, rad/s over omega_ref, f/f_ref).  reuse_jacobian : a natural step starts with
+    chord steps on the previous point's Jacobian (no variational equations; refreshed where the
+    chord contracts poorly, near |mu| = 1 or a fold, and every few points; False: a Jacobian
+    for every point, as before).  predictor_points : points of the polynomial predictor (4: cubic).
     """
 
     rtol: float = 1e-7
@@ -57,6 +60,8 @@ class Continuation:
     max_points: int = 2000
     arclength: bool = True
     max_step: float = 0.05
+    reuse_jacobian: bool = True
+    predictor_points: int = 4
 
 
 @dataclass(frozen=True)
@@ -256,6 +261,14 @@ _RANGE_MARGIN = 0.1  # fraction of the range the trace may leave it by to get ro
 #: A corrector iterate this close to the curve (scaled residual) lends its monodromy to the next,
 #: which is then integrated without variational equations.
 SKIP_VAR_RESIDUAL = 1e-4
+#: A chord step (old Jacobian) whose residual fell by at least this factor is followed by another.
+CHORD_CONTRACTION = 0.2
+#: A point's Jacobian starts the next point's Newton only where its |mu| is below _MU_REUSE, its
+#: fold distance min |eig(G_z)| above _GAP_REUSE (clear of _FOLD_POSSIBLE) and it was inherited
+#: over fewer than _MAX_JAC_AGE steps.
+_MU_REUSE = 0.8
+_GAP_REUSE = 0.35
+_MAX_JAC_AGE = 8
 
 
 class _Curve:
@@ -333,6 +346,9 @@ class _Point:
     requested: bool = True
     tangent: np.ndarray | None = None
     symmetric: bool = True  # False: an orbit that breaks the mirror symmetry (whole-period shooting)
+    Jx: np.ndarray | None = None  # G_z at this point, or at the neighbour it was taken from (chord)
+    z_best: np.ndarray | None = None  # the state plus Newton's next step (predictor input; u is the evaluated one)
+    jac_age: int = 0  # 0: Jx and mu computed at this point; k: inherited over k natural steps
 
     @property
     def lam(self) -> float:
@@ -434,12 +450,15 @@ class _Tracer:
             cur = self._curves[phase] = _Curve(self.osc, phase, self.f_ref, self.m)
         return cur
 
-    def natural(self, lam, phase, z_guess, requested=True, branch=1):
+    def natural(self, lam, phase, z_guess, requested=True, branch=1, near: _Point | None = None):
         """Newton in the state at fixed lambda (``steady/newton.py``): a _Point, or None.
 
         Within SKIP_VAR_RESIDUAL of the curve an iterate is integrated without variational
         equations (a chord step); Newton from that close lands within ~its residual squared, so
         the last monodromy stands for the point's (stability, fold test) to ~SKIP_VAR_RESIDUAL.
+        With ``near`` (a neighbouring point of the same section phase) whose Jacobian may be
+        reused (:meth:`reusable`), Newton starts with chord steps on it; a point that needed no
+        new Jacobian keeps the neighbour's G_z and Floquet modulus (``jac_age`` counts the steps).
         """
         cur = self.curve(phase)
         w = np.array([1.0, 1.0, 1.0 / lam, 1.0 / lam])  # the residual as steady_state measures it
@@ -454,16 +473,40 @@ class _Tracer:
                 last.update(Jx=Jx, mu=info["mu"])
             return MapEvaluation(w * G, None if Jx is None else w[:, None] * Jx, info)
 
+        old = self.reusable(near, phase)
+        J0 = None if old is None else w[:, None] * old.Jx
         nm = newton(evaluate, z_guess, Newton(tol=self.m.tol, max_iter=self.m.max_corrector, max_step=0.5,
-                                              skip_last_variational=False, reuse_below=SKIP_VAR_RESIDUAL),
-                    fine_from_start=True)
-        if not nm.converged or "Jx" not in last:
+                                              skip_last_variational=False, reuse_below=SKIP_VAR_RESIDUAL,
+                                              chord_contraction=CHORD_CONTRACTION if J0 is not None else 0.0),
+                    fine_from_start=True, jacobian0=J0)
+        if not nm.converged:
             return None
         info = nm.evaluation.payload
-        info["mu"] = last["mu"]
-        Jx = last["Jx"]
+        if "Jx" in last:
+            Jx, age = last["Jx"], 0
+            info["mu"] = last["mu"]
+        elif old is not None:
+            Jx, age = old.Jx, old.jac_age + 1
+            info["mu"] = old.info["mu"]
+        else:
+            return None
         return _Point(phase, np.concatenate([nm.z, [lam]]), info, float(np.linalg.det(Jx)), _gap(Jx), branch,
-                      requested)
+                      requested, Jx=Jx, jac_age=age, z_best=nm.z_next)
+
+    def reusable(self, p: _Point | None, phase) -> _Point | None:
+        """``p`` if its Jacobian may start the next natural step by chord steps, else None.
+
+        Not near the stability boundary or a fold (|mu| or the distance of a half-period
+        multiplier from -1 within a margin of them: there the point's own Jacobian decides), and
+        not inherited over more than ``_MAX_JAC_AGE`` steps (the multipliers drift).
+        """
+        if (not self.m.reuse_jacobian or p is None or p.Jx is None or p.phase != phase or not p.symmetric
+                or p.jac_age >= _MAX_JAC_AGE):
+            return None
+        mu = p.info.get("mu")
+        if mu is None or not mu < _MU_REUSE or not p.gap > _GAP_REUSE:
+            return None
+        return p
 
     def fresh(self, lam, requested=True):
         """A shooting solve from scratch at lambda, then the same corrector at its section."""
@@ -482,22 +525,25 @@ class _Tracer:
             return _Point(phase, u, info, float("nan"), float("nan"), 1, requested, symmetric=False)
         return self.natural(lam, phase, self.curve(phase).D * ss.section_state, requested)
 
-    @staticmethod
-    def predict(hist, lam):
-        """Polynomial extrapolation (up to quadratic) of z to lam from the last points of one phase."""
-        same = [h for h in hist[-3:] if h.phase == hist[-1].phase]
+    def predict(self, hist, lam):
+        """Polynomial extrapolation (degree up to ``predictor_points`` - 1) of z to lam from the last
+        points of one phase."""
+        same = [h for h in hist[-max(self.m.predictor_points, 1):] if h.phase == hist[-1].phase]
+        # the states refined by Newton's next step where known: a converged chord iterate is only
+        # within ~tol of the curve, and the extrapolation amplifies that
+        zs = [h.z_best if (h.z_best is not None and self.m.reuse_jacobian) else h.u[:4] for h in same]
         if len(same) == 1:
-            return same[0].u[:4].copy()
+            return zs[0].copy()
         x = [h.lam for h in same]
         if len(set(x)) < len(x):
-            return same[-1].u[:4].copy()
+            return zs[-1].copy()
         out = np.zeros(4)
-        for a, ha in enumerate(same):  # Lagrange form
+        for a, za in enumerate(zs):  # Lagrange form
             w = 1.0
             for b in range(len(same)):
                 if b != a:
                     w *= (lam - x[b]) / (x[a] - x[b])
-            out += w * ha.u[:4]
+            out += w * za
         return out
 
     def arc_step(self, p: _Point, t, h):
@@ -539,7 +585,7 @@ class _Tracer:
         if tan @ t < 0.5:  # turned by more than 60 deg in one step: it jumped to another branch
             return None
         return _Point(p.phase, u, info, float(np.linalg.det(Jx)), _gap(Jx), 1 if tan[4] >= 0 else -1, False,
-                      tan), nm.iterations
+                      tan, Jx=Jx), nm.iterations
 
     def tangent_at(self, p: _Point, direction):
         """Unit tangent at a natural point, oriented to go in ``direction`` (+1 up in frequency)."""
@@ -576,13 +622,14 @@ class _Tracer:
         main = stop_near is None
         pos = 0
         no_arc_at = -1  # after a stalled arclength trace, the next point is left to the fallback
+        n_same = 0  # consecutive points of a downward sweep that the upward one already has
         while pos < len(order):
             i = order[pos]
             lam = self.lam[i]
             pt, trigger = None, None
             if hist:
                 z_pred = self.predict(hist, lam)
-                pt = self.natural(lam, hist[-1].phase, z_pred, branch=branch)
+                pt = self.natural(lam, hist[-1].phase, z_pred, branch=branch, near=hist[-1])
                 trigger = self.fold_signal(hist, pt)
             if trigger is not None and arclength and pos != no_arc_at:
                 if trigger == "fold near":  # keep the point, and go on in arclength from it
@@ -635,9 +682,13 @@ class _Tracer:
                         and abs(q.info["amplitude_deg"] - pt.info["amplitude_deg"])
                         <= 1e-4 * abs(pt.info["amplitude_deg"])]
                 if same:
-                    if out:
-                        break  # the downward branch has rejoined the upward one
+                    n_same += 1
+                    if out or n_same >= 2:
+                        # rejoined the upward branch; or, from the start, retracing it point for
+                        # point (the same orbits continue the same way): nothing new below
+                        break
                     continue  # on a branch already found: nothing new here
+                n_same = 0
             out.append(pt)
             self._progress(order, pos)
         return out
@@ -666,11 +717,12 @@ class _Tracer:
         for _ in range(depth):
             last = hist[-1]
             lam_mid = 0.5 * (last.lam + lam)
-            mid = self.natural(lam_mid, last.phase, self.predict(hist, lam_mid), requested=False, branch=branch)
+            mid = self.natural(lam_mid, last.phase, self.predict(hist, lam_mid), requested=False, branch=branch,
+                               near=last)
             if mid is None:
                 continue  # the branch ends between last and lam_mid: keep halving towards it
             hist.append(mid)
-            pt = self.natural(lam, mid.phase, self.predict(hist, lam), branch=branch)
+            pt = self.natural(lam, mid.phase, self.predict(hist, lam), branch=branch, near=mid)
             if pt is not None:
                 return pt
         return None
@@ -776,7 +828,7 @@ class _Tracer:
         for x in inside:
             w = (x - a.lam) / (b.lam - a.lam)
             guess = (1 - w) * a.u[:4] + w * b.u[:4]
-            q = self.natural(x, a.phase, guess, branch=1 if b.lam > a.lam else -1)
+            q = self.natural(x, a.phase, guess, branch=1 if b.lam > a.lam else -1, near=a)
             if q is None or np.linalg.norm(q.u[:4] - guess) > 0.5 * chord + 10 * self.m.tol:
                 self.notes.append(f"no point at {x * self.f_ref:.5g} Hz on the branch between "
                                   f"{a.lam * self.f_ref:.5g} and {b.lam * self.f_ref:.5g} Hz")
@@ -869,7 +921,7 @@ def _refine_peak(tr: _Tracer):
 
     def neg_amp(lam):
         g = state["guess"]
-        q = tr.natural(lam, g.phase, g.u[:4])
+        q = tr.natural(lam, g.phase, g.u[:4])  # full Newton: the amplitude must be smooth in lam to ~1e-10
         if q is None or q.info["mu"] >= 1.0:
             return 0.0
         state["guess"] = q

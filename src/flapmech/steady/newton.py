@@ -15,6 +15,17 @@ does not decrease (``backtrack``), a stall test, a coarse-to-fine accuracy sched
 the iteration is quadratic -- a last iterate integrated without variational equations when it is
 predicted (r_next ~ C r^2, C from the last two residuals) to meet the tolerance; its Jacobian is
 then the previous iterate's, within 100 tol of the orbit.
+
+Chord steps (Jacobian reuse; the variational equations cost ~0.9 of an evaluation without them):
+below ``reuse_below`` an iterate is integrated without variational equations and steps with the
+last Jacobian. ``jacobian0`` starts the iteration that way, with a Jacobian from a neighbouring
+solution (the previous point of a continuation, a warm start). A chord evaluation that does not
+converge is re-evaluated with the variational equations at the same iterate, unless
+``chord_contraction`` > 0 and its residual fell by at least that factor from the iterate before
+(the old Jacobian still serves: another chord step). The returned ``jacobian`` is the last one
+computed (or ``jacobian0`` if none was): ``jacobian_fresh`` says whether it was computed in this
+iteration; ``z_next`` is the converged z plus one more step with it (no integration), the best
+estimate of the zero, e.g. for a continuation's predictor (the result itself is at ``z``).
 """
 
 from __future__ import annotations
@@ -36,7 +47,8 @@ class Newton:
     prediction trick of the module docstring.  reuse_below : below this residual the next
     iterate is integrated without variational equations and keeps the Jacobian (a chord step; 0:
     never).  radius : stop when an iterate is farther than this from z0 (2-norm: a corrector that
-    leaves its predictor's neighbourhood).
+    leaves its predictor's neighbourhood).  chord_contraction : see the module docstring (0: a
+    chord evaluation that did not converge always gets its own Jacobian).
     """
 
     tol: float = 1e-6
@@ -47,6 +59,7 @@ class Newton:
     skip_last_variational: bool = True
     reuse_below: float = 0.0
     radius: float = float("inf")
+    chord_contraction: float = 0.0
 
 
 @dataclass
@@ -70,6 +83,9 @@ class NewtonResult:
     iterations: int
     message: str
     evaluations: int
+    jacobian_fresh: bool = True  # ``jacobian`` was computed in this iteration (not ``jacobian0``)
+    variational_evaluations: int = 0  # evaluations that integrated the variational equations
+    z_next: np.ndarray | None = None  # z plus one more (chord) step: the best estimate of the zero
 
 
 def _solve(J, F):
@@ -81,16 +97,22 @@ def _solve(J, F):
 
 
 def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z0, method: Newton = Newton(),
-           fine_from_start: bool = False) -> NewtonResult:
-    """Newton's method on the period map ``evaluate`` from ``z0``; see the module docstring."""
+           fine_from_start: bool = False, jacobian0=None) -> NewtonResult:
+    """Newton's method on the period map ``evaluate`` from ``z0``; see the module docstring.
+
+    ``jacobian0``: dF/dz near z0 (e.g. a neighbouring solution's): the first iterate is then
+    integrated without the variational equations and steps with it (a chord step).
+    """
     z0 = np.array(z0, dtype=float)
     z = z0.copy()
     fine = fine_from_start or method.coarse_until <= 0.0
-    with_var = True
+    J_last = None if jacobian0 is None else np.array(jacobian0, dtype=float)
+    with_var = J_last is None
+    fresh = False
     hist: list[float] = []
-    J_last = None
     ev = None
     n_eval = 0
+    n_var = 0
     msg = "converged"
     converged = False
     it = 0
@@ -100,6 +122,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
     for it in range(1, method.max_iter + 1):
         ev = evaluate(z, with_var, fine)
         n_eval += 1
+        n_var += with_var
         res = float(np.max(np.abs(ev.F))) if ev is not None else float("inf")
         # a residual is compared only with one of the same integration accuracy
         worse = ev is None or (bool(hist) and res > hist[-1] and fine == fine_prev)
@@ -114,20 +137,26 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         hist.append(res)
         fine_prev = fine
         if ev.J is not None:
-            J_last = ev.J
+            J_last, fresh = ev.J, True
         if res <= method.tol and fine:
             converged = True
             break
         if len(hist) > 8 and res > 0.5 * min(hist[:-5]):
             msg = f"Newton stalled at residual {res:.2e} (no fixed point of the period map nearby)"
             break
-        if ev.J is None:  # predicted to converge but did not: this iterate needs its own Jacobian
+        # a chord evaluation keeps the old Jacobian where it still contracts (or on the first step
+        # from jacobian0); else (or predicted to converge but did not) it needs its own Jacobian
+        keep = ev.J is None and J_last is not None and (
+            (len(hist) == 1 and jacobian0 is not None)
+            or (method.chord_contraction > 0.0 and len(hist) >= 2 and res <= method.chord_contraction * hist[-2]))
+        if ev.J is None and not keep:
             ev = evaluate(z, True, fine)
             n_eval += 1
+            n_var += 1
             if ev is None:
                 msg = "the integration of the period map failed"
                 break
-            J_last = ev.J
+            J_last, fresh = ev.J, True
         dz = _solve(J_last, ev.F)
         if not np.all(np.isfinite(dz)):
             msg = "the Newton step is not finite (singular Jacobian)"
@@ -148,11 +177,16 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
                 and res < 100.0 * method.tol):
             C = res / max(hist[-2], 1e-300) ** 2
             with_var = C * res * res > 0.1 * method.tol
-        if res <= method.reuse_below:
+        if res <= method.reuse_below or keep:
             with_var = False
     else:
         msg = f"no convergence in {method.max_iter} Newton iterations (residual {hist[-1]:.2e})" if hist else \
             "no convergence"
     if not converged and msg == "converged":
         msg = f"residual {hist[-1]:.2e} above tolerance {method.tol:.1e}"
-    return NewtonResult(z, ev, J_last, converged, hist[-1] if hist else float("nan"), it, msg, n_eval)
+    z_next = None
+    if converged and J_last is not None:  # no integration: where the next step would go
+        dz = _solve(J_last, ev.F)
+        z_next = z + dz if np.all(np.isfinite(dz)) else None
+    return NewtonResult(z, ev, J_last, converged, hist[-1] if hist else float("nan"), it, msg, n_eval, fresh, n_var,
+                        z_next)
