@@ -21,8 +21,9 @@ below ``reuse_below`` an iterate is integrated without variational equations and
 last Jacobian. ``jacobian0`` starts the iteration that way, with a Jacobian from a neighbouring
 solution (the previous point of a continuation, a warm start). A chord evaluation that does not
 converge is re-evaluated with the variational equations at the same iterate, unless
-``chord_contraction`` > 0 and its residual fell by at least that factor from the iterate before
-(the old Jacobian still serves: another chord step). The returned ``jacobian`` is the last one
+``chord_contraction`` > 0 and its residual fell from the iterate before's: by at least that
+factor (the old Jacobian still serves: another chord step), or by less (one more chord step, and
+the next iterate is integrated with the variational equations). The returned ``jacobian`` is the last one
 computed (or ``jacobian0`` if none was): ``jacobian_fresh`` says whether it was computed in this
 iteration; ``z_next`` is the converged z plus one more step with it (no integration), the best
 estimate of the zero, e.g. for a continuation's predictor (the result itself is at ``z``).
@@ -48,7 +49,12 @@ class Newton:
     iterate is integrated without variational equations and keeps the Jacobian (a chord step; 0:
     never).  radius : stop when an iterate is farther than this from z0 (2-norm: a corrector that
     leaves its predictor's neighbourhood).  chord_contraction : see the module docstring (0: a
-    chord evaluation that did not converge always gets its own Jacobian).
+    chord evaluation that did not converge always gets its own Jacobian).  fresh_jacobian_within :
+    with chord steps, a Jacobian computed within this residual of the zero is wanted (Floquet
+    multipliers): where no evaluation of this iteration carried the variational equations yet,
+    the first iterate predicted (last contraction) to fall within it does (0: not wanted).
+    chord_accept : an iterate reached by a step on an older Jacobian (not its predecessor's own)
+    converges only at chord_accept * tol.
     """
 
     tol: float = 1e-6
@@ -60,6 +66,8 @@ class Newton:
     reuse_below: float = 0.0
     radius: float = float("inf")
     chord_contraction: float = 0.0
+    fresh_jacobian_within: float = 0.0
+    chord_accept: float = 1.0
 
 
 @dataclass
@@ -86,6 +94,7 @@ class NewtonResult:
     jacobian_fresh: bool = True  # ``jacobian`` was computed in this iteration (not ``jacobian0``)
     variational_evaluations: int = 0  # evaluations that integrated the variational equations
     z_next: np.ndarray | None = None  # z plus one more (chord) step: the best estimate of the zero
+    history: tuple = ()  # max |F| of each iterate, in order
 
 
 def _solve(J, F):
@@ -109,6 +118,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
     J_last = None if jacobian0 is None else np.array(jacobian0, dtype=float)
     with_var = J_last is None
     fresh = False
+    newton_step = True  # the step into the current iterate used that iterate's predecessor's own Jacobian
     hist: list[float] = []
     ev = None
     n_eval = 0
@@ -138,7 +148,10 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         fine_prev = fine
         if ev.J is not None:
             J_last, fresh = ev.J, True
-        if res <= method.tol and fine:
+        # an iterate reached by a step on an old Jacobian lands just below tol where a Newton step
+        # lands far below it: it is accepted at chord_accept * tol (quantities along a slow mode
+        # of the orbit, e.g. a heavy flywheel's speed, need the margin)
+        if res <= method.tol * (1.0 if newton_step else method.chord_accept) and fine:
             converged = True
             break
         if len(hist) > 8 and res > 0.5 * min(hist[:-5]):
@@ -146,10 +159,14 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
             break
         # a chord evaluation keeps the old Jacobian where it still contracts (or on the first step
         # from jacobian0); else (or predicted to converge but did not) it needs its own Jacobian
+        ratio = res / hist[-2] if len(hist) >= 2 and hist[-2] > 0.0 else float("inf")
+        first_chord = len(hist) == 1 and jacobian0 is not None
         keep = ev.J is None and J_last is not None and (
-            (len(hist) == 1 and jacobian0 is not None)
-            or (method.chord_contraction > 0.0 and len(hist) >= 2 and res <= method.chord_contraction * hist[-2]))
-        if ev.J is None and not keep:
+            first_chord or (method.chord_contraction > 0.0 and ratio <= method.chord_contraction))
+        # contracting, but slowly: one more chord step, and the next iterate gets its own Jacobian
+        slow = (ev.J is None and J_last is not None and not keep and method.chord_contraction > 0.0
+                and ratio < 1.0)
+        if ev.J is None and not keep and not slow:
             ev = evaluate(z, True, fine)
             n_eval += 1
             n_var += 1
@@ -165,6 +182,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         if step > method.max_step:  # keep Newton in the neighbourhood where the lock sequence holds
             dz *= method.max_step / step
         z_prev, dz_prev, lam = z, dz, 1.0
+        newton_step = ev.J is not None  # the Jacobian of this iterate itself
         z = z + dz
         if np.linalg.norm(z - z0) > method.radius:
             msg = "the iterate left the neighbourhood of the start"
@@ -177,8 +195,13 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
                 and res < 100.0 * method.tol):
             C = res / max(hist[-2], 1e-300) ** 2
             with_var = C * res * res > 0.1 * method.tol
-        if res <= method.reuse_below or keep:
+        if res <= method.reuse_below or keep or (method.chord_contraction > 0.0 and J_last is not None):
             with_var = False
+        if slow:
+            with_var = True
+        if (method.fresh_jacobian_within > 0.0 and not fresh and jacobian0 is not None and res > method.tol
+                and min(ratio, 1.0) * res <= method.fresh_jacobian_within):
+            with_var = True
     else:
         msg = f"no convergence in {method.max_iter} Newton iterations (residual {hist[-1]:.2e})" if hist else \
             "no convergence"
@@ -189,4 +212,4 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         dz = _solve(J_last, ev.F)
         z_next = z + dz if np.all(np.isfinite(dz)) else None
     return NewtonResult(z, ev, J_last, converged, hist[-1] if hist else float("nan"), it, msg, n_eval, fresh, n_var,
-                        z_next)
+                        z_next, tuple(hist))

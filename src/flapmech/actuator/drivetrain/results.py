@@ -166,6 +166,9 @@ class DriveTrainSteadyState:
     floquet_multipliers: np.ndarray = field(default_factory=lambda: np.zeros(0), repr=False)
     start: str = "resonant"
     inputs: dict = field(default_factory=dict, repr=False)  # model, drive, lever: what an independent check needs
+    # d y[:NV] after one revolution / d section unknowns, from the variational equations of the last
+    # revolution that carried them (the Floquet multipliers' source; a warm start reuses it)
+    section_map_derivative: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def mean_crank_speed_rad_s(self) -> float:

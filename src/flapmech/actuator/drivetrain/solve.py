@@ -67,6 +67,29 @@ class Revolution:
     lock_samples: np.ndarray | None = None  # (left, right) lock states at the sample times
 
 
+@lru_cache(maxsize=16)
+def _linkage_vector_of(linkage) -> np.ndarray:
+    return linkage_vector(linkage)
+
+
+def _linkage_vector(linkage) -> np.ndarray:
+    """``linkage_vector`` (the closure over a cycle of crank angles), kept per frozen linkage: a warm
+    start or a continuation builds many trains on one linkage."""
+    try:
+        return _linkage_vector_of(linkage).copy()
+    except TypeError:  # unhashable
+        return linkage_vector(linkage)
+
+
+@lru_cache(maxsize=16)
+def _lever_table(lk_bytes: bytes):
+    """Both levers' drive angles at 360 crank angles over one turn (the --json contract), per linkage vector."""
+    lk = np.frombuffer(lk_bytes)
+    theta = TWO_PI * np.arange(360) / 360
+    lev = np.array([lever_kinematics(t, lk) for t in theta])
+    return theta.tolist(), lev[:, 0].tolist(), lev[:, 2].tolist()
+
+
 class Train:
     """A drive train resolved into kernel arrays, with one revolution of the hybrid integrator."""
 
@@ -79,7 +102,7 @@ class Train:
         self.flywheel_inertia_kg_m2 = flywheel_inertia_kg_m2
         self.crank_inertia_kg_m2 = motor.crank_inertia_kg_m2 + motor.gear_ratio ** 2 * flywheel_inertia_kg_m2
         self.mp = motor_vector(motor, flywheel_inertia_kg_m2)
-        self.lk = linkage_vector(linkage)
+        self.lk = _linkage_vector(linkage)
         p, r, c, dr = self.osc.kernel_args
         self.P = (np.array(p), np.array(r), np.array(c), np.array(dr), self.mp, self.lk)
         self.section_angle_rad = 0.0
@@ -211,14 +234,15 @@ class TrainMap:
         if self.use_impulse:
             d[0] = y[Q_IMPULSE] * self.w_ref / (TWO_PI * self.train.b)
         F = (d * self.sc)[self.mask]
-        if rev.Phi is None:
-            return F, None
-        Phi = rev.Phi
+        return F, None if rev.Phi is None else self.jacobian(rev.Phi)
+
+    def jacobian(self, Phi):
+        """dF/dz from a revolution's variational matrix ``Phi`` (d y[:NV] / d x)."""
         dx = Phi[_MAP] - np.eye(9)
         if self.use_impulse:
             dx[0] = Phi[Q_IMPULSE] * self.w_ref / (TWO_PI * self.train.b)
         Jz = self.sc[:, None] * dx / self.sc[None, :]
-        return F, Jz[np.ix_(self.mask, self.mask)]
+        return Jz[np.ix_(self.mask, self.mask)]
 
     def __call__(self, z, with_var, fine):
         x = self.to_x(z)
@@ -242,9 +266,21 @@ class TrainMap:
         return MapEvaluation(F, J, (x, rev))
 
     def multipliers(self, rev):
-        """Floquet multipliers: eigenvalues of the section map's derivative (free coordinates)."""
-        M = rev.Phi[_MAP][np.ix_(self.mask, self.mask)]
+        """Floquet multipliers: eigenvalues of the section map's derivative (free coordinates); ``rev``
+        a revolution with the variational equations, or its matrix Phi."""
+        Phi = rev.Phi if isinstance(rev, Revolution) else rev
+        M = Phi[_MAP][np.ix_(self.mask, self.mask)]
         return np.linalg.eigvals(M)
+
+    def samples_of(self, rev, n: int):
+        """(t, Y) of ``rev``'s samples if they are ``n`` equally spaced over its own period (their
+        grid's period within 1 % of a sample spacing of the revolution's), else None."""
+        if rev.samples is None or rev.t is None or rev.t.size != n or n == 0:
+            return None
+        grid_period = rev.t[1] * n if n > 1 else 0.0
+        if abs(grid_period - rev.period_s) > 0.01 * rev.period_s / n or not np.all(np.isfinite(rev.samples)):
+            return None
+        return rev.t, rev.samples
 
 
 def next_state(train: Train, x, rev: Revolution):
@@ -284,7 +320,7 @@ def resolve_parts(design, motor, linkage):
     if not isinstance(motor, MotorGearbox):
         raise InputError(f"must be a MotorGearbox or a preset name, got {type(motor).__name__}", key="motor")
     linkage = _default_linkage() if linkage is None else linkage
-    linkage_vector(linkage)  # validates
+    _linkage_vector(linkage)  # validates
     return design, motor, linkage
 
 
@@ -447,16 +483,37 @@ def settle(train: Train, x, s, revolutions: int, *, ramp_revolutions: int = 0, r
     return x, s, n
 
 
+#: A chord step on an old Jacobian (a warm start's) whose residual fell by this factor is followed by another.
+CHORD_CONTRACTION = 0.2
+#: ... and an iterate reached by such a step converges at this fraction of tol (where a Newton step
+#: typically lands; the section map's slow mode, the crank speed under a heavy flywheel, needs it).
+CHORD_ACCEPT = 0.01
+
+
 def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rtol: float = 1e-5,
-                  restarts: int = 8, samples: int = 0, warm: bool = False):
+                  restarts: int = 8, samples: int = 0, warm: bool = False, Phi0=None,
+                  period_s: float | None = None):
     """Newton on the section map from (x, s); where the lock states at the section change, march
-    one revolution and start again. Returns (x, s, NewtonResult, TrainMap, revolutions)."""
+    one revolution and start again. Returns (x, s, NewtonResult, TrainMap, revolutions).
+
+    ``Phi0``: a neighbouring orbit's variational matrix (``DriveTrainSteadyState.section_map_derivative``)
+    with the same lock states at the section: the first attempt starts with chord steps on it
+    (revolutions without the variational equations). ``period_s``: the period expected (the
+    first iterate's samples are taken over it). ``samples``: each iterate's revolution is sampled
+    at that many times, equally spaced over the previous iterate's period (the result's histories,
+    without retracing the last revolution, where the period moved by less than 1 % of a spacing).
+    """
     n_rev = 0
     nm = tm = None
-    for _ in range(restarts):
+    for attempt in range(restarts):
         tm = TrainMap(train, s, max(float(x[0]), 1.0), coarse_rtol, samples)
-        nm = newton(tm, tm.to_z(x), Newton(tol=tol, max_iter=max_iterations, backtrack=True, coarse_until=3e-2),
-                    fine_from_start=warm)
+        if period_s is not None:
+            tm.period_guess = float(period_s)
+        J0 = tm.jacobian(Phi0) if (Phi0 is not None and attempt == 0) else None
+        nm = newton(tm, tm.to_z(x), Newton(tol=tol, max_iter=max_iterations, backtrack=True, coarse_until=3e-2,
+                                           chord_contraction=CHORD_CONTRACTION if J0 is not None else 0.0,
+                                           fresh_jacobian_within=100.0 * tol, chord_accept=CHORD_ACCEPT),
+                    fine_from_start=warm or J0 is not None, jacobian0=J0)
         n_rev += nm.evaluations
         if nm.converged:
             return tm.to_x(nm.z), s, nm, tm, n_rev
@@ -477,7 +534,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                             initial_crank_speed_hz: float | None = None, transient_revolutions: int = 3,
                             settle_revolutions: int = 400, ramp_revolutions: int = 200,
                             rtol: float = 1e-7, tol: float = 1e-6, max_iterations: int = 25,
-                            samples: int = 720, capture: float = 1e-3) -> DriveTrainSteadyState:
+                            samples: int = 720, capture: float = 1e-3,
+                            reuse_jacobian: bool = True) -> DriveTrainSteadyState:
     """Periodic steady state of motor, crank, double four-bar and both wings, coupled.
 
     Parameters
@@ -519,6 +577,12 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         Time-history samples over the period.
     capture : float
         Bounce-capture threshold of the paper-law lock, as a fraction of psi* (``model.lock_transition``).
+    reuse_jacobian : bool
+        With ``initial``: Newton starts with chord steps on the initial orbit's section-map
+        derivative (revolutions without the variational equations), refreshed where a chord step
+        contracts poorly; the first iterate predicted to lie within 100 ``tol`` of the orbit is
+        integrated with them (its Floquet multipliers: as accurate as a cold solve's). False: a
+        new Jacobian on every iteration.
 
     Returns
     -------
@@ -573,10 +637,11 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                 rev = train.revolution(x, s, rtol=1e-5)
                 x, s = next_state(train, x, rev), rev.s_end
                 n_rev += 1
-            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, restarts=1, warm=True)
+            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, restarts=1, warm=True,
+                                                     samples=samples)
             n_rev += n_newton
             if nm is not None and nm.converged and abs(x1[0] / TWO_PI - f_h) < 0.25 * f_h:
-                return _result(train, x1, s1, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start,
+                return _result(train, x1, s1, nm, tm, n_rev, samples, time.perf_counter() - t_start,
                                start_label)
         f0, y0 = constant_speed_guess(train, initial_crank_speed_hz)
         x = np.concatenate([[TWO_PI * f0], y0, y0])
@@ -594,7 +659,14 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                          ramp_revolutions=ramp_revolutions if start == "ramp" else 0)
         n_rev += n
         start_label = start
-    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, warm=initial is not None)
+    Phi0 = period0 = None
+    if initial is not None:
+        period0 = initial.period_s
+        Phi = initial.section_map_derivative
+        if reuse_jacobian and Phi is not None and Phi.shape == (NV, 9) and np.all(np.isfinite(Phi)):
+            Phi0 = Phi
+    x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, warm=initial is not None, Phi0=Phi0,
+                                           period_s=period0, samples=samples)
     n_rev += n_newton
     if nm is None or not nm.converged:
         # the lock states at theta_1 = 0 keep changing (a wing switches right at the section):
@@ -603,7 +675,10 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         if got is not None:
             x, s, nm, tm, n = got
             n_rev += n
-    return _result(train, x, s, nm, tm, n_rev + 1, samples, time.perf_counter() - t_start, start_label)
+    # the warm start's Jacobian stands for this orbit's only if it started within 100 tol of it
+    near = Phi0 is not None and nm is not None and bool(nm.history) and nm.history[0] <= 100.0 * tol
+    return _result(train, x, s, nm, tm, n_rev, samples, time.perf_counter() - t_start, start_label,
+                   Phi0 if near else None)
 
 
 def robust_section(train: Train, x, s, period_s: float, n: int = 512):
@@ -656,8 +731,9 @@ def _via_robust_section(train: Train, x, s, tol, max_iterations, samples):
 def _inputs(train: Train) -> dict:
     """What an independent check needs, SI, free of internal conventions (the --json contract)."""
     m = train.motor
-    theta = TWO_PI * np.arange(360) / 360
-    lev = np.array([lever_kinematics(t, train.lk) for t in theta])
+    lk = train.lk.copy()
+    lk[LK_STOP] = TWO_PI  # the table does not depend on where a revolution stops
+    theta, left, right = _lever_table(lk.tobytes())
     lim = m.current_limit_A
     return dict(
         model=train.osc.model_dict(),
@@ -667,19 +743,34 @@ def _inputs(train: Train) -> dict:
                    crank_inertia_kg_m2=train.crank_inertia_kg_m2,
                    crank_friction_Nms_per_rad=m.crank_friction_Nms_per_rad,
                    current_limit_A=None if math.isinf(lim) else lim),
-        lever=dict(crank_angle_rad=theta.tolist(), left_drive_angle_rad=lev[:, 0].tolist(),
-                   right_drive_angle_rad=lev[:, 2].tolist()))
+        lever=dict(crank_angle_rad=list(theta), left_drive_angle_rad=list(left), right_drive_angle_rad=list(right)))
 
 
-def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start) -> DriveTrainSteadyState:
+def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start, Phi0=None) -> DriveTrainSteadyState:
+    """The result at the converged section state x. ``Phi0``: a variational matrix valid for this
+    orbit (a warm start's, from within 100 tol of it) where no iterate carried the equations."""
     last = nm.evaluation.payload[1] if (nm is not None and nm.evaluation is not None) else None
-    # the histories, equally spaced over the orbit's own period: the (deterministic) last
-    # revolution retraced once with those sample times
-    rev, t, Y, out = train.periodic_samples(x, s, samples, None if last is None else last.period_s)
-    # the multipliers of the last iterate that carried the variational equations (within 100 tol)
-    J_rev = tm.last_var_rev if tm is not None and tm.last_var_rev is not None else train.revolution(
-        x, s, with_var=True)
-    mu = tm.multipliers(J_rev) if tm is not None else np.full(1, np.nan)
+    # the histories, equally spaced over the orbit's own period: the last iterate's own samples
+    # where they were taken over its period, else the (deterministic) last revolution retraced
+    got = None if (last is None or tm is None or nm is None or not nm.converged) else tm.samples_of(last, samples)
+    if got is not None:
+        rev, (t, Y) = last, got
+        out = np.empty((samples, 6))
+        outputs_along(Y, train.P, out)
+    else:
+        rev, t, Y, out = train.periodic_samples(x, s, samples, None if last is None else last.period_s)
+        n_rev += 1
+    # the multipliers of the last iterate that carried the variational equations (within 100 tol),
+    # or of the warm start's orbit whose Jacobian served (if clear of the unit circle)
+    Phi = None
+    if tm is not None and tm.last_var_rev is not None:
+        Phi = tm.last_var_rev.Phi
+    elif Phi0 is not None:
+        Phi = Phi0  # the warm start was already within 100 tol of this orbit: its Jacobian is this one's
+    if Phi is None:
+        Phi = train.revolution(x, s, with_var=True).Phi
+        n_rev += 1
+    mu = tm.multipliers(Phi) if tm is not None else np.full(1, np.nan)
     mu_max = float(np.max(np.abs(mu)))
     converged = bool(nm is not None and nm.converged)
     T = rev.period_s
@@ -718,7 +809,7 @@ def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start) -> Driv
         theta_right_rad=Y[:, MR], psi_right_rad=Y[:, MR + 1], lift_left_N=out[:, 4], lift_right_N=out[:, 5],
         section_state=np.array(x, dtype=float), section_lock_states=(int(s[0]), int(s[1])),
         design=train.design, motor=train.motor, linkage=train.linkage, floquet_multipliers=mu, start=start,
-        inputs=_inputs(train))
+        inputs=_inputs(train), section_map_derivative=None if Phi is None else np.array(Phi))
 
 
 def _extreme(v, sign):
