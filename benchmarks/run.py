@@ -153,12 +153,22 @@ def main():
     rel = abs(ss.mean_lift_N - ref_lift) / abs(ref_lift)
     print(f"(a) steady state at {ss.frequency_hz} Hz: median {t_ss*1e3:.1f} ms (target <= 5 ms); "
           f"reference scipy DOP853 + numpy rhs marching {ref_cycles} cycles: {t_ref:.2f} s; "
-          f"ratio {t_ref/t_ss:.0f}x (targets >= 300x, >= 2000x); mean lift agrees to {rel:.1e} (target 1e-4)")
+          f"ratio {t_ref/t_ss:.0f}x (targets >= 300x, >= 2000x: {'met' if t_ref / t_ss >= 2000 else 'NOT met'}); "
+          f"mean lift {ss.mean_lift_N:.8f} N agrees to {rel:.1e} (target 1e-4); {ss.iterations} Newton iterations, "
+          f"{ss.rhs_evaluations} right-hand sides")
     f = np.linspace(7.0, 12.0, 200)
-    t_fr = median_time(lambda: flapmech.frequency_response(design, f), 3)
+    # the response and cold steady states interleaved, so that both medians see the same load
+    ts_fr, ts_ss = [], []
+    for _ in range(5):
+        ts_fr.append(median_time(lambda: flapmech.frequency_response(design, f), 1))
+        ts_ss += [median_time(lambda: flapmech.steady_state(design), 1) for _ in range(5)]
+    t_fr, t_ss2 = statistics.median(ts_fr), statistics.median(ts_ss)
     fr = flapmech.frequency_response(design, f)
-    print(f"(b) 200-point frequency response: median {t_fr:.2f} s (target <= 1 s) = {t_fr/t_ss:.0f} cold steady "
-          f"states (target <= 50); peak {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz; "
+    print(f"(b) 200-point frequency response: median {t_fr:.2f} s (target <= 1 s) = {t_fr/t_ss2:.0f} cold steady "
+          f"states (interleaved medians; target <= 50); in counted work {fr.rhs_evaluations} right-hand sides = "
+          f"{fr.rhs_evaluations/ss.rhs_evaluations:.0f} cold steady states ({ss.rhs_evaluations}), "
+          f"{fr.variational_evaluations} of its half periods with variational equations; "
+          f"{fr.frequency_hz.size} points, peak {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz; "
           f"per point {t_fr/200*1e3:.1f} ms")
 
 

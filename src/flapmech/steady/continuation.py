@@ -23,7 +23,7 @@ and ``message`` says so.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -104,6 +104,8 @@ class FrequencyResponse:
     symmetric_orbit: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     requested_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
     failed_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    rhs_evaluations: int = 0  # right-hand sides the continuation evaluated (its cost)
+    variational_evaluations: int = 0  # half periods integrated with the variational equations
 
     @property
     def requested(self) -> np.ndarray:
@@ -274,13 +276,14 @@ _MAX_JAC_AGE = 8
 class _Curve:
     """Evaluation of G, its Jacobians and the point quantities at u = (z, f/f_ref), at one section phase."""
 
-    def __init__(self, osc: Oscillator, phase: float, f_ref: float, method: Continuation):
+    def __init__(self, osc: Oscillator, phase: float, f_ref: float, method: Continuation, work=None):
         self.osc = osc
         self.phase = phase
         self.f_ref = f_ref
         self.w_ref = 2 * math.pi * f_ref
         self.m = method
         self.D = np.array([1.0, 1.0, 1.0 / self.w_ref, 1.0 / self.w_ref])
+        self.work = work if work is not None else [0, 0]  # [rhs evaluations, variational half periods]
 
     def to_state(self, z):
         return z[:4] / self.D, z[4] * self.f_ref
@@ -302,6 +305,8 @@ class _Curve:
         s0 = int(lock_state(y0[1], o.params[PSI_STAR]))
         tr = run(o, y0, t0, t0 + T2, t_out, s0=s0, rtol=self.m.rtol, atol=self.m.rtol * 1e-3, monodromy=with_var,
                  max_steps=MAX_STEPS_PER_HALF_PERIOD)
+        self.work[0] += tr.n_fev
+        self.work[1] += int(with_var)
         if not tr.ok:
             return None
         G = self.D * (tr.y_end[:4] + y0)
@@ -327,6 +332,7 @@ class _Curve:
         s0 = int(lock_state(y0[1], o2.params[PSI_STAR]))
         tr2 = run(o2, y0, t02, t02 + 0.5 / (f + df), s0=s0, rtol=self.m.rtol, atol=self.m.rtol * 1e-3,
                   max_steps=MAX_STEPS_PER_HALF_PERIOD)
+        self.work[0] += tr2.n_fev
         if not tr2.ok:
             return None
         return (self.D * (tr2.y_end[:4] + y0) - G) / (df / self.f_ref)
@@ -422,6 +428,7 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
         at_requested_frequency=np.array([q.requested for q in pts], dtype=bool),
         symmetric_orbit=np.array([q.symmetric for q in pts], dtype=bool),
         requested_frequencies_hz=asked, failed_frequencies_hz=np.array(sorted(tracer.failed), dtype=float),
+        rhs_evaluations=int(tracer.work[0]), variational_evaluations=int(tracer.work[1]),
         section_time_s=np.array([q.phase / (2 * math.pi * q.info["frequency_hz"]) for q in pts]),
         section_state=np.array([tracer.curve(q.phase).to_state(q.u)[0] for q in pts]))
 
@@ -442,12 +449,14 @@ class _Tracer:
         self.n_arc = 0
         self._fallback_jumps: list[int] = []  # grid indices where the upward sweep jumped unaided
         self._curves = {}
+        self.work = [0, 0]  # rhs evaluations, variational half periods (shared by every section phase)
+        self._fresh = {}  # (lambda, requested) -> the point a fresh solve gave
 
     # -- building blocks ---------------------------------------------------------------------
     def curve(self, phase) -> _Curve:
         cur = self._curves.get(phase)
         if cur is None:
-            cur = self._curves[phase] = _Curve(self.osc, phase, self.f_ref, self.m)
+            cur = self._curves[phase] = _Curve(self.osc, phase, self.f_ref, self.m, self.work)
         return cur
 
     def natural(self, lam, phase, z_guess, requested=True, branch=1, near: _Point | None = None):
@@ -509,9 +518,18 @@ class _Tracer:
         return p
 
     def fresh(self, lam, requested=True):
-        """A shooting solve from scratch at lambda, then the same corrector at its section."""
+        """A shooting solve from scratch at lambda, then the same corrector at its section (kept:
+        a fallback sweep starts where the upward one solved afresh, with the same result)."""
+        key = (float(lam), bool(requested))
+        if key not in self._fresh:
+            self._fresh[key] = self._fresh_solve(lam, requested)
+        pt = self._fresh[key]
+        return None if pt is None else replace(pt, info=dict(pt.info))
+
+    def _fresh_solve(self, lam, requested):
         f = lam * self.f_ref
         ss = steady_state(self.design, f, method=Shooting(rtol=self.m.rtol, tol=self.m.tol), oscillator=self.osc)
+        self.work[0] += ss.rhs_evaluations
         if not ss.converged:
             return None
         phase = (2 * math.pi * f * ss.section_time_s) % (2 * math.pi)
@@ -603,7 +621,7 @@ class _Tracer:
     # -- the sweep ---------------------------------------------------------------------------
     def trace(self):
         self.points = self.sweep(range(len(self.fr)), arclength=self.m.arclength)
-        jumps = list(self._fallback_jumps)
+        jumps = list(dict.fromkeys(self._fallback_jumps))  # (a jump noted twice gives the same sweep)
         for k in jumps:  # fallback: sweep down from where the upward sweep jumped until the branches rejoin
             down = self.sweep(range(k, -1, -1), arclength=False, stop_near=self.points, branch=-1)
             self.down_points += down

@@ -51,8 +51,8 @@ class Newton:
     leaves its predictor's neighbourhood).  chord_contraction : see the module docstring (0: a
     chord evaluation that did not converge always gets its own Jacobian).  fresh_jacobian_within :
     with chord steps, a Jacobian computed within this residual of the zero is wanted (Floquet
-    multipliers): where no evaluation of this iteration carried the variational equations yet,
-    the first iterate predicted (last contraction) to fall within it does (0: not wanted).
+    multipliers): until one is, the first iterate predicted (last contraction) to fall within it
+    is integrated with the variational equations (0: not wanted).
     chord_accept : an iterate reached by a step on an older Jacobian (not its predecessor's own)
     converges only at chord_accept * tol.
     """
@@ -118,6 +118,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
     J_last = None if jacobian0 is None else np.array(jacobian0, dtype=float)
     with_var = J_last is None
     fresh = False
+    res_J = float("inf")  # the residual of the iterate where J_last was computed
     newton_step = True  # the step into the current iterate used that iterate's predecessor's own Jacobian
     hist: list[float] = []
     ev = None
@@ -147,7 +148,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         hist.append(res)
         fine_prev = fine
         if ev.J is not None:
-            J_last, fresh = ev.J, True
+            J_last, fresh, res_J = ev.J, True, res
         # an iterate reached by a step on an old Jacobian lands just below tol where a Newton step
         # lands far below it: it is accepted at chord_accept * tol (quantities along a slow mode
         # of the orbit, e.g. a heavy flywheel's speed, need the margin)
@@ -173,7 +174,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
             if ev is None:
                 msg = "the integration of the period map failed"
                 break
-            J_last, fresh = ev.J, True
+            J_last, fresh, res_J = ev.J, True, res
         dz = _solve(J_last, ev.F)
         if not np.all(np.isfinite(dz)):
             msg = "the Newton step is not finite (singular Jacobian)"
@@ -199,7 +200,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
             with_var = False
         if slow:
             with_var = True
-        if (method.fresh_jacobian_within > 0.0 and not fresh and jacobian0 is not None and res > method.tol
+        if (method.fresh_jacobian_within > 0.0 and res_J > method.fresh_jacobian_within and res > method.tol
                 and min(ratio, 1.0) * res <= method.fresh_jacobian_within):
             with_var = True
     else:
