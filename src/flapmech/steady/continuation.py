@@ -104,6 +104,9 @@ class FrequencyResponse:
     symmetric_orbit: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     requested_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
     failed_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    # per point: the frequency whose monodromy gave floquet_max_abs (the point's own; with
+    # Continuation.reuse_jacobian, where the point inherited its Jacobian, the neighbour's)
+    floquet_frequency_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
     rhs_evaluations: int = 0  # right-hand sides the continuation evaluated (its cost)
     variational_evaluations: int = 0  # half periods integrated with the variational equations
 
@@ -270,7 +273,8 @@ CHORD_CONTRACTION = 0.2
 #: over fewer than _MAX_JAC_AGE steps.
 _MU_REUSE = 0.8
 _GAP_REUSE = 0.35
-_MAX_JAC_AGE = 8
+_MAX_JAC_AGE = 4
+_SMOOTH_RESIDUAL = 1e-4
 
 
 class _Curve:
@@ -320,7 +324,7 @@ class _Curve:
         res = float(np.max(np.abs(G * [1.0, 1.0, self.f_ref / f, self.f_ref / f])))
         info = dict(frequency_hz=f, amplitude_deg=math.degrees(_peak(tr.y[:, 0])),
                     rotation_deg=math.degrees(_peak(tr.y[:, 1])), lift=means[0], power=means[1], mu=mu,
-                    residual=res)
+                    residual=res, mu_frequency_hz=f if with_var else None)
         return G, Jx, Jf, info
 
     def jac_f(self, z, G):
@@ -429,6 +433,7 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
         symmetric_orbit=np.array([q.symmetric for q in pts], dtype=bool),
         requested_frequencies_hz=asked, failed_frequencies_hz=np.array(sorted(tracer.failed), dtype=float),
         rhs_evaluations=int(tracer.work[0]), variational_evaluations=int(tracer.work[1]),
+        floquet_frequency_hz=np.array([q.info.get("mu_frequency_hz") or q.info["frequency_hz"] for q in pts], float),
         section_time_s=np.array([q.phase / (2 * math.pi * q.info["frequency_hz"]) for q in pts]),
         section_state=np.array([tracer.curve(q.phase).to_state(q.u)[0] for q in pts]))
 
@@ -486,17 +491,20 @@ class _Tracer:
         J0 = None if old is None else w[:, None] * old.Jx
         nm = newton(evaluate, z_guess, Newton(tol=self.m.tol, max_iter=self.m.max_corrector, max_step=0.5,
                                               skip_last_variational=False, reuse_below=SKIP_VAR_RESIDUAL,
-                                              chord_contraction=CHORD_CONTRACTION if J0 is not None else 0.0),
+                                              chord_contraction=CHORD_CONTRACTION if J0 is not None else 0.0,
+                                              broyden=J0 is not None, fresh_jacobian_within=SKIP_VAR_RESIDUAL,
+                                              trust_jacobian0=True),
                     fine_from_start=True, jacobian0=J0)
         if not nm.converged:
             return None
         info = nm.evaluation.payload
+        info["predictor_residual"] = nm.history[0] if nm.history else float("inf")
         if "Jx" in last:
             Jx, age = last["Jx"], 0
-            info["mu"] = last["mu"]
+            info["mu"], info["mu_frequency_hz"] = last["mu"], info["frequency_hz"]
         elif old is not None:
             Jx, age = old.Jx, old.jac_age + 1
-            info["mu"] = old.info["mu"]
+            info["mu"], info["mu_frequency_hz"] = old.info["mu"], old.info.get("mu_frequency_hz")
         else:
             return None
         return _Point(phase, np.concatenate([nm.z, [lam]]), info, float(np.linalg.det(Jx)), _gap(Jx), branch,
@@ -515,6 +523,8 @@ class _Tracer:
         mu = p.info.get("mu")
         if mu is None or not mu < _MU_REUSE or not p.gap > _GAP_REUSE:
             return None
+        if not p.info.get("predictor_residual", float("inf")) <= _SMOOTH_RESIDUAL:
+            return None  # the curve is not smooth here (a kink of the map): so may be its multipliers
         return p
 
     def fresh(self, lam, requested=True):
@@ -538,7 +548,7 @@ class _Tracer:
             # the half-period map continues (the sweep starts afresh after it)
             info = dict(frequency_hz=f, amplitude_deg=ss.flap_amplitude_deg, rotation_deg=ss.rotation_max_deg,
                         lift=ss.mean_lift_N, power=ss.mean_input_power_W, mu=ss.floquet_max_abs,
-                        residual=ss.residual)
+                        residual=ss.residual, mu_frequency_hz=f)
             u = np.concatenate([self.curve(phase).D * ss.section_state, [lam]])
             return _Point(phase, u, info, float("nan"), float("nan"), 1, requested, symmetric=False)
         return self.natural(lam, phase, self.curve(phase).D * ss.section_state, requested)

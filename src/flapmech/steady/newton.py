@@ -52,9 +52,11 @@ class Newton:
     chord evaluation that did not converge always gets its own Jacobian).  fresh_jacobian_within :
     with chord steps, a Jacobian computed within this residual of the zero is wanted (Floquet
     multipliers): until one is, the first iterate predicted (last contraction) to fall within it
-    is integrated with the variational equations (0: not wanted).
+    is integrated with the variational equations (0: not wanted).  trust_jacobian0 : count
+    ``jacobian0`` as near enough (only a Jacobian computed here, far from the zero, is replaced).
     chord_accept : an iterate reached by a step on an older Jacobian (not its predecessor's own)
-    converges only at chord_accept * tol.
+    converges only at chord_accept * tol.  broyden : chord steps update the stepping Jacobian by
+    Broyden's rank-one formula (the returned ``jacobian`` stays the last one computed).
     """
 
     tol: float = 1e-6
@@ -68,6 +70,8 @@ class Newton:
     chord_contraction: float = 0.0
     fresh_jacobian_within: float = 0.0
     chord_accept: float = 1.0
+    broyden: bool = False
+    trust_jacobian0: bool = False
 
 
 @dataclass
@@ -118,7 +122,10 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
     J_last = None if jacobian0 is None else np.array(jacobian0, dtype=float)
     with_var = J_last is None
     fresh = False
-    res_J = float("inf")  # the residual of the iterate where J_last was computed
+    # the residual of the iterate where J_last was computed (a trusted jacobian0 counts as near)
+    res_J = 0.0 if (jacobian0 is not None and method.trust_jacobian0) else float("inf")
+    J_step = J_last  # the Jacobian the steps use (J_last, Broyden-updated along chord steps)
+    z_eval = F_eval = None  # the last evaluated iterate and its residual
     newton_step = True  # the step into the current iterate used that iterate's predecessor's own Jacobian
     hist: list[float] = []
     ev = None
@@ -149,6 +156,14 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         fine_prev = fine
         if ev.J is not None:
             J_last, fresh, res_J = ev.J, True, res
+            J_step = J_last
+        elif method.broyden and J_step is not None and z_eval is not None:
+            # Broyden's (good) rank-one update of the stepping Jacobian along the last step
+            s_ = z - z_eval
+            ss_ = float(s_ @ s_)
+            if ss_ > 0.0:
+                J_step = J_step + np.outer(ev.F - F_eval - J_step @ s_, s_) / ss_
+        z_eval, F_eval = z.copy(), ev.F
         # an iterate reached by a step on an old Jacobian lands just below tol where a Newton step
         # lands far below it: it is accepted at chord_accept * tol (quantities along a slow mode
         # of the orbit, e.g. a heavy flywheel's speed, need the margin)
@@ -175,7 +190,8 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
                 msg = "the integration of the period map failed"
                 break
             J_last, fresh, res_J = ev.J, True, res
-        dz = _solve(J_last, ev.F)
+            J_step, F_eval = J_last, ev.F
+        dz = _solve(J_step, ev.F)
         if not np.all(np.isfinite(dz)):
             msg = "the Newton step is not finite (singular Jacobian)"
             break
@@ -209,8 +225,8 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
     if not converged and msg == "converged":
         msg = f"residual {hist[-1]:.2e} above tolerance {method.tol:.1e}"
     z_next = None
-    if converged and J_last is not None:  # no integration: where the next step would go
-        dz = _solve(J_last, ev.F)
+    if converged and J_step is not None:  # no integration: where the next step would go
+        dz = _solve(J_step, ev.F)
         z_next = z + dz if np.all(np.isfinite(dz)) else None
     return NewtonResult(z, ev, J_last, converged, hist[-1] if hist else float("nan"), it, msg, n_eval, fresh, n_var,
                         z_next, tuple(hist))
