@@ -12,6 +12,7 @@ Medians; the machine is shared and noisy.
 
 from __future__ import annotations
 
+import statistics
 import sys
 import time
 from pathlib import Path
@@ -32,10 +33,17 @@ def main():
     design = flapmech.default_design()
     flapmech.steady_state(design)  # compile / load the kernel
     res = drivetrain_steady_state()
-    t_wing = median_time(lambda: flapmech.steady_state(design), 21)
-    t_cold = median_time(lambda: drivetrain_steady_state(), 9)
     m33 = res.motor.with_voltage(3.31)
-    t_warm = median_time(lambda: drivetrain_steady_state(motor=m33, initial=res), 9)
+    # interleaved, so that every median sees the same load on the shared machine
+    runs = {"wing": [], "cold": [], "warm": [], "warm_full": []}
+    for _ in range(9):
+        runs["wing"] += [median_time(lambda: flapmech.steady_state(design), 1) for _ in range(3)]
+        runs["cold"].append(median_time(lambda: drivetrain_steady_state(), 1))
+        runs["warm"].append(median_time(lambda: drivetrain_steady_state(motor=m33, initial=res), 1))
+        runs["warm_full"].append(median_time(
+            lambda: drivetrain_steady_state(motor=m33, initial=res, reuse_jacobian=False), 1))
+    t_wing, t_cold, t_warm, t_warm_full = (statistics.median(runs[k]) for k in ("wing", "cold", "warm", "warm_full"))
+    warm = drivetrain_steady_state(motor=m33, initial=res)
     # a long transient from the same orbit, independently of the Newton solve
     train = Train(res.design, res.motor, res.linkage, 0.0, 1e-10, 1e-3)
     x, s = res.section_state.copy(), res.section_lock_states
@@ -54,7 +62,10 @@ def main():
           f"(|mu| {res.floquet_max_abs:.3f}); lift vs a {n_rev}-revolution transient from the orbit: {rel:.1e} "
           f"(target 1e-5)")
     print(f"(d) warm-started drive-train steady state (3.31 V from 3.3 V): median {t_warm*1e3:.1f} ms = "
-          f"{t_warm/t_wing:.1f} wing steady states (target <= 3)")
+          f"{t_warm/t_wing:.1f} wing steady states (target <= 3: {'met' if t_warm <= 3 * t_wing else 'NOT met'}); "
+          f"{warm.iterations} Newton iterations on the initial orbit's Jacobian (one revolution with the "
+          f"variational equations), histories from the last one; with a new Jacobian every iteration "
+          f"(reuse_jacobian=False): {t_warm_full*1e3:.1f} ms = {t_warm_full/t_wing:.1f}")
     for start in ("rest", "ramp"):
         t0 = time.perf_counter()
         r = drivetrain_steady_state(start=start)

@@ -52,7 +52,7 @@ class Newton:
     chord evaluation that did not converge always gets its own Jacobian).  fresh_jacobian_within :
     with chord steps, a Jacobian computed within this residual of the zero is wanted (Floquet
     multipliers): until one is, the first iterate predicted (last contraction) to fall within it
-    is integrated with the variational equations (0: not wanted).  trust_jacobian0 : count
+    is integrated with the variational equations, once (0: not wanted).  trust_jacobian0 : count
     ``jacobian0`` as near enough (only a Jacobian computed here, far from the zero, is replaced).
     chord_accept : an iterate reached by a step on an older Jacobian (not its predecessor's own)
     converges only at chord_accept * tol.  broyden : chord steps update the stepping Jacobian by
@@ -126,6 +126,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
     res_J = 0.0 if (jacobian0 is not None and method.trust_jacobian0) else float("inf")
     J_step = J_last  # the Jacobian the steps use (J_last, Broyden-updated along chord steps)
     z_eval = F_eval = None  # the last evaluated iterate and its residual
+    asked_near = False  # fresh_jacobian_within has asked for its Jacobian
     newton_step = True  # the step into the current iterate used that iterate's predecessor's own Jacobian
     hist: list[float] = []
     ev = None
@@ -217,8 +218,8 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         if slow:
             with_var = True
         if (method.fresh_jacobian_within > 0.0 and res_J > method.fresh_jacobian_within and res > method.tol
-                and min(ratio, 1.0) * res <= method.fresh_jacobian_within):
-            with_var = True
+                and min(ratio, 1.0) * res <= method.fresh_jacobian_within and not asked_near):
+            with_var = asked_near = True  # once: the iterate predicted within it is the one
     else:
         msg = f"no convergence in {method.max_iter} Newton iterations (residual {hist[-1]:.2e})" if hist else \
             "no convergence"
