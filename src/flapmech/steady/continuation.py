@@ -748,7 +748,9 @@ class _Tracer:
             mid = self.natural(lam_mid, last.phase, self.predict(hist, lam_mid), requested=False, branch=branch,
                                near=last)
             if mid is None:
-                continue  # the branch ends between last and lam_mid: keep halving towards it
+                # the branch ends between last and lam_mid. (Going round again would repeat this
+                # very solve -- same last point, same lam_mid -- and fail the same way.)
+                return None
             hist.append(mid)
             pt = self.natural(lam, mid.phase, self.predict(hist, lam), branch=branch, near=mid)
             if pt is not None:
