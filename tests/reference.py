@@ -74,6 +74,12 @@ def reference_revolution(train, x, s, rtol=1e-10, capture=1e-3, t_max=None):
 
     Returns (period, y_end, s_end, n_events).
     """
+    return _march_revolution(train, x, s, rtol, capture, t_max)[:4]
+
+
+def _march_revolution(train, x, s, rtol, capture, t_max, dense=False):
+    """:func:`reference_revolution`, and with ``dense`` the list of scipy's continuous solutions of
+    its smooth pieces (one per lock-state interval): (period, y_end, s_end, n_events, pieces)."""
     from flapmech.actuator.drivetrain.model import N_TRAIN, TH1, W1, train_event, train_rhs, train_transition
 
     P = train.P
@@ -87,6 +93,7 @@ def reference_revolution(train, x, s, rtol=1e-10, capture=1e-3, t_max=None):
     n_events = 0
     n_stall = 0
     first_step = None
+    pieces = []
     while True:
         s_now = s.copy()
 
@@ -110,9 +117,11 @@ def reference_revolution(train, x, s, rtol=1e-10, capture=1e-3, t_max=None):
         section.terminal, section.direction = True, 1
         events.append(section)
         sol = solve_ivp(fun, (t, t_max), y, method="DOP853", rtol=rtol, atol=atol, events=events,
-                        first_step=first_step)
+                        first_step=first_step, dense_output=dense)
         assert sol.success, sol.message
         assert sol.status == 1, "the crank did not complete a revolution"
+        if dense and sol.t[-1] > sol.t[0]:
+            pieces.append(sol.sol)
         t_new = float(sol.t[-1])
         if sol.t.size >= 3:
             first_step = float(sol.t[-2] - sol.t[-3])
@@ -120,7 +129,7 @@ def reference_revolution(train, x, s, rtol=1e-10, capture=1e-3, t_max=None):
         n_stall = n_stall + 1 if stalled else 0
         t, y = t_new, sol.y[:, -1].copy()
         if sol.t_events[2].size:
-            return t, y, (int(s[0]), int(s[1])), n_events
+            return t, y, (int(s[0]), int(s[1])), n_events, pieces
         for k in (0, 1):
             if sol.t_events[k].size:
                 n_events += 1
@@ -130,3 +139,202 @@ def reference_revolution(train, x, s, rtol=1e-10, capture=1e-3, t_max=None):
                     s[k] = train_fallback(k, y, P)
                 else:
                     s[k] = train_transition(k, y, P, s, capture, ws)
+
+
+# ---- the coupled drive train switched on from rest, and the requirements a vehicle must meet ----
+
+from dataclasses import dataclass  # noqa: E402
+
+
+@dataclass(frozen=True)
+class ReferenceTransient:
+    """The last revolution of :func:`reference_transient_from_rest` (SI; angles in deg where named).
+
+    ``speed_ripple`` is (max - min) / mean crank speed as ``DriveTrainSteadyState.speed_ripple``;
+    ``flap_amplitude_deg`` and ``rotation_max_deg`` are max |theta| and max |psi| over both wings;
+    ``converged`` says whether successive revolutions agreed to ``tol`` before the revolution cap,
+    ``change`` is the last revolution's largest scaled change (see :func:`section_change`).
+    """
+
+    mean_crank_speed_hz: float
+    period_s: float
+    speed_ripple: float
+    min_crank_speed_hz: float
+    max_crank_speed_hz: float
+    total_mean_lift_N: float
+    flap_amplitude_deg: float
+    rotation_max_deg: float
+    peak_current_A: float
+    electrical_power_W: float
+    revolutions: int
+    converged: bool
+    change: float
+    section_state: np.ndarray
+    section_lock_states: tuple
+
+
+def _reference_train(vehicle_or_parts, rtol, capture):
+    """A ``Train`` (kernel arrays: the model's parameters) of a Vehicle or of its ``parts()``."""
+    from flapmech.actuator.drivetrain.solve import Train
+
+    parts = vehicle_or_parts.parts() if hasattr(vehicle_or_parts, "parts") else vehicle_or_parts
+    design, motor, linkage, fw = parts
+    assert np.isfinite(fw), "an infinite flywheel has no transient from rest"
+    return Train(design, motor, linkage, float(fw), rtol, capture)
+
+
+def section_change(x_old, x_new, T_old, T_new):
+    """Largest change over one revolution: crank speed and period relative, each wing's theta and psi
+    (rad) and their rates divided by the crank speed (rad)."""
+    w = max(abs(x_new[0]), 1e-300)
+    d = np.abs(np.asarray(x_new) - np.asarray(x_old))
+    scaled = np.concatenate([[d[0] / w, abs(T_new - T_old) / T_new], d[[1, 2, 5, 6]], d[[3, 4, 7, 8]] / w])
+    return float(np.max(scaled))
+
+
+def _piece_extreme(pieces, T, index, sign, samples_per_revolution=1000):
+    """max of sign * y[index] over the continuous pieces of a revolution: the largest sample on a
+    grid, refined by bounded Brent minimisation on scipy's interpolant between its neighbours."""
+    from scipy.optimize import minimize_scalar
+
+    best = None
+    for sol in pieces:
+        n = max(5, int(np.ceil(samples_per_revolution * (sol.t_max - sol.t_min) / T)) + 1)
+        tt = np.linspace(sol.t_min, sol.t_max, n)
+        v = sign * sol(tt)[index]
+        i = int(np.argmax(v))
+        if best is None or v[i] > best[0]:
+            best = (float(v[i]), sol, tt, i)
+    v, sol, tt, i = best
+    lo, hi = tt[max(i - 1, 0)], tt[min(i + 1, tt.size - 1)]
+    r = minimize_scalar(lambda t: -sign * sol(t)[index], bounds=(lo, hi), method="bounded",
+                        options=dict(xatol=1e-13 * T))
+    return max(v, float(-r.fun))
+
+
+def reference_transient_from_rest(vehicle_or_parts, max_revolutions=400, *, rtol=1e-10, tol=1e-8,
+                                  agree=2, capture=1e-3, initial_crank_speed_rad_s=0.0):
+    """Switch the coupled drive train on from rest at full voltage and march it with scipy's DOP853.
+
+    Independent of the compiled shooting solver: each revolution is :func:`reference_revolution`'s
+    integration of the model's right-hand side and lock rules (``drivetrain/model.py``), with its
+    own event location, from the crank at theta_1 = 0 and ``initial_crank_speed_rad_s`` (0: at rest),
+    both wings at rest (theta = psi = 0, lock states free), the start from rest that
+    ``drivetrain_steady_state(start="rest")`` uses. It stops once ``agree`` successive revolutions
+    change the section state and the period by less than ``tol`` (:func:`section_change`), or after
+    ``max_revolutions``; one more revolution with scipy's continuous output then gives the numbers.
+
+    ``vehicle_or_parts``: a ``Vehicle`` or its ``parts()`` (design, motor, linkage, flywheel inertia).
+    Returns a :class:`ReferenceTransient`.
+    """
+    from flapmech.actuator.drivetrain.model import IL, IR, ML, MR, Q_ELEC, W1, motor_current
+
+    train = _reference_train(vehicle_or_parts, rtol, capture)
+    idx = [1, 2, 3, 4, 5, 6, 7, 8, 9]  # the section unknowns in the state (solve._MAP)
+    x = np.zeros(9)
+    x[0] = initial_crank_speed_rad_s
+    s = (0, 0)
+    T_old = np.inf
+    n_agree = 0
+    change = np.inf
+    n = 0
+    while n < max_revolutions and n_agree < agree:
+        T, y, s, _ = reference_revolution(train, x, s, rtol=rtol, capture=capture)
+        n += 1
+        change = section_change(x, y[idx], T_old, T)
+        n_agree = n_agree + 1 if change < tol else 0
+        x, T_old = y[idx].copy(), T
+    T, y, s_end, _, pieces = _march_revolution(train, x, s, rtol, capture, None, dense=True)
+    change = max(change, section_change(x, y[idx], T_old, T)) if n_agree >= agree else change
+    w_max = _piece_extreme(pieces, T, W1, 1.0)
+    w_min = -_piece_extreme(pieces, T, W1, -1.0)
+    theta = max(_piece_extreme(pieces, T, o, sg) for o in (ML, MR) for sg in (1.0, -1.0))
+    psi = max(_piece_extreme(pieces, T, o + 1, sg) for o in (ML, MR) for sg in (1.0, -1.0))
+    mean_w = 2 * np.pi / T
+    return ReferenceTransient(
+        mean_crank_speed_hz=1.0 / T, period_s=T, speed_ripple=(w_max - w_min) / mean_w,
+        min_crank_speed_hz=w_min / (2 * np.pi), max_crank_speed_hz=w_max / (2 * np.pi),
+        total_mean_lift_N=float(y[IL] + y[IR]) / T, flap_amplitude_deg=float(np.degrees(theta)),
+        rotation_max_deg=float(np.degrees(psi)),
+        peak_current_A=float(motor_current(w_min, train.mp)[0]),  # Eq. (28): largest at the slowest crank
+        electrical_power_W=float(y[Q_ELEC]) / T, revolutions=n + 1, converged=bool(n_agree >= agree),
+        change=float(change), section_state=y[idx].copy(), section_lock_states=s_end)
+
+
+@dataclass(frozen=True)
+class Requirement:
+    """One requirement: ``value`` against ``limit`` (``sense`` ">=" or "<="); ``margin`` > 0 where met."""
+
+    name: str
+    value: float
+    limit: float
+    sense: str
+
+    @property
+    def margin(self) -> float:
+        """(value - limit) / |limit| for ">=", (limit - value) / |limit| for "<=" (NaN counts as unmet)."""
+        m = (self.value - self.limit) if self.sense == ">=" else (self.limit - self.value)
+        if np.isinf(self.limit):  # no limit (a motor without a current limiter): met by any finite value
+            return float(m) if np.isnan(m) else float(np.sign(m) * np.inf)
+        return float(m / abs(self.limit)) if self.limit else float(m)
+
+    @property
+    def ok(self) -> bool:
+        return bool(self.margin >= 0.0)
+
+
+@dataclass(frozen=True)
+class RequirementsCheck:
+    """Every requirement of :func:`check_vehicle_requirements` on one transient from rest."""
+
+    transient: ReferenceTransient
+    weight_N: float
+    requirements: tuple
+
+    @property
+    def ok(self) -> bool:
+        return all(r.ok for r in self.requirements)
+
+    @property
+    def binding(self) -> Requirement:
+        """The requirement with the smallest margin (the most violated, or the closest to its limit)."""
+        return min(self.requirements, key=lambda r: r.margin if np.isfinite(r.margin) else -np.inf)
+
+    def __getitem__(self, name) -> Requirement:
+        return next(r for r in self.requirements if r.name == name)
+
+    def failed(self) -> list[str]:
+        return [r.name for r in self.requirements if not r.ok]
+
+
+def check_vehicle_requirements(vehicle, *, lift_margin=1.0, max_speed_ripple=0.10, max_flap_amplitude_deg=90.0,
+                               max_current_A=None, rotation_tolerance_deg=1.0, weight_N=None, mission=None,
+                               transient=None, **transient_options):
+    """The co-design requirements of issue 12, checked on an independent transient from rest.
+
+    - ``settled``: successive revolutions agreed (the start from rest reaches a periodic, attracting
+      operating point; value 1 or 0);
+    - ``lift``: total mean lift >= ``lift_margin`` x weight; the weight (N) is ``weight_N``, else the
+      mass budget of the vehicle, wings, frame + linkage and flywheel included
+      (``flapmech.report.codesign.vehicle_weight_N`` with ``mission``); NaN (unmet) where the
+      flywheel's mass is not known;
+    - ``speed_ripple`` <= ``max_speed_ripple``; ``flap_amplitude`` (deg) <= ``max_flap_amplitude_deg``;
+    - ``current``: peak motor current <= ``max_current_A`` (default the motor's own limit);
+    - ``lock``: max |psi| >= the lock angle - ``rotation_tolerance_deg`` (the wing reaches its lock).
+
+    ``transient``: a :class:`ReferenceTransient` already computed for ``vehicle`` (else one is run
+    with ``transient_options``). Returns a :class:`RequirementsCheck`.
+    """
+    from flapmech.report.codesign import vehicle_weight_N
+
+    tr = reference_transient_from_rest(vehicle, **transient_options) if transient is None else transient
+    weight = vehicle_weight_N(vehicle, mission) if weight_N is None else float(weight_N)
+    i_max = vehicle.motor_gearbox().current_limit_A if max_current_A is None else float(max_current_A)
+    psi_star = np.degrees(vehicle.springs.lock_angle_rad)
+    reqs = (Requirement("settled", 1.0 if tr.converged else 0.0, 1.0, ">="),
+            Requirement("lift", tr.total_mean_lift_N, lift_margin * weight, ">="),
+            Requirement("speed_ripple", tr.speed_ripple, max_speed_ripple, "<="),
+            Requirement("flap_amplitude", tr.flap_amplitude_deg, max_flap_amplitude_deg, "<="),
+            Requirement("current", tr.peak_current_A, i_max, "<="),
+            Requirement("lock", tr.rotation_max_deg, psi_star - rotation_tolerance_deg, ">="))
+    return RequirementsCheck(tr, weight, reqs)

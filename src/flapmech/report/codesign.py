@@ -1,0 +1,299 @@
+"""Report section: the ideal-drive design against the co-designed vehicle (issue 12).
+
+The paper's optimizer (``flapmech optimize --drive ideal``) designs the wing for an ideal drive: a
+sinusoid at a constant crank speed. Its design is put on a vehicle (:func:`vehicle_for_design`:
+the template's motor, linkage and supply, no flywheel) and, like the co-designed vehicle, solved on
+the coupled drive train (``flapmech.drivetrain_steady_state``) switched on from rest; the ideal
+design also at its resonant operating point, the one it was designed for. The lift each really
+gives is held against the weight of its whole mass budget (:func:`vehicle_mass_budget`).
+
+Entry points: :func:`compare_ideal_and_codesigned` (the numbers, a :class:`CodesignComparison`),
+:func:`codesign_section` (a section of any report page from two vehicles) and
+:func:`step_codesign` (the step of ``flapmech reproduce``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flapmech.report.html import esc
+
+#: A 20 mm steel disc, 0.487 mm thick: 1.20 g and exactly 6e-8 kg m^2 (m r^2 / 2), the flywheel of
+#: :func:`stand_in_codesigned_vehicle` (given as a disc so that its mass is in the budget).
+STAND_IN_FLYWHEEL = dict(radius_m=0.01, material="steel",
+                         thickness_m=2 * 6e-8 / (7850.0 * math.pi * 0.01 ** 4))
+STAND_IN_GEAR_RATIO = 35.0
+
+#: The cases of the comparison: (key, start, which vehicle, label).
+CASES = (("ideal_from_rest", "rest", "ideal", "ideal-drive design, from rest"),
+         ("ideal_resonant", "resonant", "ideal", "ideal-drive design, at its resonance"),
+         ("codesigned_from_rest", "rest", "codesigned", "co-designed vehicle, from rest"))
+
+
+def vehicle_for_design(design, template_vehicle=None):
+    """The vehicle that flies ``design`` (a :class:`~flapmech.design.Design`, e.g. an ideal-drive
+    optimizer's): its wing sections (environment, wing, springs, drive, aero) on
+    ``template_vehicle``'s motor, gear ratio, supply, linkage and start-up, without a flywheel
+    (the ideal drive needs none). Default template :func:`~flapmech.vehicle.default_vehicle`.
+    The linkage's rocker amplitude replaces ``drive.amplitude_rad`` on the drive train."""
+    from flapmech.design import SECTIONS
+    from flapmech.vehicle import Flywheel, default_vehicle
+
+    template = default_vehicle() if template_vehicle is None else template_vehicle
+    return template.replace(name=design.name, flywheel=Flywheel(), **{s: getattr(design, s) for s in SECTIONS})
+
+
+def stand_in_codesigned_vehicle(template_vehicle=None):
+    """A STAND-IN for the co-designed vehicle until the co-design optimizer lands: the default
+    vehicle with gear ratio 35 and a 6e-8 kg m^2 flywheel (:data:`STAND_IN_FLYWHEEL`), which
+    from rest reaches the resonant operating point (9.0 Hz, 274 mN, 9.3 % ripple). Not optimized."""
+    from flapmech.vehicle import default_vehicle
+
+    template = default_vehicle() if template_vehicle is None else template_vehicle
+    return template.replace(name=f"{template.name}-stand-in", motor=dict(gear_ratio=STAND_IN_GEAR_RATIO),
+                            flywheel=STAND_IN_FLYWHEEL)
+
+
+def vehicle_mass_budget(vehicle, mission=None):
+    """The vehicle's mass budget (:class:`flapmech.build.mass.MassBudget`): ``mission``'s components
+    and frame + four-bar allowance with the vehicle's own wings (``mission_budget``, what the
+    ideal-drive optimizer weighs), plus its flywheel. A flywheel given by its inertia alone has
+    no known mass: its line is NaN, and so is the total. Default mission: the paper's."""
+    from flapmech.build.mass import MassBudget, MassItem, mission_budget
+    from flapmech.optimize.mission import default_mission
+
+    mission = default_mission() if mission is None else mission
+    base = mission_budget(mission.vehicle, vehicle.wing)
+    items = list(base.items)
+    if vehicle.flywheel_inertia_kg_m2 > 0.0:
+        fw = vehicle.flywheel
+        what = (f"{fw.material} disc, {2e3 * fw.radius_m:.3g} mm x {1e3 * fw.thickness_m:.3g} mm"
+                if fw.radius_m is not None else "inertia only: mass not given")
+        items.append(MassItem("flywheel", what, 1, vehicle.flywheel_mass_kg, "vehicle"))
+    return MassBudget(vehicle.name, tuple(items))
+
+
+def vehicle_weight_N(vehicle, mission=None) -> float:
+    """Weight (N) of :func:`vehicle_mass_budget` at the vehicle's gravity (NaN if a mass is unknown)."""
+    return vehicle_mass_budget(vehicle, mission).weight_N(vehicle.environment.gravity_m_s2)
+
+
+@dataclass(frozen=True)
+class VehicleOperatingPoint:
+    """One vehicle at one operating point of the coupled drive train (SI).
+
+    ``steady`` is the :class:`~flapmech.actuator.drivetrain.DriveTrainSteadyState`, ``budget`` the
+    :class:`~flapmech.build.mass.MassBudget` the weight comes from.
+    """
+
+    key: str
+    label: str
+    vehicle: object
+    steady: object
+    budget: object
+
+    @property
+    def weight_N(self) -> float:
+        return self.budget.weight_N(self.vehicle.environment.gravity_m_s2)
+
+    @property
+    def lift_to_weight(self) -> float:
+        return self.steady.total_mean_lift_N / self.weight_N
+
+    @property
+    def flap_amplitude_deg(self) -> float:
+        return max(self.steady.left.flap_amplitude_deg, self.steady.right.flap_amplitude_deg)
+
+    def to_dict(self) -> dict:
+        s = self.steady
+        return dict(vehicle=self.vehicle.name, start=s.start, converged=bool(s.converged), stable=bool(s.stable),
+                    mean_crank_speed_hz=s.mean_crank_speed_hz, total_lift_N=s.total_mean_lift_N,
+                    vehicle_weight_N=self.weight_N, lift_to_weight=self.lift_to_weight, speed_ripple=s.speed_ripple,
+                    flap_amplitude_deg=self.flap_amplitude_deg, electrical_power_W=s.electrical_power_W,
+                    peak_current_A=s.peak_current_A, gear_ratio=s.motor.gear_ratio,
+                    flywheel_inertia_kg_m2=self.vehicle.flywheel_inertia_kg_m2,
+                    flywheel_mass_kg=self.vehicle.flywheel_mass_kg,
+                    mass_budget_kg={i.part: i.mass_kg for i in self.budget.items})
+
+
+@dataclass(frozen=True)
+class CodesignComparison:
+    """The ideal-drive design and the co-designed vehicle on the coupled drive train: one
+    :class:`VehicleOperatingPoint` per case of :data:`CASES`, in that order.
+    ``codesigned_is_stand_in``: the co-designed vehicle is :func:`stand_in_codesigned_vehicle`."""
+
+    points: tuple
+    codesigned_is_stand_in: bool = False
+
+    def __getitem__(self, key: str) -> VehicleOperatingPoint:
+        return next(p for p in self.points if p.key == key)
+
+    def to_dict(self) -> dict:
+        from flapmech.results import jsonable
+
+        return jsonable({"codesigned_is_stand_in": self.codesigned_is_stand_in,
+                         **{p.key: p.to_dict() for p in self.points}})
+
+    def plot(self, ax=None):
+        """Crank speed and total lift of both wings over one revolution, each case against the crank
+        angle, with each vehicle's weight; on ``ax`` (2 Axes) or a new Figure. Never computes."""
+        from flapmech.results import figure_axes
+        from flapmech.viz.style import legend_outside
+
+        fig, (ax_w, ax_l) = figure_axes(ax, 2, 1, figsize=(8.5, 6), sharex=True)
+        styles = {"ideal_from_rest": dict(color="C3", ls="-"), "ideal_resonant": dict(color="C3", ls=":"),
+                  "codesigned_from_rest": dict(color="C0", ls="-")}
+        for p in self.points:
+            s = p.steady
+            x = np.append(np.degrees(s.crank_angle_rad), 360.0)
+            st = styles.get(p.key, {})
+            ax_w.plot(x, np.append(s.crank_speed_rad_s, s.crank_speed_rad_s[0]) / (2 * np.pi), lw=1.6, **st,
+                      label=f"{p.label}: {s.mean_crank_speed_hz:.3g} Hz, ripple {100 * s.speed_ripple:.3g} %"
+                            + ("" if s.converged else " (NOT converged)"))
+            lift = s.lift_left_N + s.lift_right_N
+            ax_l.plot(x, 1e3 * np.append(lift, lift[0]), lw=1.6, **st,
+                      label=f"{p.label}: mean {1e3 * s.total_mean_lift_N:.3g} mN, L/W {p.lift_to_weight:.2f}")
+        drawn = set()
+        for p in self.points:  # one weight line per vehicle, named in the legend (the two lie close)
+            st = styles.get(p.key, {})
+            if p.vehicle.name not in drawn and math.isfinite(p.weight_N):
+                drawn.add(p.vehicle.name)
+                who = "co-designed vehicle" if p.key.startswith("codesigned") else "ideal-drive design's vehicle"
+                ax_l.axhline(1e3 * p.weight_N, color=st.get("color", "k"), lw=0.9, ls="--",
+                             label=f"weight of the {who}: {1e3 * p.weight_N:.3g} mN")
+        ax_w.set_ylabel("crank speed (Hz)")
+        ax_l.set_ylabel("lift, both wings (mN)")
+        ax_l.set_xlabel("crank angle (deg)")
+        ax_l.set_xlim(0.0, 360.0)
+        ax_l.set_xticks(np.arange(0, 361, 60))
+        legend_outside(ax_w)
+        legend_outside(ax_l)
+        title = "on the coupled drive train" + (" (co-designed: STAND-IN)" if self.codesigned_is_stand_in else "")
+        fig.suptitle(f"Ideal-drive design vs co-designed vehicle, {title}", fontsize=11)
+        return fig
+
+
+def compare_ideal_and_codesigned(ideal_vehicle, codesigned_vehicle, *, mission=None, samples: int = 720,
+                                 codesigned_is_stand_in: bool = False) -> CodesignComparison:
+    """Solve both vehicles on the coupled drive train from rest, and the ideal one at its resonance.
+
+    Parameters
+    ----------
+    ideal_vehicle, codesigned_vehicle : flapmech.vehicle.Vehicle
+        The ideal-drive optimizer's design on a vehicle (:func:`vehicle_for_design`) and the
+        co-design's vehicle. Each vehicle's own ``[startup]`` is overridden by the case's start.
+    mission : Mission, optional
+        Whose mass budget weighs both (default the paper's mission).
+    samples : int
+        Time-history samples over each revolution.
+    """
+    from flapmech.vehicle import Vehicle
+
+    for name, v in (("ideal_vehicle", ideal_vehicle), ("codesigned_vehicle", codesigned_vehicle)):
+        if not isinstance(v, Vehicle):
+            from flapmech.errors import InputError
+
+            raise InputError(f"must be a Vehicle, got {type(v).__name__}", key=name)
+    vehicles = {"ideal": ideal_vehicle, "codesigned": codesigned_vehicle}
+    budgets = {k: vehicle_mass_budget(v, mission) for k, v in vehicles.items()}
+    points = tuple(VehicleOperatingPoint(key, label, vehicles[which],
+                                         vehicles[which].drivetrain_steady_state(start=start, samples=samples),
+                                         budgets[which])
+                   for key, start, which, label in CASES)
+    return CodesignComparison(points, codesigned_is_stand_in)
+
+
+def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=None,
+                     codesigned_is_stand_in: bool = False, key: str = "codesign"):
+    """The section "ideal-drive design vs co-designed vehicle" on ``page`` (a report ``Page``):
+    a table of the three cases of :func:`compare_ideal_and_codesigned` side by side and a figure
+    (:meth:`CodesignComparison.plot`, written by ``save(fig, name) -> png path``). Every number goes
+    into the page's summary under ``key``. Returns (the section, the comparison)."""
+    cmp = compare_ideal_and_codesigned(ideal_vehicle, codesigned_vehicle, mission=mission,
+                                       codesigned_is_stand_in=codesigned_is_stand_in)
+    sec = page.section("Ideal-drive design vs co-designed vehicle (beyond the paper)", "codesign")
+    ideal, resonant, co = cmp["ideal_from_rest"], cmp["ideal_resonant"], cmp["codesigned_from_rest"]
+    page.store(f"{key}.codesigned_is_stand_in", codesigned_is_stand_in)
+    sec.p(f"The paper designs the wing for an ideal drive: a sinusoid at a constant crank speed. Its optimized "
+          f"design <code>{esc(ideal_vehicle.name)}</code> is put here on the coupled drive train (motor, gearbox, "
+          "double four-bar and both wings, the crank speed a state) with the embedded vehicle's motor, gear ratio "
+          "and linkage and no flywheel, and switched on from rest at full voltage; also shown at the resonant "
+          "operating point it was designed for, which a start from rest need not reach. The co-designed vehicle "
+          f"<code>{esc(codesigned_vehicle.name)}</code> (wing, springs, gear ratio, flywheel and linkage designed "
+          "together) is switched on the same way. Weights count each vehicle's whole mass budget: the "
+          "mission's components and frame + four-bar allowance, its wings and its flywheel.")
+    if codesigned_is_stand_in:
+        sec.note("The co-designed vehicle here is a <b>stand-in</b>, not an optimizer's result: the embedded "
+                 f"vehicle with gear ratio {STAND_IN_GEAR_RATIO:g} and a 20 mm steel flywheel of 6&times;10<sup>-8</sup> "
+                 "kg m<sup>2</sup>, which reaches the resonance from rest. It will be replaced by the co-design "
+                 "(<code>flapmech optimize --drive coupled</code>).", kind="pending")
+    data = {p.key: p.to_dict() for p in cmp.points}
+    rows = []
+
+    def num(p, name, unit="", scale=1.0, sig=3):
+        return page.num(f"{key}.{p.key}.{name}", data[p.key][name], unit, scale=scale, sig=sig)
+
+    def row(label, name, unit="", scale=1.0, sig=3):
+        rows.append([label] + [num(p, name, unit, scale, sig) for p in cmp.points])
+
+    rows.append(["start-up"] + [num(p, "start") for p in cmp.points])
+    rows.append(["periodic orbit found / stable"] + [f"{num(p, 'converged')} / {num(p, 'stable')}"
+                                                     for p in cmp.points])
+    row("mean crank speed", "mean_crank_speed_hz", "Hz")
+    row("total lift, both wings", "total_lift_N", "mN", 1e3)
+    row("vehicle weight (mass budget)", "vehicle_weight_N", "mN", 1e3)
+    row("lift / weight", "lift_to_weight")
+    row("crank-speed ripple", "speed_ripple", "%", 100)
+    row("flap amplitude max |&theta;|", "flap_amplitude_deg", "deg")
+    row("electrical power", "electrical_power_W", "W")
+    row("peak motor current", "peak_current_A", "A")
+    row("gear ratio", "gear_ratio", "", sig=4)
+    row("flywheel inertia (motor shaft)", "flywheel_inertia_kg_m2", "kg*m**2")
+    rows.append(["flywheel mass"] + ["not given" if math.isnan(data[p.key]["flywheel_mass_kg"])
+                                     else num(p, "flywheel_mass_kg", "g", 1e3) for p in cmp.points])
+    for p in cmp.points:
+        page.store(f"{key}.{p.key}.mass_budget_kg", data[p.key]["mass_budget_kg"])
+    sec.table(["", *[p.label for p in cmp.points]], rows,
+              caption="Each vehicle on the coupled drive train (<code>flapmech drivetrain VEHICLE</code>), "
+                      "the periodic operating point reached from the start-up named")
+    lifts = "lifts" if ideal.lift_to_weight >= 1.0 else "<b>does not lift</b>"
+    f_rest, f_res = ideal.steady.mean_crank_speed_hz, resonant.steady.mean_crank_speed_hz
+    where = (f"settles at {num(ideal, 'mean_crank_speed_hz', 'Hz')}, not at its resonant operating point "
+             f"({num(resonant, 'mean_crank_speed_hz', 'Hz')})" if abs(f_rest / f_res - 1.0) > 0.05 else
+             f"reaches its resonant operating point ({num(ideal, 'mean_crank_speed_hz', 'Hz')})")
+    sec.p(f"Switched on from rest, the ideal-drive design {where} and {lifts} its vehicle: "
+          f"{num(ideal, 'total_lift_N', 'mN', 1e3)}, lift / weight {num(ideal, 'lift_to_weight')}. At its "
+          f"resonance the same wings give {num(resonant, 'total_lift_N', 'mN', 1e3)} with "
+          f"{num(resonant, 'speed_ripple', '%', 100)} crank-speed ripple. The co-designed vehicle from rest "
+          f"gives {num(co, 'total_lift_N', 'mN', 1e3)}, lift / weight {num(co, 'lift_to_weight')}, "
+          f"ripple {num(co, 'speed_ripple', '%', 100)}.")
+    png = save(cmp.plot(), "codesign-drivetrain")
+    sec.figure(png, "Crank speed and lift of both wings over one crank revolution of each operating point; "
+               "dashed: each vehicle's weight.", "crank speed and lift against crank angle for each vehicle")
+    return sec, cmp
+
+
+def codesigned_vehicle_for_report():
+    """The co-designed vehicle the report shows, and whether it is a stand-in.
+
+    STAND-IN: until the co-design optimizer (``flapmech.optimize``, ``drive = "coupled"``) lands,
+    this returns :func:`stand_in_codesigned_vehicle`. Replace the body with the co-design of the
+    default mission (its result's ``Vehicle``) and return ``(vehicle, False)``.
+    """
+    return stand_in_codesigned_vehicle(), True
+
+
+def step_codesign(run) -> None:
+    """``flapmech reproduce``'s step: the peak-power ideal-drive design on the default vehicle vs the
+    co-designed vehicle (:func:`codesigned_vehicle_for_report`)."""
+    from flapmech.vehicle import default_vehicle
+
+    ideal = run.optimized().get("peak-power")
+    if ideal is None:  # a report on a user's design has no optimized design to compare
+        return
+    codesigned, stand_in = codesigned_vehicle_for_report()
+    codesign_section(run.page, run.save, vehicle_for_design(ideal, default_vehicle()), codesigned,
+                     codesigned_is_stand_in=stand_in)
