@@ -152,8 +152,9 @@ class ReferenceTransient:
 
     ``speed_ripple`` is (max - min) / mean crank speed as ``DriveTrainSteadyState.speed_ripple``;
     ``flap_amplitude_deg`` and ``rotation_max_deg`` are max |theta| and max |psi| over both wings;
-    ``converged`` says whether successive revolutions agreed to ``tol`` before the revolution cap,
-    ``change`` is the last revolution's largest scaled change (see :func:`section_change`).
+    ``converged`` says whether ``agree`` successive revolutions agreed to ``tol`` before the
+    revolution cap; ``change`` is the largest scaled change (:func:`section_change`) of the
+    revolutions that agreed (of the last one where none did).
     """
 
     mean_crank_speed_hz: float
@@ -169,6 +170,7 @@ class ReferenceTransient:
     revolutions: int
     converged: bool
     change: float
+    tol: float
     section_state: np.ndarray
     section_lock_states: tuple
 
@@ -241,11 +243,13 @@ def reference_transient_from_rest(vehicle_or_parts, max_revolutions=400, *, rtol
     while n < max_revolutions and n_agree < agree:
         T, y, s, _ = reference_revolution(train, x, s, rtol=rtol, capture=capture)
         n += 1
-        change = section_change(x, y[idx], T_old, T)
-        n_agree = n_agree + 1 if change < tol else 0
+        c = section_change(x, y[idx], T_old, T)
+        change = (max(change, c) if n_agree else c) if c < tol else c
+        n_agree = n_agree + 1 if c < tol else 0
         x, T_old = y[idx].copy(), T
     T, y, s_end, _, pieces = _march_revolution(train, x, s, rtol, capture, None, dense=True)
-    change = max(change, section_change(x, y[idx], T_old, T)) if n_agree >= agree else change
+    if n_agree >= agree:
+        change = max(change, section_change(x, y[idx], T_old, T))
     w_max = _piece_extreme(pieces, T, W1, 1.0)
     w_min = -_piece_extreme(pieces, T, W1, -1.0)
     theta = max(_piece_extreme(pieces, T, o, sg) for o in (ML, MR) for sg in (1.0, -1.0))
@@ -258,7 +262,7 @@ def reference_transient_from_rest(vehicle_or_parts, max_revolutions=400, *, rtol
         rotation_max_deg=float(np.degrees(psi)),
         peak_current_A=float(motor_current(w_min, train.mp)[0]),  # Eq. (28): largest at the slowest crank
         electrical_power_W=float(y[Q_ELEC]) / T, revolutions=n + 1, converged=bool(n_agree >= agree),
-        change=float(change), section_state=y[idx].copy(), section_lock_states=s_end)
+        change=float(change), tol=float(tol), section_state=y[idx].copy(), section_lock_states=s_end)
 
 
 @dataclass(frozen=True)
@@ -298,7 +302,7 @@ class RequirementsCheck:
     @property
     def binding(self) -> Requirement:
         """The requirement with the smallest margin (the most violated, or the closest to its limit)."""
-        return min(self.requirements, key=lambda r: r.margin if np.isfinite(r.margin) else -np.inf)
+        return min(self.requirements, key=lambda r: -np.inf if np.isnan(r.margin) else r.margin)
 
     def __getitem__(self, name) -> Requirement:
         return next(r for r in self.requirements if r.name == name)
@@ -312,8 +316,8 @@ def check_vehicle_requirements(vehicle, *, lift_margin=1.0, max_speed_ripple=0.1
                                transient=None, **transient_options):
     """The co-design requirements of issue 12, checked on an independent transient from rest.
 
-    - ``settled``: successive revolutions agreed (the start from rest reaches a periodic, attracting
-      operating point; value 1 or 0);
+    - ``settled``: the transient's change per revolution <= its ``tol`` (the start from rest reaches
+      a periodic, attracting operating point);
     - ``lift``: total mean lift >= ``lift_margin`` x weight; the weight (N) is ``weight_N``, else the
       mass budget of the vehicle, wings, frame + linkage and flywheel included
       (``flapmech.report.codesign.vehicle_weight_N`` with ``mission``); NaN (unmet) where the
@@ -331,7 +335,7 @@ def check_vehicle_requirements(vehicle, *, lift_margin=1.0, max_speed_ripple=0.1
     weight = vehicle_weight_N(vehicle, mission) if weight_N is None else float(weight_N)
     i_max = vehicle.motor_gearbox().current_limit_A if max_current_A is None else float(max_current_A)
     psi_star = np.degrees(vehicle.springs.lock_angle_rad)
-    reqs = (Requirement("settled", 1.0 if tr.converged else 0.0, 1.0, ">="),
+    reqs = (Requirement("settled", tr.change if tr.converged else max(tr.change, 2 * tr.tol), tr.tol, "<="),
             Requirement("lift", tr.total_mean_lift_N, lift_margin * weight, ">="),
             Requirement("speed_ripple", tr.speed_ripple, max_speed_ripple, "<="),
             Requirement("flap_amplitude", tr.flap_amplitude_deg, max_flap_amplitude_deg, "<="),
