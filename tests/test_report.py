@@ -31,9 +31,9 @@ from flapmech.report import reproduce as rp
 from flapmech.report.html import Page, format_number, get_nested
 
 SECTION_IDS = ["mission", "aerodynamics", "aero-models", "momentum", "motor", "linkage", "frequency-response", "simulation",
-               "design", "paper-numbers", "discrepancies"]
+               "codesign", "design", "paper-numbers", "discrepancies"]
 SUMMARY_SECTIONS = ["meta", "mission", "motor", "aerodynamics", "aero_models", "momentum", "linkage", "frequency_response",
-                    "simulation", "optimized", "design", "paper_comparison", "paper_comparison_counts",
+                    "simulation", "optimized", "codesign", "design", "paper_comparison", "paper_comparison_counts",
                     "discrepancies"]
 
 

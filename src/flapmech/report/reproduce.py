@@ -28,6 +28,7 @@ import numpy as np
 
 from flapmech.report.comparison import BASES, DEG, DIFFERS, GF, PAPER_VALUES, PENDING, REPRODUCED
 from flapmech.report.aero_models import step_aero_models
+from flapmech.report.codesign import step_codesign
 from flapmech.report.html import Page, esc, pretty_unit
 
 #: Sec. IV-A: the vehicle's components (kg).
@@ -162,6 +163,7 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
              ("double four-bar (Fig. 8)", step_linkage),
              ("frequency response (Fig. 10)", step_frequency_response),
              ("time simulation (Fig. 6)", step_simulation),
+             ("ideal-drive design vs co-designed vehicle", step_codesign),
              ("design table", step_design_table),
              ("the paper's numbers", step_paper_numbers),
              ("discrepancies", step_discrepancies))
