@@ -269,7 +269,8 @@ def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=N
           f"resonance the same wings give {num(resonant, 'total_lift_N', 'mN', 1e3)} with "
           f"{num(resonant, 'speed_ripple', '%', 100)} crank-speed ripple. The co-designed vehicle from rest "
           f"gives {num(co, 'total_lift_N', 'mN', 1e3)}, lift / weight {num(co, 'lift_to_weight')}, "
-          f"ripple {num(co, 'speed_ripple', '%', 100)}.")
+          f"ripple {num(co, 'speed_ripple', '%', 100)}. Why a vehicle has two stable operating points at one voltage "
+          "and which one a start from rest reaches: docs/paper-discrepancies.md, item 15.")
     png = save(cmp.plot(), "codesign-drivetrain")
     sec.figure(png, "Crank speed and lift of both wings over one crank revolution of each operating point; "
                "dashed: each vehicle's weight.", "crank speed and lift against crank angle for each vehicle")
