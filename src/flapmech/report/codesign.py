@@ -221,9 +221,10 @@ def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=N
           f"design <code>{esc(ideal_vehicle.name)}</code> is put here on the coupled drive train (motor, gearbox, "
           "double four-bar and both wings, the crank speed a state) with the embedded vehicle's motor, gear ratio "
           "and linkage and no flywheel, and switched on from rest at full voltage; also shown at the resonant "
-          "operating point it was designed for, which a start from rest need not reach. The co-designed vehicle "
-          f"<code>{esc(codesigned_vehicle.name)}</code> (wing, springs, gear ratio, flywheel and linkage designed "
-          "together) is switched on the same way. Weights count each vehicle's whole mass budget: the "
+          "operating point it was designed for, which a start from rest need not reach. The "
+          + ("vehicle standing in for the co-designed one" if codesigned_is_stand_in else
+             "co-designed vehicle (wing, springs, gear ratio, flywheel and linkage designed together)")
+          + f" <code>{esc(codesigned_vehicle.name)}</code> is switched on the same way. Weights count each vehicle's whole mass budget: the "
           "mission's components and frame + four-bar allowance, its wings and its flywheel.")
     if codesigned_is_stand_in:
         sec.note("The co-designed vehicle here is a <b>stand-in</b>, not an optimizer's result: the embedded "
