@@ -23,6 +23,11 @@ MISSION_ARG = typer.Argument(None, metavar="[MISSION]", show_default=False,
 OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
                       "flap_frequency_hz", "power_per_wing_W", "actuator_power_W", "flap_amplitude_deg",
                       "design_file")
+#: Keys both drives print (issue 12), after ``drive``; the co-design's ``total_lift_N`` is the coupled
+#: drive train's from the mission's start-up, which ``flapmech drivetrain DESIGN_FILE --json`` reproduces.
+SHARED_JSON_KEYS = ("drive", "feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
+                    "mass_budget_kg", "mean_crank_speed_hz", "speed_ripple", "gear_ratio", "flywheel_inertia_kg_m2",
+                    "flywheel_mass_kg", "electrical_power_W", "flight_time_s", "flap_amplitude_deg", "design_file")
 
 
 def _progress_bar():
@@ -57,11 +62,25 @@ def optimize_cmd(
         None, "--start", metavar="DESIGN.toml",
         help="Starting design; it also supplies everything that is not a design variable (planform, air, aero "
              "model, lock law, friction, n_strips of the result). Default: the embedded default design."),
+    drive: Optional[str] = typer.Option(
+        None, "--drive", metavar="ideal|coupled",
+        help="ideal: the paper's optimizer, one wing for a constant-speed sinusoidal drive; coupled: co-design "
+             "the vehicle (wing, springs, gear ratio, flywheel, a buildable four-bar) on the coupled drive train, "
+             "judged where a start from rest takes it (the mission's [codesign]). Default: the mission's "
+             "actuator.drive."),
+    scheduler: str = typer.Option(
+        "serial", "--scheduler", metavar="serial|processes|local|tcp://HOST:PORT",
+        help="Where the co-design's starts run (as `flapmech explore`): this process, a process pool, a local "
+             "Dask cluster or a running Dask scheduler. The result does not depend on it."),
+    workers: Optional[int] = typer.Option(
+        None, "--workers", help="Workers of a local scheduler (default: the cores)."),
     json_out: bool = typer.Option(
         False, "--json",
-        help="Print one JSON object (SI; keys name their units): feasible, binding_constraint, reason, "
-             "total_lift_N, vehicle_weight_N, flap_frequency_hz, power_per_wing_W, actuator_power_W, "
-             "flap_amplitude_deg, design_file, then the rest of the summary and the multi-start results."),
+        help="Print one JSON object (SI; keys name their units): drive, feasible, binding_constraint, reason, "
+             "total_lift_N, vehicle_weight_N, mass_budget_kg (each item's mass), mean_crank_speed_hz, "
+             "speed_ripple, gear_ratio, flywheel_inertia_kg_m2, flywheel_mass_kg, electrical_power_W, "
+             "flight_time_s, flap_amplitude_deg, design_file, then the rest of the summary and the multi-start "
+             "results."),
 ):
     """Optimize one wing for a mission at one actuator operating point (the paper's Fig. 3 loop, Sec. IV-A).
 
@@ -84,6 +103,15 @@ def optimize_cmd(
     if out is not None:
         check_output_file(out, "--out", (".toml",), "design file")
     m = resolve_mission(mission)
+    if drive is not None:
+        from flapmech.optimize.mission import DRIVES
+
+        if drive not in DRIVES:
+            raise InputError(f"{drive!r} is not allowed; use {' or '.join(DRIVES)}", key="--drive")
+        m = m.replace(actuator=dict(drive=drive))
+    if m.actuator.drive == "coupled":
+        _codesign(m, out, start, scheduler, workers, json_out)
+        return
     start_design = resolve_design(start) if start is not None else None
     if out is None:  # the default name is known before the search: check it now, not after
         check_output_file(Path(f"{m.name}-{operating_point or m.actuator.operating_point}.toml"), "--out",
@@ -108,13 +136,71 @@ def optimize_cmd(
     if json_out:
         d = res.to_dict()
         d["design_file"] = str(path)
-        payload = {k: d[k] for k in OPTIMIZE_JSON_KEYS}
+        payload = {k: d[k] for k in SHARED_JSON_KEYS}
+        payload.update({k: d[k] for k in OPTIMIZE_JSON_KEYS})
         payload.update({k: v for k, v in d.items() if k not in payload})
         emit_json(payload)
         return
     _print_summary(res, path)
     if not s.feasible:
         typer.echo(f"warning: not feasible: {s.binding_constraint}: {s.reason}", err=True)
+
+
+def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
+    """``optimize --drive coupled``: the co-designed vehicle, written as a vehicle file."""
+    from flapmech.files import check_output_file
+    from flapmech.explore.run import _check_scheduler
+    from flapmech.optimize.codesign import codesign
+
+    _check_scheduler(scheduler, workers)
+    path = out if out is not None else Path(f"{m.name}-coupled.toml")
+    check_output_file(path, "--out", (".toml",), "vehicle file")
+    start_design = resolve_design(start) if start is not None else None
+    compile_notice()
+    progress(f"co-designing {m.name} on the coupled drive train ({m.search.starts} starts on {scheduler}, from "
+             f"{m.codesign.startup})")
+    res = codesign(m, start=start_design, scheduler=scheduler, workers=workers)
+    res.save(path)
+    d = res.to_dict()
+    d["design_file"] = str(path)
+    if json_out:
+        payload = {k: d[k] for k in SHARED_JSON_KEYS}
+        payload.update({k: v for k, v in d.items() if k not in payload})
+        emit_json(payload)
+        return
+    from rich.console import Console
+    from rich.table import Table
+
+    tab = Table(title=f"{res.vehicle.name}: co-designed on the coupled drive train ({res.elapsed_s:.1f} s, "
+                      f"{res.evaluations} operating points)")
+    tab.add_column("quantity")
+    tab.add_column("value", justify="right")
+    st = res.steady
+    rows = [("feasible", "yes" if res.feasible else "NO"), ("binding constraint", res.binding_constraint),
+            ("why", res.reason)]
+    if st is not None and res.analysis.budget is not None:
+        w = res.analysis.weight_N
+        rows += [
+            (f"total lift (from {m.codesign.startup})", f"{1e3 * st.total_mean_lift_N:.1f} mN"),
+            ("vehicle weight (built parts, flywheel)", f"{1e3 * w:.1f} mN = {1e3 * w / 9.81:.2f} g"),
+            ("lift / weight", f"{st.total_mean_lift_N / w:.3f}"),
+            ("crank speed, ripple", f"{st.mean_crank_speed_hz:.3f} Hz, {100 * st.speed_ripple:.1f} %"),
+            ("gear ratio", f"{d['gear_ratio']:.2f}"),
+            ("flywheel", "none" if d["flywheel_radius_m"] <= 0 else
+             f"{1e3 * d['flywheel_radius_m']:.2f} mm {m.codesign.flywheel_material} disc, "
+             f"{1e3 * d['flywheel_mass_kg']:.3f} g, {d['flywheel_inertia_kg_m2']:.3g} kg m^2"),
+            ("flap amplitude", f"{d['flap_amplitude_deg']:.1f} deg"),
+            ("electrical power, flight time", f"{d['electrical_power_W']:.3f} W, {d['flight_time_s'] / 60:.2f} min"),
+            ("wing span x chord", f"{1e3 * res.vehicle.wing.span_m:.1f} x {1e3 * res.vehicle.wing.chord_m:.1f} mm"),
+            ("four-bar crank / coupler / rocker", f"{1e3 * res.vehicle.linkage.right_crank_m:.2f} / "
+             f"{1e3 * res.vehicle.linkage.right_coupler_m:.2f} / {1e3 * res.vehicle.linkage.right_rocker_m:.2f} mm"),
+        ]
+    rows.append(("vehicle file", str(path)))
+    for k, v in rows:
+        tab.add_row(k, v)
+    Console().print(tab)
+    if not res.feasible:
+        typer.echo(f"warning: not feasible: {res.binding_constraint}: {res.reason}", err=True)
 
 
 def _print_summary(res, path: Path) -> None:

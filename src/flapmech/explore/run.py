@@ -114,12 +114,12 @@ class _Serial:
     def __init__(self):
         self.workers = 1
 
-    def submit(self, args):
+    def submit(self, args, fn=evaluate_batch):
         import concurrent.futures as cf
 
         fut = cf.Future()
         try:
-            fut.set_result(evaluate_batch(*args))
+            fut.set_result(fn(*args))
         except Exception as err:  # noqa: BLE001
             fut.set_exception(err)
         return fut
@@ -169,8 +169,8 @@ class _Pool:
         return cf.ProcessPoolExecutor(max_workers=self.workers, mp_context=mp.get_context("spawn"),
                                       initializer=_exit_with_parent, initargs=(os.getpid(),))
 
-    def submit(self, args):
-        return self._pool.submit(evaluate_batch, *args)
+    def submit(self, args, fn=evaluate_batch):
+        return self._pool.submit(fn, *args)
 
     def wait_first(self, futures):
         import concurrent.futures as cf
@@ -225,8 +225,8 @@ class _Dask:
             client.wait_for_workers(1, timeout=60)
         return cls(client, address)
 
-    def submit(self, args):
-        return self.client.submit(evaluate_batch, *args, pure=False)
+    def submit(self, args, fn=evaluate_batch):
+        return self.client.submit(fn, *args, pure=False)
 
     def wait_first(self, futures):
         from distributed import wait
@@ -272,6 +272,18 @@ def _backend(scheduler: str, workers: int | None):
     if scheduler == "local":
         return _Dask.local(workers or local_cores())
     return _Dask.connect(scheduler)
+
+
+def map_on(scheduler: str, workers: int | None, fn, calls: list) -> list:
+    """``[fn(*args) for args in calls]`` on one of the study schedulers (serial, processes, local,
+    tcp://...), results in the order of ``calls``; an exception of ``fn`` is raised here. ``fn`` must
+    be importable by name (a module-level function) for the process and Dask schedulers."""
+    backend = _backend(scheduler, workers)
+    try:
+        futures = [backend.submit(tuple(args), fn=fn) for args in calls]
+        return [f.result() for f in futures]
+    finally:
+        backend.close()
 
 
 # --------------------------------------------------------------------------- the run

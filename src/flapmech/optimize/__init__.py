@@ -12,12 +12,15 @@ L >= m g; the scheme repeats until the three agree. Here:
 - :mod:`~flapmech.optimize.simultaneous`: all variables at once by SLSQP (:class:`Simultaneous`).
 - :mod:`~flapmech.optimize.optimizer`: :func:`optimize` (search, re-solve at full resolution,
   transient re-check, :class:`DesignSummary`), :func:`paper_designs`.
+- :mod:`~flapmech.optimize.coupled` and :mod:`~flapmech.optimize.codesign`: the vehicle
+  co-designed on the coupled drive train (``actuator.drive = "coupled"``): :func:`codesign`.
 
 >>> import flapmech.optimize as opt
 >>> res = opt.optimize(opt.default_mission(), "peak-power")      # doctest: +SKIP
 >>> res.summary.total_lift_gf, res.save("peak-power.toml")       # doctest: +SKIP
 """
 
+from flapmech.optimize.codesign import CoDesignResult, codesign
 from flapmech.optimize.iterative import Iterative
 from flapmech.optimize.mission import (Mission, default_mission, load_mission, mission_from_dict, mission_to_toml,
                                        save_mission)
@@ -27,12 +30,14 @@ from flapmech.optimize.problem import OperatingPoint, operating_point
 from flapmech.optimize.simultaneous import Simultaneous
 
 __all__ = [
+    "CoDesignResult",
     "DesignSummary",
     "Iterative",
     "Mission",
     "OperatingPoint",
     "OptimizationResult",
     "Simultaneous",
+    "codesign",
     "default_mission",
     "load_mission",
     "method_named",

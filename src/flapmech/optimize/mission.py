@@ -36,11 +36,14 @@ from flapmech.spec import (TEXT, Section, check_value, error_message, file_keys,
                            section_from_dict, section_toml, spec, toml_string, toml_value)
 from flapmech.spec import field_table as _field_table
 from flapmech.units import to_si
+from flapmech.vehicle import FLYWHEEL_MATERIALS
 
 OPERATING_POINTS = ("peak-power", "peak-efficiency")
 POWER_MATCHES = ("equal", "at-most")
-OBJECTIVES = ("max-lift-margin", "min-power")
+OBJECTIVES = ("max-lift-margin", "min-power", "max-flight-time")
 METHODS = ("simultaneous", "iterative")
+DRIVES = ("ideal", "coupled")
+CODESIGN_STARTUPS = ("rest", "ramp")
 
 @dataclass(frozen=True)
 class Vehicle(Section):
@@ -79,6 +82,9 @@ class Actuator(Section):
                                  doc="crank speed and output power of Fig. 9 to design for")
     power_match: str = spec("", choices=POWER_MATCHES, default="equal",
                              doc="the wings absorb exactly the actuator power (the paper's P = P_o) or at most it")
+    drive: str = spec("", choices=DRIVES, default="ideal",
+                      doc="ideal: the paper's constant-speed sinusoid (design the wing); coupled: the motor, gearbox, "
+                          "flywheel and double four-bar as they run (design the vehicle, [codesign])")
 
 
 @dataclass(frozen=True)
@@ -106,7 +112,8 @@ class Requirements(Section):
     """Sec. IV-A's requirements on the optimized design, and the objective."""
 
     objective: str = spec("", choices=OBJECTIVES, default="max-lift-margin",
-                           doc="maximise total lift / (margin m g), or minimise power at L = margin m g")
+                           doc="maximise total lift / (margin m g), or minimise power at L = margin m g (ideal drive), "
+                               "or the longest flight at L = margin m g on a throttled voltage (coupled drive)")
     lift_margin: float = spec("1", 0, 100, default=1.0, doc="required total lift / weight (1: L >= m g)")
     peak_tolerance: float = spec("1", 0, 0.5, lo_open=True, default=0.005,
                                   doc="allowed |f_peak / f_crank - 1| of the amplitude peak")
@@ -141,6 +148,42 @@ class Search(Section):
                                   doc="relative frequency step of the amplitude-slope estimate")
     workers: int = spec("1", 1, 64, default=2, integer=True,
                          doc="processes running a batch of two starts at once (the result does not depend on it)")
+
+
+@dataclass(frozen=True)
+class Codesign(Section):
+    """What a co-designed vehicle (``actuator.drive = "coupled"``) must also do, and how it is built.
+
+    The gear ratio and the flywheel's radius are design variables ([bounds] ``gear_ratio``,
+    ``flywheel_radius_m``); the flywheel is a solid disc of ``flywheel_material`` and
+    ``flywheel_thickness_m`` on the motor shaft. The double four-bar is synthesized for the drive
+    amplitude (``bounds.amplitude_rad``) with no link shorter than ``min_link_m``, and its pins must
+    carry the peak coupler force of the coupled operating point within ``bearing_stress_limit_Pa``
+    on plates of ``link_thickness_m`` (the build's pins and plates, ``flapmech.build``).
+    """
+
+    startup: str = spec("", choices=CODESIGN_STARTUPS, default="rest",
+                        doc="the operating point must be the one a start from rest at full voltage (or a slow "
+                            "voltage ramp) reaches")
+    ramp_revolutions: int = spec("1", 1, 1e6, integer=True, default=200, doc="revolutions of the voltage ramp (ramp)")
+    max_speed_ripple: float = spec("1", 0, 10, lo_open=True, default=0.10,
+                                   doc="largest crank-speed ripple (max - min) / mean over a revolution")
+    min_link_m: float = spec("m", 0, 0.05, lo_open=True, default=3e-3, toml_unit="mm",
+                             doc="no link of the double four-bar shorter than this (crank, coupler, rocker, ground)")
+    pin_diameter_m: float = spec("m", 0, 0.01, lo_open=True, default=0.5e-3, toml_unit="mm",
+                                 doc="link pins (crank pin, rocker pin, rocker pivot)")
+    shaft_diameter_m: float = spec("m", 0, 0.01, lo_open=True, default=0.8e-3, toml_unit="mm", doc="crank shaft")
+    link_thickness_m: float = spec("m", 0, 0.01, lo_open=True, default=1e-3, toml_unit="mm",
+                                   doc="thickness of the link plates")
+    bearing_stress_limit_Pa: float = spec("Pa", 0, 1e10, lo_open=True, default=198e6, toml_unit="MPa",
+                                          doc="allowable bearing stress of a pin on a link plate (the build's "
+                                              "carbon-fibre plate: a third of its ASTM D5961 bearing strength)")
+    flywheel_material: str = spec("", choices=tuple(FLYWHEEL_MATERIALS), default="steel",
+                                  doc="the flywheel disc's material")
+    flywheel_thickness_m: float = spec("m", 0, 0.05, lo_open=True, default=0.3e-3, toml_unit="mm",
+                                       doc="the flywheel disc's thickness")
+    max_evaluations: int = spec("1", 10, 100000, integer=True, default=160,
+                                doc="coupled operating points per start of the derivative-free search")
 
 
 # --------------------------------------------------------------------------------------------
@@ -190,7 +233,19 @@ VARIABLES: tuple[VariableSpec, ...] = (
     _from_design_field(Drive, "amplitude_rad", "Phi_o, the drive amplitude of the four-bar"),
 )
 VARIABLE_NAMES = tuple(v.name for v in VARIABLES)
-_VAR = {v.name: v for v in VARIABLES}
+
+#: The drive train's design variables, free only when the mission's ``actuator.drive`` is "coupled"
+#: (the ideal drive runs the motor preset's gearbox and has no flywheel).
+DRIVE_VARIABLES: tuple[VariableSpec, ...] = (
+    VariableSpec("gear_ratio", "vehicle", spec("1", 1.0, 1e4, doc="total reduction n of the gearbox (the motor's "
+                                                                   "output stage kept; Eq. 26)").metadata),
+    VariableSpec("flywheel_radius_m", "vehicle", spec("m", 0.0, 0.1, doc="radius of the flywheel disc on the motor "
+                                                                         "shaft (0: none; [codesign] material, "
+                                                                         "thickness)").metadata),
+)
+DRIVE_VARIABLE_NAMES = tuple(v.name for v in DRIVE_VARIABLES)
+ALL_VARIABLE_NAMES = VARIABLE_NAMES + DRIVE_VARIABLE_NAMES
+_VAR = {v.name: v for v in VARIABLES + DRIVE_VARIABLES}
 
 #: Default bounds (SI). A pair is a range, a single number a fixed value, ``"auto"`` (lock angle
 #: only) psi* = 90 deg - alpha* of :func:`flapmech.aerodynamics.sectional.optimal_angle_of_attack`.
@@ -207,6 +262,8 @@ DEFAULT_BOUNDS: dict[str, Any] = {
     "K_r3_Nm_per_rad": (0.05, 1.0),
     "lock_angle_rad": "auto",
     "amplitude_rad": math.radians(30.0),
+    "gear_ratio": (10.0, 80.0),
+    "flywheel_radius_m": (0.0, 12e-3),
 }
 
 
@@ -232,7 +289,7 @@ class Bounds:
 
     @property
     def free(self) -> tuple[str, ...]:
-        return tuple(n for n in VARIABLE_NAMES if self.is_free(n))
+        return tuple(n for n in ALL_VARIABLE_NAMES if self.is_free(n))
 
 
 def _normalise_bounds(raw: dict, source: str | None = None) -> dict:
@@ -242,9 +299,9 @@ def _normalise_bounds(raw: dict, source: str | None = None) -> dict:
     out = {}
     for name in raw:
         if name not in _VAR:
-            raise InputError(f"unknown design variable; allowed: {', '.join(VARIABLE_NAMES)}",
+            raise InputError(f"unknown design variable; allowed: {', '.join(ALL_VARIABLE_NAMES)}",
                              key=f"bounds.{name}", source=source)
-    for name in VARIABLE_NAMES:
+    for name in ALL_VARIABLE_NAMES:
         spec = _VAR[name]
         v = raw.get(name, DEFAULT_BOUNDS[name])
         key = f"bounds.{name}"
@@ -279,7 +336,7 @@ def _normalise_bounds(raw: dict, source: str | None = None) -> dict:
 # --------------------------------------------------------------------------------------------
 
 _SECTIONS = {"vehicle": Vehicle, "actuator": Actuator, "battery": Battery, "requirements": Requirements,
-             "search": Search}
+             "search": Search, "codesign": Codesign}
 
 
 def _replace_bounds(mission, val):
@@ -299,10 +356,20 @@ class Mission:
     battery: Battery = field(default_factory=Battery)
     requirements: Requirements = field(default_factory=Requirements)
     search: Search = field(default_factory=Search)
+    codesign: Codesign = field(default_factory=Codesign)
     bounds: Bounds = field(default_factory=Bounds)
     #: The dotted keys a mission file gave (``vehicle.payload_mass_kg``, ``bounds.span_m``); None
     #: when not read from a file. The other keys are the embedded default mission's.
     keys_from_file: frozenset | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self):
+        if self.requirements.objective == "max-flight-time" and self.actuator.drive != "coupled":
+            raise InputError("max-flight-time throttles the coupled drive train; with actuator.drive = 'ideal' "
+                             "use min-power (the least power at L = margin m g)", key="requirements.objective")
+        if self.actuator.drive == "coupled" and self.requirements.objective == "min-power":
+            raise InputError("min-power is the ideal drive's objective; with actuator.drive = 'coupled' use "
+                             "max-flight-time (the least electrical power at L = margin m g)",
+                             key="requirements.objective")
 
     def replace(self, **changes) -> "Mission":
         """A copy with sections or fields changed: ``replace(vehicle=dict(payload_mass_kg=0.01))``.
@@ -385,7 +452,7 @@ def mission_to_toml(mission: Mission) -> str:
     for sec in _SECTIONS:
         lines += [*section_toml(getattr(mission, sec), sec), ""]
     lines.append("[bounds]  # [lo, hi]: optimized between; one value: fixed")
-    for name in VARIABLE_NAMES:
+    for name in ALL_VARIABLE_NAMES:
         spec, r = _VAR[name], mission.bounds[name]
         if r is None:
             text = '"auto"'
@@ -406,5 +473,6 @@ def save_mission(mission: Mission, path) -> Path:
 def field_table(section: str) -> list[dict]:
     """Documentation of every field of a mission section: name, unit, allowed range, default, meaning."""
     if section == "bounds":
-        return [dict(name=v.name, unit=v.unit, default=DEFAULT_BOUNDS[v.name], doc=v.doc) for v in VARIABLES]
+        return [dict(name=v.name, unit=v.unit, default=DEFAULT_BOUNDS[v.name], doc=v.doc)
+                for v in VARIABLES + DRIVE_VARIABLES]
     return _field_table(_SECTIONS[section])

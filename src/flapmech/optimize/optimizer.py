@@ -138,7 +138,15 @@ class OptimizationResult:
 
     def to_dict(self) -> dict:
         """The summary, the starts and the run's cost, JSON-safe: what ``flapmech optimize --json`` prints."""
+        from flapmech.build.mass import mission_budget
+
         d = self.summary.to_dict()
+        s = self.summary
+        # the keys the coupled co-design prints too (the ideal drive: a constant crank speed, no flywheel)
+        d.update(drive="ideal", mean_crank_speed_hz=s.flap_frequency_hz, speed_ripple=0.0,
+                 gear_ratio=self.mission_motor_gear_ratio, flywheel_inertia_kg_m2=0.0, flywheel_mass_kg=0.0,
+                 flight_time_s=s.endurance_s,
+                 mass_budget_kg={i.part: i.mass_kg for i in mission_budget(self.mission.vehicle, self.design.wing).items})
         d["design_name"] = self.design.name
         d["mission"] = self.mission.name
         d["solves"] = self.solves
@@ -148,6 +156,12 @@ class OptimizationResult:
                             aspect_ratio=s.values["aspect_ratio"]) for s in self.starts]
         d["message"] = self.message
         return jsonable(d)
+
+    @property
+    def mission_motor_gear_ratio(self) -> float:
+        from flapmech.optimize.problem import actuator_of
+
+        return actuator_of(self.mission).gear_ratio
 
     def save(self, path) -> Path:
         """Write the design TOML (``flapmech.save_design``); every command reads it."""
@@ -214,6 +228,9 @@ def optimize(mission: Mission | None = None, operating_point: str | None = None,
     """
     t0 = time.perf_counter()
     mission = default_mission() if mission is None else mission
+    if mission.actuator.drive != "ideal":
+        raise InputError("optimize() is the ideal-drive optimizer; a mission with actuator.drive = 'coupled' is "
+                         "co-designed by flapmech.optimize.codesign()", key="actuator.drive")
     strategy = _method(mission, method)
     p = Problem.create(mission, operating_point, start)
     ev = Evaluator(p)

@@ -191,7 +191,7 @@ class Problem:
             raise InputError("the optimizer scales the wing's inertia with its size; use mass_model "
                              "'spar_membrane' or 'total'", key="wing.mass_model")
         op = operating_point(mission, op_name)
-        ranges = dict(mission.bounds.ranges)
+        ranges = {n: r for n, r in mission.bounds.ranges.items() if n in VARIABLE_NAMES}  # the ideal drive: the wing
         if ranges["lock_angle_rad"] is None:
             psi = math.pi / 2 - optimal_angle_of_attack(base.aero.model)
             ranges["lock_angle_rad"] = (psi, psi)

@@ -1,0 +1,281 @@
+"""``flapmech.optimize.codesign``: the vehicle co-designed on the coupled drive train.
+
+1. Starts: the start design's wing with the seeded gear ratio and flywheel
+   (:meth:`CoupledProblem.start_values`), and ``search.starts - 1`` random points around it (seeded).
+2. Each start: COBYLA on the scaled free variables (wing, springs, holder inertia, gear ratio,
+   flywheel radius), every requirement of :data:`coupled.REQUIREMENTS` an inequality, at most
+   ``codesign.max_evaluations`` candidates. Starts run on the study schedulers
+   (``scheduler="serial"|"processes"|"local"|"tcp://..."``); each start is deterministic, so the
+   result does not depend on where it ran.
+3. The best start (feasible first, then objective) is re-solved at the start design's number of
+   strips, from the mission's start-up (the ramp itself for ``startup = "ramp"``), rebuilt and
+   re-weighed; the summary says whether it still meets every requirement and, if not, which one
+   binds. A mission no vehicle meets is reported infeasible with the requirement that binds.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from flapmech.design import Design
+from flapmech.optimize.coupled import (REQUIREMENTS, CoupledAnalysis, CoupledProblem, analyse, constraint_vector,
+                                       flight_time_s, violation)
+from flapmech.optimize.mission import Mission, default_mission
+from flapmech.results import jsonable, result_repr
+
+#: Inequalities count as met within this slack (COBYLA lands on active ones to about its tolerance).
+SLACK = 2e-3
+
+
+@dataclass
+class StartOutcome:
+    """One start of the search: where it ended and what it cost."""
+
+    index: int
+    values: dict
+    feasible: bool
+    objective: float
+    violation: float
+    evaluations: int
+    message: str
+
+    def to_dict(self) -> dict:
+        return dict(index=self.index, feasible=self.feasible, objective=self.objective, violation=self.violation,
+                    evaluations=self.evaluations, message=self.message, gear_ratio=self.values["gear_ratio"],
+                    flywheel_radius_m=self.values["flywheel_radius_m"], span_m=self.values["span_m"])
+
+
+def start_points(p: CoupledProblem, n: int, seed: int) -> list[dict]:
+    """The seeded start and ``n - 1`` points drawn around it (+-0.15 in every scaled variable)."""
+    rng = np.random.default_rng(seed)
+    v0 = p.start_values()
+    u0 = p.u_of(v0)
+    out = [v0]
+    for _ in range(n - 1):
+        out.append(p.values(np.clip(u0 + rng.uniform(-0.15, 0.15, u0.size), 0.0, 1.0)))
+    return out
+
+
+def run_start(mission: Mission, start: Design | None, index: int, values: dict, linkage=None) -> StartOutcome:
+    """COBYLA from ``values`` (a module-level function: the schedulers run it in other processes)."""
+    from scipy.optimize import minimize
+
+    p = CoupledProblem.create(mission, start, linkage)
+    cache: dict[bytes, CoupledAnalysis] = {}
+    best: list[CoupledAnalysis] = []
+
+    def get(u) -> CoupledAnalysis:
+        u = np.clip(np.asarray(u, float), 0.0, 1.0)
+        key = u.tobytes()
+        if key not in cache:
+            a = analyse(p, p.values(u))
+            cache[key] = a
+            if _better(a, best[0] if best else None):
+                best[:] = [a]
+        return cache[key]
+
+    cons = [{"type": "ineq", "fun": (lambda u, k=k: float(constraint_vector(get(u))[k]))} for k in range(len(REQUIREMENTS))]
+    cons += [{"type": "ineq", "fun": (lambda u, i=i: float(u[i]))} for i in range(len(p.free))]
+    cons += [{"type": "ineq", "fun": (lambda u, i=i: float(1.0 - u[i]))} for i in range(len(p.free))]
+    u0 = p.u_of(values)
+    res = minimize(lambda u: _objective(get(u)), u0, method="COBYLA", constraints=cons,
+                   options=dict(maxiter=mission.codesign.max_evaluations, rhobeg=0.1, tol=1e-4, catol=SLACK))
+    a = best[0] if best else get(res.x)
+    return StartOutcome(index=index, values=a.values, feasible=violation(a) <= SLACK, objective=a.objective,
+                        violation=violation(a), evaluations=len(cache), message=str(res.message))
+
+
+def _objective(a: CoupledAnalysis) -> float:
+    return a.objective if a.ok else 0.0
+
+
+def _better(a: CoupledAnalysis, b: CoupledAnalysis | None) -> bool:
+    """Feasible before infeasible; then the objective; among infeasible ones the smaller violation."""
+    if b is None:
+        return True
+    fa, fb = violation(a) <= SLACK, violation(b) <= SLACK
+    if fa != fb:
+        return fa
+    return a.objective < b.objective if fa else violation(a) < violation(b)
+
+
+# --------------------------------------------------------------------------------------------
+# The result
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class CoDesignResult:
+    """The co-designed vehicle, its operating point from the mission's start-up, and how it was found.
+
+    ``vehicle`` is what ``flapmech drivetrain VEHICLE`` solves (at the start design's strips and
+    the mission's start-up): its total lift is ``total_lift_N``.
+    """
+
+    vehicle: object
+    mission: Mission
+    analysis: CoupledAnalysis = field(repr=False)
+    feasible: bool
+    binding_constraint: str
+    reason: str
+    starts: list = field(default_factory=list)
+    evaluations: int = 0
+    elapsed_s: float = 0.0
+
+    @property
+    def steady(self):
+        return self.analysis.steady
+
+    @property
+    def design(self) -> Design:
+        return self.vehicle.design
+
+    @property
+    def message(self) -> str:
+        return f"{'feasible' if self.feasible else 'NOT feasible'}; {self.binding_constraint}: {self.reason}"
+
+    def __repr__(self) -> str:
+        st = self.steady
+        return result_repr(f"CoDesignResult {self.vehicle.name}", dict(
+            total_lift_N=None if st is None else st.total_mean_lift_N, vehicle_weight_N=self.analysis.weight_N,
+            gear_ratio=self.analysis.values["gear_ratio"], evaluations=self.evaluations),
+            "feasible", self.feasible, f"{self.binding_constraint}: {self.reason}")
+
+    def to_dict(self) -> dict:
+        """What ``flapmech optimize --drive coupled --json`` prints (SI)."""
+        a, st, m = self.analysis, self.steady, self.mission
+        veh = self.vehicle
+        g = veh.environment.gravity_m_s2
+        budget = {} if a.budget is None else {i.part: i.mass_kg for i in a.budget.items}
+        hover = a.hover
+        power = (hover.electrical_power_W if hover is not None else
+                 (st.electrical_power_W if st is not None else math.nan))
+        d = dict(
+            drive="coupled", feasible=self.feasible, binding_constraint=self.binding_constraint, reason=self.reason,
+            total_lift_N=None if st is None else st.total_mean_lift_N,
+            vehicle_weight_N=a.weight_N, vehicle_mass_kg=a.weight_N / g if a.budget is not None else math.nan,
+            lift_to_weight=None if st is None or a.budget is None else st.total_mean_lift_N / a.weight_N,
+            mass_budget_kg=budget,
+            mean_crank_speed_hz=None if st is None else st.mean_crank_speed_hz,
+            speed_ripple=None if st is None else st.speed_ripple,
+            gear_ratio=a.values["gear_ratio"], flywheel_inertia_kg_m2=veh.flywheel_inertia_kg_m2,
+            flywheel_mass_kg=veh.flywheel_mass_kg, flywheel_radius_m=a.values["flywheel_radius_m"],
+            electrical_power_W=power, full_voltage_electrical_power_W=None if st is None else st.electrical_power_W,
+            hover_voltage_V=a.hover_voltage_V, flight_time_s=flight_time_s(m, power),
+            flap_amplitude_deg=None if st is None else max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg),
+            peak_current_A=None if st is None else st.peak_current_A,
+            startup=m.codesign.startup, objective=m.requirements.objective,
+            requirements=a.requirements, stable=None if st is None else st.stable,
+            floquet_max_abs=None if st is None else st.floquet_max_abs,
+            linkage={k: getattr(veh.linkage, k) for k in ("right_crank_m", "right_coupler_m", "right_rocker_m")},
+            span_m=veh.wing.span_m, chord_m=veh.wing.chord_m,
+            springs={k: getattr(veh.springs, k) for k in ("K_f1_Nm_per_rad", "K_f2_Nm_per_rad3", "K_r1_Nm_per_rad",
+                                                          "K_r2_Nm_per_rad3", "K_r3_Nm_per_rad")},
+            holder_inertia_kg_m2=veh.wing.holder_inertia_kg_m2,
+            design_name=veh.name, mission=m.name, evaluations=self.evaluations, elapsed_s=self.elapsed_s,
+            starts=[s.to_dict() for s in self.starts], message=self.message,
+        )
+        return jsonable(d)
+
+    def save(self, path) -> Path:
+        """Write the vehicle TOML (``flapmech.vehicle.save_vehicle``); ``flapmech drivetrain`` reads it."""
+        from flapmech.vehicle import save_vehicle
+
+        return save_vehicle(self.vehicle, path)
+
+    def plot(self, ax=None):
+        """The operating point's revolution (``DriveTrainSteadyState.plot``); nothing is computed."""
+        from flapmech.errors import InputError
+
+        if self.steady is None:
+            raise InputError("this result holds no operating point to draw", key="plot")
+        return self.steady.plot(ax)
+
+
+def codesign(mission: Mission | None = None, *, start: Design | None = None, scheduler: str = "serial",
+             workers: int | None = None, progress=None) -> CoDesignResult:
+    """Co-design wing, springs, gear ratio and flywheel on the coupled drive train (module docstring).
+
+    Parameters
+    ----------
+    mission : Mission, optional
+        Default :func:`default_mission` with ``actuator.drive = "coupled"``.
+    start : Design, optional
+        Starting wing; it also supplies what is not a design variable (as for :func:`optimize`).
+    scheduler, workers : str, int
+        Where the starts run (``flapmech explore``'s schedulers); the result is the same on each.
+    progress : callable(message, fraction), optional
+    """
+    from flapmech.explore.run import map_on
+
+    t0 = time.perf_counter()
+    mission = default_mission().replace(actuator=dict(drive="coupled")) if mission is None else mission
+    p = CoupledProblem.create(mission, start)
+    points = start_points(p, mission.search.starts, mission.search.seed)
+    if progress:
+        progress(f"{len(points)} starts of at most {mission.codesign.max_evaluations} coupled operating points", 0.05)
+    outcomes = map_on(scheduler, workers, run_start,
+                      [(mission, start, i, v, p.linkage) for i, v in enumerate(points)])
+    order = sorted(outcomes, key=lambda o: (not o.feasible, o.objective if o.feasible else o.violation))
+    if progress:
+        progress("re-solving the best start at the design's resolution", 0.9)
+    result = None
+    for o in order:  # the best start that still meets every requirement at full resolution
+        a = final_analysis(p, o.values)
+        result = result or a
+        if a.ok and violation(a) <= SLACK:
+            result = a
+            break
+        if not o.feasible:
+            break
+    feasible, binding, reason = judge(p, result)
+    name = f"{mission.name}-coupled"
+    vehicle = result.vehicle.replace(name=name)
+    return CoDesignResult(vehicle=vehicle, mission=mission, analysis=result, feasible=feasible,
+                          binding_constraint=binding, reason=reason, starts=outcomes,
+                          evaluations=sum(o.evaluations for o in outcomes), elapsed_s=time.perf_counter() - t0)
+
+
+def final_analysis(p: CoupledProblem, values: dict) -> CoupledAnalysis:
+    """``values`` at the start design's strips, from the mission's own start-up (the ramp itself
+    for ``startup = "ramp"``), its design driven at the operating point's crank speed."""
+    n = p.base.aero.n_strips
+    start = "rest" if p.mission.codesign.startup == "rest" else "ramp"
+    a = analyse(p, values, n_strips=n, start=start)
+    if a.ok:  # the wing part's own drive frequency: the crank speed it runs at (for the wing commands)
+        f = a.steady.mean_crank_speed_hz
+        veh = p.vehicle(values, n, frequency_hz=f)
+        a.vehicle = veh
+    return a
+
+
+#: Why each requirement matters, for the one-line reason.
+_WHAT = dict(operating_point="a stable periodic operating point from the start-up",
+             lift="total lift >= margin x weight", speed_ripple="crank-speed ripple <= the limit",
+             amplitude="flap amplitude <= the limit", current="peak motor current <= the motor's limit",
+             rotation="the wing reaches and rests on the lock", bearing_stress="pin bearing stress <= the limit")
+
+
+def judge(p: CoupledProblem, a: CoupledAnalysis) -> tuple[bool, str, str]:
+    """(feasible, binding requirement, one-line reason)."""
+    if not a.ok:
+        return False, "operating_point", f"the best candidate has no {_WHAT['operating_point']}: {a.message}"
+    c = constraint_vector(a)
+    k = int(np.argmin(c))
+    name = REQUIREMENTS[k]
+    st, m = a.steady, p.mission
+    detail = dict(lift=f"lift {1e3 * st.total_mean_lift_N:.1f} mN vs {m.requirements.lift_margin:g} x weight "
+                       f"{1e3 * a.weight_N:.1f} mN",
+                  speed_ripple=f"ripple {100 * st.speed_ripple:.1f} % (limit {100 * m.codesign.max_speed_ripple:g} %)",
+                  amplitude=f"flap amplitude {max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg):.1f} deg",
+                  current=f"peak current {st.peak_current_A:.3f} A").get(name, f"margin {c[k]:+.3g}")
+    build_ok = a.package.feasible
+    if c[k] < -SLACK:
+        return False, name, f"{_WHAT[name]} fails: {detail}"
+    if not build_ok:
+        return False, "build", "; ".join(a.package.problems)
+    return True, name, f"closest requirement: {_WHAT[name]} ({detail}, margin {c[k]:+.3g})"

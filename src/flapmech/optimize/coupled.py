@@ -1,0 +1,365 @@
+"""Co-design of the whole vehicle on the coupled drive train (``actuator.drive = "coupled"``).
+
+The ideal-drive optimizer (:mod:`flapmech.optimize.problem`) designs a wing for the paper's drive:
+a pure sinusoid at the constant crank speed of the motor's peak power. The coupled drive train
+(:mod:`flapmech.actuator.drivetrain`) says a vehicle so designed runs with a large crank-speed
+ripple and, switched on from rest, may settle on a fast operating point where the wings barely
+flap. Here every candidate is a :class:`~flapmech.vehicle.Vehicle` (the wing, its springs, the
+gear ratio, a flywheel disc and the double four-bar) and is judged where it really runs:
+
+1. the periodic steady state a start from rest at full voltage reaches
+   (``drivetrain_steady_state(start="rest")``; with ``codesign.startup = "ramp"`` the search uses
+   the resonant operating point and the optimum is re-checked along the ramp);
+2. its loads and parts (:func:`flapmech.build.package.build_vehicle`): the springs chosen from the
+   catalogue, the links, plate and pins; the mass budget is the built one plus the flywheel;
+3. the requirements, each a number >= 0 when it holds (:func:`requirement_values`).
+
+The double four-bar is synthesized once per start for the drive amplitude with no link shorter
+than ``codesign.min_link_m``. The search is derivative-free (COBYLA on the scaled variables of
+:class:`~flapmech.optimize.problem.Scaling`): the operating point a start from rest reaches jumps
+where its basin changes, so differences across it mean nothing, and each evaluation is a few tens
+of milliseconds.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from flapmech.design import Design
+from flapmech.errors import ConvergenceError, InputError
+from flapmech.optimize.mission import DRIVE_VARIABLE_NAMES, VARIABLE_NAMES, Mission
+from flapmech.optimize.problem import Scaling, actuator_of, build_design, lock_fraction, values_of
+
+#: The requirements of a co-designed vehicle, in the order of the search's constraint vector.
+REQUIREMENTS = ("operating_point", "lift", "speed_ripple", "amplitude", "current", "rotation", "bearing_stress")
+
+#: Seed of a start's gear ratio: the crank's no-load speed this many times the wings' resonance
+#: (a motor that cannot spin the crank far above the resonance has no fast operating point).
+NO_LOAD_OVER_RESONANCE = 1.6
+
+
+@dataclass
+class CoupledProblem:
+    """What one co-design holds fixed: mission, base design, the linkage, the variables' ranges."""
+
+    mission: Mission
+    base: Design
+    template: object  # the Vehicle whose motor preset, supply and start-up the candidates share
+    linkage: object  # DoubleFourBar, synthesized for the drive amplitude within the buildable bounds
+    ranges: dict
+    fixed: dict
+    free: tuple
+    scaling: Scaling
+
+    @classmethod
+    def create(cls, mission: Mission, start: Design | None = None, linkage=None) -> "CoupledProblem":
+        from flapmech.aerodynamics.sectional import optimal_angle_of_attack
+        from flapmech.design import default_design
+
+        base = default_design() if start is None else start
+        if base.wing.mass_model == "inertia":
+            raise InputError("the optimizer scales the wing's inertia with its size; use mass_model "
+                             "'spar_membrane' or 'total'", key="wing.mass_model")
+        if mission.vehicle.n_wings != 2:
+            raise InputError(f"the coupled drive train is a double four-bar for 2 wings, the mission has "
+                             f"{mission.vehicle.n_wings}", key="vehicle.n_wings")
+        ranges = dict(mission.bounds.ranges)
+        if ranges["lock_angle_rad"] is None:
+            psi = math.pi / 2 - optimal_angle_of_attack(base.aero.model)
+            ranges["lock_angle_rad"] = (psi, psi)
+        amp = ranges["amplitude_rad"]
+        if amp[1] > amp[0]:
+            raise InputError("the coupled co-design synthesizes one double four-bar per run: fix the drive "
+                             "amplitude (one value)", key="bounds.amplitude_rad")
+        names = VARIABLE_NAMES + DRIVE_VARIABLE_NAMES
+        free = tuple(n for n in names if ranges[n][1] > ranges[n][0])
+        if base.wing.mass_model == "total":
+            free = tuple(n for n in free if n not in ("spar_linear_density_kg_m", "membrane_areal_density_kg_m2"))
+        fixed = {n: ranges[n][0] for n in names if n not in free}
+        if linkage is None:
+            linkage = buildable_linkage(mission)
+        return cls(mission=mission, base=base, template=_template(mission), linkage=linkage, ranges=ranges,
+                   fixed=fixed, free=free, scaling=Scaling.from_ranges(ranges, free))
+
+    def values(self, u) -> dict:
+        return {**self.fixed, **dict(zip(self.free, self.scaling.to_x(u)))}
+
+    def u_of(self, values: dict) -> np.ndarray:
+        return self.scaling.to_u([values[n] for n in self.free])
+
+    def clip(self, values: dict) -> dict:
+        out = {n: min(max(values[n], lo), hi) for n, (lo, hi) in self.ranges.items()}
+        out.update(self.fixed)
+        return out
+
+    def vehicle(self, values: dict, n_strips: int | None = None, name: str | None = None, frequency_hz=None):
+        """The candidate :class:`~flapmech.vehicle.Vehicle` of ``values`` (SI)."""
+        from flapmech.vehicle import Linkage
+
+        n = self.mission.search.n_strips if n_strips is None else n_strips
+        f = self.base.drive.frequency_hz if frequency_hz is None else frequency_hz
+        d = build_design(self.base, values, n_strips=n, frequency_hz=f)
+        cd = self.mission.codesign
+        r = values["flywheel_radius_m"]
+        flywheel = (dict(radius_m=None, thickness_m=None, material=None, inertia_kg_m2=None) if r <= 0 else
+                    dict(radius_m=r, thickness_m=cd.flywheel_thickness_m, material=cd.flywheel_material,
+                         inertia_kg_m2=None))
+        return self.template.replace(
+            name=name or f"{self.mission.name}-coupled", wing=d.wing, springs=d.springs, drive=d.drive, aero=d.aero,
+            motor=dict(gear_ratio=float(values["gear_ratio"])), flywheel=flywheel,
+            linkage=Linkage(**linkage_fields(self.linkage)))
+
+    def start_values(self) -> dict:
+        """The base design's wing, the gear ratio that puts the crank's no-load speed at
+        ``NO_LOAD_OVER_RESONANCE`` x the wings' resonance, the flywheel at 70 % of its largest radius."""
+        v = values_of(self.base)
+        v["gear_ratio"] = seed_gear_ratio(self.mission, self.base.replace(drive=dict(
+            amplitude_rad=float(self.linkage.amplitude_rad))))
+        lo, hi = self.ranges["flywheel_radius_m"]
+        v["flywheel_radius_m"] = lo + 0.7 * (hi - lo)
+        return self.clip(v)
+
+
+def _template(mission: Mission):
+    """The default vehicle with the mission's motor and voltage and the co-design's start-up."""
+    from flapmech.vehicle import default_vehicle
+
+    mode = "rest" if mission.codesign.startup == "rest" else "ramp"
+    return default_vehicle().replace(motor=dict(preset=mission.actuator.motor, gear_ratio=None),
+                                     supply=dict(voltage_V=mission.actuator.voltage_V),
+                                     startup=dict(mode=mode, ramp_revolutions=mission.codesign.ramp_revolutions))
+
+
+def linkage_fields(linkage) -> dict:
+    """The [linkage] fields of a vehicle file for a :class:`~flapmech.actuator.linkage.DoubleFourBar`."""
+    out = {}
+    for side in ("right", "left"):
+        bar = getattr(linkage, side)
+        out.update({f"{side}_crank_pivot_x_m": bar.ground_crank_xy_m[0], f"{side}_crank_pivot_y_m": bar.ground_crank_xy_m[1],
+                    f"{side}_rocker_pivot_x_m": bar.ground_rocker_xy_m[0],
+                    f"{side}_rocker_pivot_y_m": bar.ground_rocker_xy_m[1], f"{side}_crank_m": bar.crank_m,
+                    f"{side}_coupler_m": bar.coupler_m, f"{side}_rocker_m": bar.rocker_m,
+                    f"{side}_branch": bar.branch,
+                    f"{side}_crank_phase_rad": getattr(linkage, f"{side}_crank_phase_rad")})
+    return {k: (float(v) if not isinstance(v, str) else v) for k, v in out.items()}
+
+
+def buildable_linkage(mission: Mission):
+    """The double four-bar of Figs. 7-8 for the mission's drive amplitude, no link shorter than
+    ``codesign.min_link_m`` (``synthesize_double_fourbar`` with those lower bounds)."""
+    from flapmech.actuator.linkage import LinkageBounds, synthesize_double_fourbar
+
+    lo = mission.codesign.min_link_m
+    d = LinkageBounds()
+    try:
+        bounds = LinkageBounds(crank_m=(lo, max(d.crank_m[1], 2 * lo)), coupler_m=(lo, max(d.coupler_m[1], 4 * lo)),
+                               rocker_m=(lo, max(d.rocker_m[1], 4 * lo)), ground_m=(lo, max(d.ground_m[1], 4 * lo)))
+    except InputError as err:
+        raise InputError(err.message, key="codesign.min_link_m") from None
+    amp = mission.bounds["amplitude_rad"][0]
+    try:
+        return synthesize_double_fourbar(math.degrees(amp), bounds)
+    except ConvergenceError as err:
+        raise InputError(f"no double four-bar with links of at least {1e3 * lo:g} mm gives the drive amplitude "
+                         f"{math.degrees(amp):g} deg ({err})", key="codesign.min_link_m") from None
+
+
+def seed_gear_ratio(mission: Mission, design: Design) -> float:
+    """The gear ratio whose no-load crank speed V / (n K_b) is ``NO_LOAD_OVER_RESONANCE`` x the
+    wings' flapping resonance with the rotation at the lock (``drivetrain.solve.wing_resonance_hz``)."""
+    from flapmech.actuator.drivetrain.solve import Train, wing_resonance_hz
+    from flapmech.actuator.drivetrain.kinematics import SinusoidalLinkage
+
+    motor = actuator_of(mission)
+    f_r = wing_resonance_hz(Train(design, motor, SinusoidalLinkage(design.drive.amplitude_rad), 0.0, 1e-7, 1e-3))
+    n = motor.voltage_V / (motor.back_emf_constant_V_s_per_rad * 2 * math.pi * NO_LOAD_OVER_RESONANCE * f_r)
+    lo, hi = mission.bounds["gear_ratio"]
+    return float(min(max(n, lo), hi))
+
+
+# --------------------------------------------------------------------------------------------
+# One candidate
+# --------------------------------------------------------------------------------------------
+
+@dataclass
+class CoupledAnalysis:
+    """One candidate vehicle at its operating point (SI); ``ok`` False when it has none."""
+
+    values: dict
+    vehicle: object
+    ok: bool
+    message: str
+    steady: object = field(default=None, repr=False)  # DriveTrainSteadyState
+    package: object = field(default=None, repr=False)  # BuildPackage (loads, parts)
+    budget: object = field(default=None, repr=False)  # MassBudget with the flywheel
+    hover: object = field(default=None, repr=False)  # DriveTrainSteadyState at lift = margin x weight
+    hover_voltage_V: float = math.nan
+    requirements: dict = field(default_factory=dict)
+    objective: float = math.inf
+
+    @property
+    def weight_N(self) -> float:
+        return self.budget.weight_N(self.vehicle.environment.gravity_m_s2) if self.budget is not None else math.nan
+
+
+def flywheel_item(vehicle):
+    """The flywheel disc as a mass-budget line (None without one)."""
+    from flapmech.build.mass import MassItem
+
+    fw = vehicle.flywheel
+    if fw.radius_m is None:
+        return None
+    return MassItem("flywheel", f"{fw.material} disc", 1, fw.mass_kg, "build",
+                    note=f"{1e3 * fw.radius_m:.2f} mm radius x {1e3 * fw.thickness_m:g} mm, "
+                         f"{fw.inertia:.3g} kg m^2 on the motor shaft")
+
+
+def vehicle_budget(package, vehicle):
+    """The built mass budget (:func:`flapmech.build.package.build_vehicle`) with the flywheel added."""
+    from flapmech.build.mass import MassBudget
+
+    item = flywheel_item(vehicle)
+    items = package.budget.items + ((item,) if item is not None else ())
+    return MassBudget("co-designed vehicle", tuple(items))
+
+
+def build_rules(mission: Mission):
+    from flapmech.build.package import BuildRules
+
+    cd = mission.codesign
+    return BuildRules(pin_diameter_m=cd.pin_diameter_m, shaft_diameter_m=cd.shaft_diameter_m,
+                      link_thickness_m=cd.link_thickness_m)
+
+
+def solve_vehicle(vehicle, start: str, **options):
+    """The coupled steady state of ``vehicle`` from ``start`` (None when the crank stalls)."""
+    try:
+        return vehicle.drivetrain_steady_state(start=start, **options)
+    except ConvergenceError:
+        return None
+
+
+def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, start: str | None = None,
+            warm=None) -> CoupledAnalysis:
+    """Solve, build and weigh one candidate, and evaluate its requirements and objective."""
+    from flapmech.build.package import build_vehicle
+
+    m = p.mission
+    veh = p.vehicle(values, n_strips)
+    if start is None:
+        start = "rest" if m.codesign.startup == "rest" else "resonant"
+    st = solve_vehicle(veh, start) if warm is None else solve_vehicle(veh, start, initial=warm)
+    if st is None or not st.converged:
+        why = "the crank stalls" if st is None else f"no periodic operating point ({st.message})"
+        return CoupledAnalysis(values, veh, False, why, steady=st)
+    if not st.stable:
+        return CoupledAnalysis(values, veh, False, f"its operating point is unstable (|mu| {st.floquet_max_abs:.3g})",
+                               steady=st)
+    try:
+        pkg = build_vehicle(steady=st, mission=m, rules=build_rules(m))
+    except (InputError, ConvergenceError) as err:
+        return CoupledAnalysis(values, veh, False, f"cannot be built ({err})", steady=st)
+    a = CoupledAnalysis(values, veh, True, "ok", steady=st, package=pkg, budget=vehicle_budget(pkg, veh))
+    if m.requirements.objective == "max-flight-time":
+        a.hover, a.hover_voltage_V = hover_point(veh, st, m.requirements.lift_margin * a.weight_N)
+    a.requirements = requirement_values(p, a)
+    a.objective = objective_value(p, a)
+    return a
+
+
+def hover_point(vehicle, full, required_lift_N: float, tol: float = 1e-3, max_iter: int = 8):
+    """The operating point at lift = ``required_lift_N`` on a throttled supply voltage.
+
+    Continued down from the full-voltage operating point ``full`` (warm starts), the voltage found
+    by the secant method on lift(V). Returns (steady state, voltage); (None, nan) when the full
+    voltage does not lift it or the branch is lost.
+    """
+    from flapmech.actuator.drivetrain import drivetrain_steady_state
+
+    v1, l1 = vehicle.motor_gearbox().voltage_V, full.total_mean_lift_N
+    if l1 < required_lift_N:
+        return None, math.nan
+    design, motor, linkage, fw = vehicle.parts()
+    v0, l0, prev = v1, l1, full
+    v = v1 * math.sqrt(required_lift_N / l1)  # lift ~ V^2 near a resonance held by the motor
+    for _ in range(max_iter):
+        try:
+            st = drivetrain_steady_state(design, motor.with_voltage(v), linkage, flywheel_inertia_kg_m2=fw,
+                                         initial=prev)
+        except ConvergenceError:
+            return None, math.nan
+        if not st.converged:
+            return None, math.nan
+        lv = st.total_mean_lift_N
+        if abs(lv / required_lift_N - 1.0) < tol:
+            return st, v
+        slope = (lv - l0) / (v - v0) if v != v0 else 2 * lv / v
+        v0, l0, prev = v, lv, st
+        v = min(v1, max(0.2 * v1, v - (lv - required_lift_N) / slope)) if slope > 0 else 0.5 * (v + v1)
+    return None, math.nan
+
+
+def requirement_values(p: CoupledProblem, a: CoupledAnalysis) -> dict:
+    """Each requirement as a number >= 0 when it holds.
+
+    lift: L / (margin W) - 1 with W the built mass budget's weight (flywheel included);
+    speed_ripple: 1 - ripple / limit (also at the hover point for max-flight-time); amplitude:
+    1 - max |theta| / limit; current: 1 - peak current / the motor's limit; rotation: as the ideal
+    drive's (``problem.requirement_values``), on the wing that rests less on the lock;
+    bearing_stress: 1 - the largest pin bearing stress / the limit; operating_point: 1 (the
+    candidate has a stable periodic operating point, -1 when not).
+    """
+    m = p.mission
+    req, cd, st = m.requirements, m.codesign, a.steady
+    motor = a.vehicle.motor_gearbox()
+    psi_star = a.values["lock_angle_rad"]
+    tol = max(math.degrees(req.rotation_tolerance_rad), 1e-3)
+    rot = math.inf
+    for side, psi in (("left", st.psi_left_rad), ("right", st.psi_right_rad)):
+        h = lock_fraction(st.time_s, psi, psi_star)
+        h = h if math.isfinite(h) else 0.0
+        rmax = getattr(st, side).rotation_max_deg
+        rot = min(rot, (h - req.min_lock_fraction) / 0.1 + (min(rmax, math.degrees(psi_star)) - math.degrees(psi_star))
+                  / tol + (1.0 if req.min_lock_fraction == 0 else 0.0))
+    ripple = st.speed_ripple if a.hover is None else max(st.speed_ripple, a.hover.speed_ripple)
+    loads = a.package.loads
+    bearing = max(loads.bearing_stress_Pa(pin) for pin in loads.pin_force_N)
+    amp = max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg)
+    return dict(
+        operating_point=1.0,
+        lift=st.total_mean_lift_N / (req.lift_margin * a.weight_N) - 1.0 if req.lift_margin > 0 else 1.0,
+        speed_ripple=1.0 - ripple / cd.max_speed_ripple,
+        amplitude=1.0 - amp / math.degrees(req.max_flap_amplitude_rad),
+        current=1.0 - st.peak_current_A / motor.current_limit_A if math.isfinite(motor.current_limit_A) else 1.0,
+        rotation=rot,
+        bearing_stress=1.0 - bearing / cd.bearing_stress_limit_Pa,
+    )
+
+
+def flight_time_s(mission: Mission, electrical_power_W: float) -> float:
+    """Battery energy / electrical power (s): an ideal converter and the whole capacity used."""
+    return mission.battery.energy_J / electrical_power_W if electrical_power_W > 0 else math.nan
+
+
+def objective_value(p: CoupledProblem, a: CoupledAnalysis) -> float:
+    """What the search minimises: -(lift / weight), or -(flight time at hover) / 1 min."""
+    if p.mission.requirements.objective == "max-flight-time":
+        if a.hover is None:
+            return 0.0
+        return -flight_time_s(p.mission, a.hover.electrical_power_W) / 60.0
+    return -a.steady.total_mean_lift_N / a.weight_N
+
+
+def constraint_vector(a: CoupledAnalysis) -> np.ndarray:
+    """The requirements in ``REQUIREMENTS`` order (>= 0 holds); -1 everywhere without an operating point."""
+    if not a.ok:
+        return -np.ones(len(REQUIREMENTS))
+    return np.array([a.requirements[k] for k in REQUIREMENTS], float)
+
+
+def violation(a: CoupledAnalysis) -> float:
+    """Sum of the requirements' shortfalls (0: every one holds)."""
+    return float(np.sum(np.maximum(0.0, -constraint_vector(a))))
