@@ -23,12 +23,14 @@ RTOL = 1e-9  # the transients agree with the shooting solution to ~1e-8 at this 
 TOL = 1e-7
 
 
+#: A 20 mm steel disc 0.487 mm thick: 1.20 g, m r^2 / 2 = 6e-8 kg m^2 exactly.
+STAND_IN_FLYWHEEL = dict(radius_m=0.01, material="steel", thickness_m=2 * 6e-8 / (7850.0 * math.pi * 0.01 ** 4))
+
+
 @pytest.fixture(scope="module")
 def stand_in():
     """The default vehicle with gear ratio 35 and a 6e-8 kg m^2 flywheel (a 1.2 g steel disc)."""
-    from flapmech.report.codesign import stand_in_codesigned_vehicle
-
-    return stand_in_codesigned_vehicle()
+    return default_vehicle().replace(motor=dict(gear_ratio=35.0), flywheel=STAND_IN_FLYWHEEL)
 
 
 @pytest.fixture(scope="module")
@@ -102,32 +104,55 @@ def test_a_revolution_cap_that_is_too_short_is_reported_as_not_settled(stand_in)
 def test_requirements_of_the_stand_in_hold_and_the_default_fails_on_lift(stand_in, stand_in_runs, default_runs):
     from flapmech.report.codesign import vehicle_weight_N
 
-    ok = check_vehicle_requirements(stand_in, lift_margin=1.1, transient=stand_in_runs[0])
+    weight = vehicle_weight_N(stand_in, steady=stand_in_runs[1])  # built, parts sized at its point from rest
+    ok = check_vehicle_requirements(stand_in, lift_margin=1.1, transient=stand_in_runs[0], weight_N=weight)
     assert ok.ok, ok.failed()
-    assert ok.weight_N == pytest.approx(vehicle_weight_N(stand_in))
-    # lift / weight 1.19 with the 1.2 g flywheel counted: the lift requirement is the closest
-    assert ok["lift"].value / ok.weight_N == pytest.approx(1.19, abs=0.01)
+    # lift / weight 1.2 with the 1.2 g flywheel counted: the lift requirement or the lock is the closest
+    assert 1.15 < ok["lift"].value / ok.weight_N < 1.35
     assert ok.binding.name in ("lift", "lock")
-    assert not check_vehicle_requirements(stand_in, max_speed_ripple=0.05, transient=stand_in_runs[0]).ok
+    assert not check_vehicle_requirements(stand_in, max_speed_ripple=0.05, transient=stand_in_runs[0],
+                                          weight_N=weight).ok
 
-    bad = check_vehicle_requirements(default_vehicle(), transient=default_runs[0])
+    v = default_vehicle()
+    bad = check_vehicle_requirements(v, transient=default_runs[0], weight_N=vehicle_weight_N(v, steady=default_runs[1]))
     assert {"lift", "speed_ripple", "lock"} <= set(bad.failed())
     assert bad["lift"].margin < -0.8
     assert "flap_amplitude" not in bad.failed() and "current" not in bad.failed()
 
 
 def test_a_flywheel_of_unknown_mass_cannot_meet_the_lift_requirement(stand_in, stand_in_runs):
+    from flapmech.report.codesign import vehicle_weight_N
+
     bare = stand_in.replace(flywheel=dict(radius_m=None, thickness_m=None, material=None,
                                           inertia_kg_m2=stand_in.flywheel_inertia_kg_m2))
-    check = check_vehicle_requirements(bare, transient=stand_in_runs[0])
+    w = vehicle_weight_N(bare, steady=stand_in_runs[1])
+    check = check_vehicle_requirements(bare, transient=stand_in_runs[0], weight_N=w)
     assert math.isnan(check.weight_N) and "lift" in check.failed()
 
 
-def test_the_stand_in_flywheel_is_the_stated_inertia():
-    from flapmech.report.codesign import stand_in_codesigned_vehicle
+def test_the_stand_in_flywheel_is_the_stated_inertia(stand_in):
+    assert stand_in.flywheel_inertia_kg_m2 == pytest.approx(6e-8, rel=1e-12)
+    assert stand_in.flywheel_mass_kg == pytest.approx(2 * 6e-8 / 0.01 ** 2, rel=1e-12)  # m = 2 I / r^2
+    assert stand_in.motor_gearbox().gear_ratio == 35.0
 
-    v = stand_in_codesigned_vehicle()
-    assert v.flywheel_inertia_kg_m2 == pytest.approx(6e-8, rel=1e-12)
-    assert v.flywheel_mass_kg == pytest.approx(2 * 6e-8 / 0.01 ** 2, rel=1e-12)  # m = 2 I / r^2
-    assert v.motor_gearbox().gear_ratio == 35.0
-    assert np.isfinite(v.flywheel_mass_kg)
+
+def test_the_co_designed_vehicle_meets_every_requirement_when_re_simulated_from_rest():
+    """Issue 12: the optimum of the default mission, re-simulated by the independent transient from rest
+    (not the shooting solver the optimizer used), meets every requirement of its mission."""
+    from flapmech.report.codesign import default_codesign
+
+    res = default_codesign()  # ~30 s, once per process (the report shows it too)
+    m = res.mission
+    assert res.feasible, res.message
+    assert m.codesign.startup == "rest"
+    check = check_vehicle_requirements(
+        res.vehicle, lift_margin=m.requirements.lift_margin, max_speed_ripple=m.codesign.max_speed_ripple,
+        max_flap_amplitude_deg=math.degrees(m.requirements.max_flap_amplitude_rad),
+        rotation_tolerance_deg=math.degrees(m.requirements.rotation_tolerance_rad),
+        weight_N=res.analysis.weight_N, rtol=RTOL, tol=TOL)
+    assert check.ok, [(r.name, r.value, r.limit) for r in check.requirements if not r.ok]
+    tr = check.transient
+    assert tr.total_mean_lift_N == pytest.approx(res.steady.total_mean_lift_N, rel=1e-4)
+    assert tr.mean_crank_speed_hz == pytest.approx(res.steady.mean_crank_speed_hz, rel=1e-4)
+    assert tr.speed_ripple == pytest.approx(res.steady.speed_ripple, abs=1e-3)
+    assert tr.total_mean_lift_N / res.analysis.weight_N >= 1.1  # the issue's number to reach

@@ -10,7 +10,6 @@ does not lift its vehicle; at its resonance it would.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import matplotlib
@@ -33,55 +32,58 @@ def ideal_design():
 
 
 @pytest.fixture(scope="module")
-def built(ideal_design, tmp_path_factory):
+def result():
+    return cd.default_codesign()  # the co-design of the default mission, ~30 s once per process
+
+
+@pytest.fixture(scope="module")
+def built(ideal_design, result, tmp_path_factory):
     from flapmech.report.figures import save
 
     out = tmp_path_factory.mktemp("codesign")
     page = Page("test")
     ideal = cd.vehicle_for_design(ideal_design, default_vehicle())
-    co = cd.stand_in_codesigned_vehicle()
-    sec, cmp = cd.codesign_section(page, lambda fig, name: save(fig, out, name), ideal, co,
-                                   codesigned_is_stand_in=True)
-    return dict(page=page, sec=sec, cmp=cmp, out=out, ideal=ideal, co=co, html=page.render())
+    sec, cmp = cd.codesign_section(page, lambda fig, name: save(fig, out, name), ideal, result.vehicle,
+                                   mission=result.mission, note_html="a note")
+    return dict(page=page, sec=sec, cmp=cmp, out=out, ideal=ideal, html=page.render())
 
 
-def _by_hand(design, gear_ratio=None, flywheel=0.0, start="rest"):
+def _by_hand(design, start="rest"):
     from flapmech.actuator.linkage import synthesize_double_fourbar
     from flapmech.actuator.motor import load_motor
 
-    motor = load_motor("kp00")
-    if gear_ratio is not None:
-        motor = dataclasses.replace(motor, gear_ratio=gear_ratio)
-    return drivetrain_steady_state(design, motor, synthesize_double_fourbar(), flywheel_inertia_kg_m2=flywheel,
-                                   start=start)
+    return drivetrain_steady_state(design, load_motor("kp00"), synthesize_double_fourbar(), start=start)
 
 
-def _weight_by_hand(design, flywheel_mass_kg=0.0):
-    from flapmech.dynamics.model import Oscillator
-    from flapmech.optimize.mission import default_mission
+def _built_weight_by_hand(steady, mission):
+    from flapmech.build.package import BuildRules, build_vehicle
 
-    wing = Oscillator.from_design(design).mass.mass_kg
-    return (default_mission().vehicle.mass_kg(wing) + flywheel_mass_kg) * design.environment.gravity_m_s2
+    cd_ = mission.codesign
+    rules = BuildRules(pin_diameter_m=cd_.pin_diameter_m, shaft_diameter_m=cd_.shaft_diameter_m,
+                       link_thickness_m=cd_.link_thickness_m)
+    pkg = build_vehicle(steady=steady, mission=mission, rules=rules)
+    return pkg.budget.total_mass_kg * steady.design.environment.gravity_m_s2
 
 
-def test_the_section_builds_with_its_table_figure_and_stand_in_note(built):
+def test_the_section_builds_with_its_table_figure_and_note(built):
     html = built["html"]
     assert "id='codesign'" in html
-    assert html.count("<table") == 1 and "<img" in html
-    assert "stand-in" in html
+    assert html.count("<table") == 1 and "<img" in html and "a note" in html
     assert (built["out"] / "codesign-drivetrain.png").stat().st_size > 10_000
     assert (built["out"] / "codesign-drivetrain.svg").is_file()
     s = built["page"].summary["codesign"]
-    assert s["codesigned_is_stand_in"] is True
-    assert list(s)[1:] == [c[0] for c in cd.CASES]
+    assert list(s) == [c[0] for c in cd.CASES]
     json.dumps(built["page"].summary, allow_nan=False)
 
 
-def test_the_numbers_are_a_direct_solve_of_each_vehicle(built, ideal_design):
+def test_the_numbers_are_a_direct_solve_of_each_vehicle(built, ideal_design, result):
     s = built["page"].summary["codesign"]
+    co = result.vehicle
     direct = {"ideal_from_rest": _by_hand(ideal_design),
               "ideal_resonant": _by_hand(ideal_design, start="resonant"),
-              "codesigned_from_rest": _by_hand(default_vehicle().design, gear_ratio=35.0, flywheel=6e-8)}
+              "codesigned_from_rest": drivetrain_steady_state(*co.parts()[:3],
+                                                              flywheel_inertia_kg_m2=co.flywheel_inertia_kg_m2,
+                                                              start="rest")}
     for key, ss in direct.items():
         row = s[key]
         assert ss.converged and row["converged"] is True
@@ -91,15 +93,22 @@ def test_the_numbers_are_a_direct_solve_of_each_vehicle(built, ideal_design):
                             ("peak_current_A", ss.peak_current_A),
                             ("flap_amplitude_deg", max(ss.left.flap_amplitude_deg, ss.right.flap_amplitude_deg))):
             assert row[name] == pytest.approx(value, rel=1e-6), (key, name)
-    ideal_w = _weight_by_hand(ideal_design)
-    co_w = _weight_by_hand(default_vehicle().design, flywheel_mass_kg=1.2e-3)  # the 6e-8 kg m^2 steel disc
-    for key, w in (("ideal_from_rest", ideal_w), ("ideal_resonant", ideal_w), ("codesigned_from_rest", co_w)):
+    # the co-designed column is what `flapmech optimize --drive coupled --json` reports
+    d = result.to_dict()
+    row = s["codesigned_from_rest"]
+    for name in ("total_lift_N", "vehicle_weight_N", "lift_to_weight", "mean_crank_speed_hz", "speed_ripple",
+                 "gear_ratio", "flywheel_inertia_kg_m2", "flywheel_mass_kg"):
+        assert row[name] == pytest.approx(d[name], rel=1e-9), name
+    assert row["mass_budget_kg"] == pytest.approx(d["mass_budget_kg"], rel=1e-12)
+    # the ideal-drive design weighed as built for its resonance, by hand: no flywheel
+    w = _built_weight_by_hand(direct["ideal_resonant"], result.mission)
+    for key in ("ideal_from_rest", "ideal_resonant"):
         assert s[key]["vehicle_weight_N"] == pytest.approx(w, rel=1e-9)
         assert s[key]["lift_to_weight"] == pytest.approx(s[key]["total_lift_N"] / w, rel=1e-9)
-        assert sum(s[key]["mass_budget_kg"].values()) * 9.81 == pytest.approx(w, rel=1e-9)
-    assert s["ideal_from_rest"]["gear_ratio"] == 25.0 and s["codesigned_from_rest"]["gear_ratio"] == 35.0
-    assert s["ideal_from_rest"]["flywheel_inertia_kg_m2"] == 0.0
-    assert s["codesigned_from_rest"]["flywheel_mass_kg"] == pytest.approx(1.2e-3, rel=1e-12)
+        assert s[key]["gear_ratio"] == 25.0 and s[key]["flywheel_inertia_kg_m2"] == 0.0
+    assert row["vehicle_weight_N"] == pytest.approx(
+        _built_weight_by_hand(direct["codesigned_from_rest"], result.mission)
+        + co.flywheel_mass_kg * co.environment.gravity_m_s2, rel=1e-9)
 
 
 def test_the_ideal_drive_design_from_rest_runs_to_the_fast_low_lift_point(built):
@@ -111,14 +120,15 @@ def test_the_ideal_drive_design_from_rest_runs_to_the_fast_low_lift_point(built)
     # ... but from rest it runs away nearly to the no-load speed, hardly flapping, lifting a tenth of its weight
     assert rest.steady.mean_crank_speed_hz > 1.7 * res.steady.mean_crank_speed_hz
     assert rest.lift_to_weight < 0.15 and rest.flap_amplitude_deg < 20.0
-    # the stand-in for the co-design reaches its resonance from rest and lifts its heavier vehicle
-    assert co.steady.mean_crank_speed_hz == pytest.approx(9.0, abs=0.02)
-    assert co.lift_to_weight > 1.1 and co.steady.speed_ripple < 0.10
+    # the co-designed vehicle reaches a resonant point from rest and lifts 1.1 x its weight, ripple <= 10 %
+    assert co.steady.mean_crank_speed_hz < 1.2 * res.steady.mean_crank_speed_hz
+    assert co.lift_to_weight >= 1.1 and co.steady.speed_ripple <= 0.10 + 1e-9
     assert "does not lift" in built["html"]
 
 
-def test_vehicle_for_design_takes_the_template_drive_train_without_a_flywheel(ideal_design):
-    template = cd.stand_in_codesigned_vehicle()  # has a flywheel and gear ratio 35
+def test_vehicle_for_design_takes_the_template_drive_train_without_a_flywheel(ideal_design, result):
+    template = result.vehicle  # a flywheel, another gear ratio and linkage
+    assert template.flywheel_inertia_kg_m2 > 0
     v = cd.vehicle_for_design(ideal_design, template)
     assert v.design == ideal_design and v.name == ideal_design.name
     assert v.flywheel_inertia_kg_m2 == 0.0 and v.flywheel_mass_kg == 0.0

@@ -2,30 +2,28 @@
 
 The paper's optimizer (``flapmech optimize --drive ideal``) designs the wing for an ideal drive: a
 sinusoid at a constant crank speed. Its design is put on a vehicle (:func:`vehicle_for_design`:
-the template's motor, linkage and supply, no flywheel) and, like the co-designed vehicle, solved on
-the coupled drive train (``flapmech.drivetrain_steady_state``) switched on from rest; the ideal
-design also at its resonant operating point, the one it was designed for. The lift each really
-gives is held against the weight of its whole mass budget (:func:`vehicle_mass_budget`).
+the template's motor, linkage and supply, no flywheel) and, like the co-designed vehicle
+(``flapmech.optimize.codesign``), solved on the coupled drive train
+(``flapmech.drivetrain_steady_state``) switched on from rest; the ideal design also at its
+resonant operating point, the one it was designed for. The lift each really gives is held
+against the weight of its built mass budget (:func:`vehicle_mass_budget`, the co-design's own
+weighing: the parts ``flapmech build`` sizes for the vehicle's design operating point, plus
+the flywheel).
 
 Entry points: :func:`compare_ideal_and_codesigned` (the numbers, a :class:`CodesignComparison`),
 :func:`codesign_section` (a section of any report page from two vehicles) and
-:func:`step_codesign` (the step of ``flapmech reproduce``).
+:func:`step_codesign` (the step of ``flapmech reproduce``, on :func:`default_codesign`).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 
 from flapmech.report.html import esc
-
-#: A 20 mm steel disc, 0.487 mm thick: 1.20 g and exactly 6e-8 kg m^2 (m r^2 / 2), the flywheel of
-#: :func:`stand_in_codesigned_vehicle` (given as a disc so that its mass is in the budget).
-STAND_IN_FLYWHEEL = dict(radius_m=0.01, material="steel",
-                         thickness_m=2 * 6e-8 / (7850.0 * math.pi * 0.01 ** 4))
-STAND_IN_GEAR_RATIO = 35.0
 
 #: The cases of the comparison: (key, start, which vehicle, label).
 CASES = (("ideal_from_rest", "rest", "ideal", "ideal-drive design, from rest"),
@@ -46,47 +44,43 @@ def vehicle_for_design(design, template_vehicle=None):
     return template.replace(name=design.name, flywheel=Flywheel(), **{s: getattr(design, s) for s in SECTIONS})
 
 
-def stand_in_codesigned_vehicle(template_vehicle=None):
-    """A STAND-IN for the co-designed vehicle until the co-design optimizer lands: the default
-    vehicle with gear ratio 35 and a 6e-8 kg m^2 flywheel (:data:`STAND_IN_FLYWHEEL`), which
-    from rest reaches the resonant operating point (9.0 Hz, 274 mN, 9.3 % ripple). Not optimized."""
-    from flapmech.vehicle import default_vehicle
-
-    template = default_vehicle() if template_vehicle is None else template_vehicle
-    return template.replace(name=f"{template.name}-stand-in", motor=dict(gear_ratio=STAND_IN_GEAR_RATIO),
-                            flywheel=STAND_IN_FLYWHEEL)
-
-
-def vehicle_mass_budget(vehicle, mission=None):
-    """The vehicle's mass budget (:class:`flapmech.build.mass.MassBudget`): ``mission``'s components
-    and frame + four-bar allowance with the vehicle's own wings (``mission_budget``, what the
-    ideal-drive optimizer weighs), plus its flywheel. A flywheel given by its inertia alone has
-    no known mass: its line is NaN, and so is the total. Default mission: the paper's."""
-    from flapmech.build.mass import MassBudget, MassItem, mission_budget
+def vehicle_mass_budget(vehicle, steady, mission=None):
+    """The vehicle's built mass budget and build package: ``flapmech build``'s parts (links, plate,
+    pins, springs from the catalogue) sized for the loads of the operating point ``steady``, with
+    ``mission``'s motor, gearbox, battery, control and build rules, its wings, and its flywheel
+    (``optimize.coupled.vehicle_budget``, as the co-design weighs its candidates). A flywheel given
+    by its inertia alone has no known mass: its line is NaN, and so is the total.
+    Returns (:class:`~flapmech.build.mass.MassBudget`, :class:`~flapmech.build.package.BuildPackage`).
+    """
+    from flapmech.build.mass import MassBudget, MassItem
+    from flapmech.build.package import build_vehicle
+    from flapmech.optimize.coupled import build_rules, vehicle_budget
     from flapmech.optimize.mission import default_mission
 
     mission = default_mission() if mission is None else mission
-    base = mission_budget(mission.vehicle, vehicle.wing)
-    items = list(base.items)
-    if vehicle.flywheel_inertia_kg_m2 > 0.0:
-        fw = vehicle.flywheel
-        what = (f"{fw.material} disc, {2e3 * fw.radius_m:.3g} mm x {1e3 * fw.thickness_m:.3g} mm"
-                if fw.radius_m is not None else "inertia only: mass not given")
-        items.append(MassItem("flywheel", what, 1, vehicle.flywheel_mass_kg, "vehicle"))
-    return MassBudget(vehicle.name, tuple(items))
+    pkg = build_vehicle(steady=steady, mission=mission, rules=build_rules(mission))
+    budget = vehicle_budget(pkg, vehicle)
+    if vehicle.flywheel_inertia_kg_m2 > 0.0 and vehicle.flywheel.radius_m is None:
+        budget = MassBudget(budget.name, budget.items + (
+            MassItem("flywheel", "inertia only: mass not given", 1, math.nan, "vehicle"),))
+    return budget, pkg
 
 
-def vehicle_weight_N(vehicle, mission=None) -> float:
-    """Weight (N) of :func:`vehicle_mass_budget` at the vehicle's gravity (NaN if a mass is unknown)."""
-    return vehicle_mass_budget(vehicle, mission).weight_N(vehicle.environment.gravity_m_s2)
+def vehicle_weight_N(vehicle, mission=None, steady=None) -> float:
+    """Weight (N) of :func:`vehicle_mass_budget`, the parts sized at ``steady`` (default the
+    vehicle's own start-up, ``vehicle.drivetrain_steady_state()``); NaN if a mass is unknown."""
+    steady = vehicle.drivetrain_steady_state() if steady is None else steady
+    return vehicle_mass_budget(vehicle, steady, mission)[0].weight_N(vehicle.environment.gravity_m_s2)
 
 
 @dataclass(frozen=True)
 class VehicleOperatingPoint:
     """One vehicle at one operating point of the coupled drive train (SI).
 
-    ``steady`` is the :class:`~flapmech.actuator.drivetrain.DriveTrainSteadyState`, ``budget`` the
-    :class:`~flapmech.build.mass.MassBudget` the weight comes from.
+    ``steady`` is the :class:`~flapmech.actuator.drivetrain.DriveTrainSteadyState`; ``budget`` the
+    :class:`~flapmech.build.mass.MassBudget` the weight comes from and ``package`` the build
+    package its parts come from, sized for the vehicle's design operating point (``sized_at``:
+    "resonant" for the ideal-drive design, "rest" for the co-designed vehicle).
     """
 
     key: str
@@ -94,6 +88,8 @@ class VehicleOperatingPoint:
     vehicle: object
     steady: object
     budget: object
+    package: object
+    sized_at: str
 
     @property
     def weight_N(self) -> float:
@@ -115,18 +111,16 @@ class VehicleOperatingPoint:
                     flap_amplitude_deg=self.flap_amplitude_deg, electrical_power_W=s.electrical_power_W,
                     peak_current_A=s.peak_current_A, gear_ratio=s.motor.gear_ratio,
                     flywheel_inertia_kg_m2=self.vehicle.flywheel_inertia_kg_m2,
-                    flywheel_mass_kg=self.vehicle.flywheel_mass_kg,
-                    mass_budget_kg={i.part: i.mass_kg for i in self.budget.items})
+                    flywheel_mass_kg=self.vehicle.flywheel_mass_kg, buildable=bool(self.package.feasible),
+                    parts_sized_at=self.sized_at, mass_budget_kg={i.part: i.mass_kg for i in self.budget.items})
 
 
 @dataclass(frozen=True)
 class CodesignComparison:
     """The ideal-drive design and the co-designed vehicle on the coupled drive train: one
-    :class:`VehicleOperatingPoint` per case of :data:`CASES`, in that order.
-    ``codesigned_is_stand_in``: the co-designed vehicle is :func:`stand_in_codesigned_vehicle`."""
+    :class:`VehicleOperatingPoint` per case of :data:`CASES`, in that order."""
 
     points: tuple
-    codesigned_is_stand_in: bool = False
 
     def __getitem__(self, key: str) -> VehicleOperatingPoint:
         return next(p for p in self.points if p.key == key)
@@ -134,8 +128,7 @@ class CodesignComparison:
     def to_dict(self) -> dict:
         from flapmech.results import jsonable
 
-        return jsonable({"codesigned_is_stand_in": self.codesigned_is_stand_in,
-                         **{p.key: p.to_dict() for p in self.points}})
+        return jsonable({p.key: p.to_dict() for p in self.points})
 
     def plot(self, ax=None):
         """Crank speed and total lift of both wings over one revolution, each case against the crank
@@ -171,66 +164,67 @@ class CodesignComparison:
         ax_l.set_xticks(np.arange(0, 361, 60))
         legend_outside(ax_w)
         legend_outside(ax_l)
-        title = "on the coupled drive train" + (" (co-designed: STAND-IN)" if self.codesigned_is_stand_in else "")
-        fig.suptitle(f"Ideal-drive design vs co-designed vehicle, {title}", fontsize=11)
+        fig.suptitle("Ideal-drive design vs co-designed vehicle on the coupled drive train", fontsize=11)
         return fig
 
 
-def compare_ideal_and_codesigned(ideal_vehicle, codesigned_vehicle, *, mission=None, samples: int = 720,
-                                 codesigned_is_stand_in: bool = False) -> CodesignComparison:
+def compare_ideal_and_codesigned(ideal_vehicle, codesigned_vehicle, *, mission=None,
+                                 samples: int = 720) -> CodesignComparison:
     """Solve both vehicles on the coupled drive train from rest, and the ideal one at its resonance.
 
     Parameters
     ----------
     ideal_vehicle, codesigned_vehicle : flapmech.vehicle.Vehicle
         The ideal-drive optimizer's design on a vehicle (:func:`vehicle_for_design`) and the
-        co-design's vehicle. Each vehicle's own ``[startup]`` is overridden by the case's start.
+        co-design's vehicle (``CoDesignResult.vehicle``). Each vehicle's own ``[startup]`` is
+        overridden by the case's start.
     mission : Mission, optional
-        Whose mass budget weighs both (default the paper's mission).
+        Whose components and build rules weigh both (:func:`vehicle_mass_budget`; default the
+        paper's mission). The ideal-drive design's parts are sized for its resonant operating
+        point (what it was designed for), the co-designed vehicle's for the one it reaches from rest.
     samples : int
         Time-history samples over each revolution.
     """
+    from flapmech.errors import InputError
     from flapmech.vehicle import Vehicle
 
     for name, v in (("ideal_vehicle", ideal_vehicle), ("codesigned_vehicle", codesigned_vehicle)):
         if not isinstance(v, Vehicle):
-            from flapmech.errors import InputError
-
             raise InputError(f"must be a Vehicle, got {type(v).__name__}", key=name)
     vehicles = {"ideal": ideal_vehicle, "codesigned": codesigned_vehicle}
-    budgets = {k: vehicle_mass_budget(v, mission) for k, v in vehicles.items()}
-    points = tuple(VehicleOperatingPoint(key, label, vehicles[which],
-                                         vehicles[which].drivetrain_steady_state(start=start, samples=samples),
-                                         budgets[which])
+    steady = {key: vehicles[which].drivetrain_steady_state(start=start, samples=samples)
+              for key, start, which, _ in CASES}
+    sized_at = {"ideal": "ideal_resonant", "codesigned": "codesigned_from_rest"}
+    built = {which: vehicle_mass_budget(v, steady[sized_at[which]], mission) for which, v in vehicles.items()}
+    points = tuple(VehicleOperatingPoint(key, label, vehicles[which], steady[key], *built[which],
+                                         sized_at=steady[sized_at[which]].start)
                    for key, start, which, label in CASES)
-    return CodesignComparison(points, codesigned_is_stand_in)
+    return CodesignComparison(points)
 
 
-def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=None,
-                     codesigned_is_stand_in: bool = False, key: str = "codesign"):
+def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=None, note_html: str | None = None,
+                     key: str = "codesign"):
     """The section "ideal-drive design vs co-designed vehicle" on ``page`` (a report ``Page``):
     a table of the three cases of :func:`compare_ideal_and_codesigned` side by side and a figure
-    (:meth:`CodesignComparison.plot`, written by ``save(fig, name) -> png path``). Every number goes
-    into the page's summary under ``key``. Returns (the section, the comparison)."""
-    cmp = compare_ideal_and_codesigned(ideal_vehicle, codesigned_vehicle, mission=mission,
-                                       codesigned_is_stand_in=codesigned_is_stand_in)
+    (:meth:`CodesignComparison.plot`, written by ``save(fig, name) -> png path``). ``note_html``: a
+    note shown under the introduction (e.g. how the co-design ended). Every number goes into the
+    page's summary under ``key``. Returns (the section, the comparison)."""
+    cmp = compare_ideal_and_codesigned(ideal_vehicle, codesigned_vehicle, mission=mission)
     sec = page.section("Ideal-drive design vs co-designed vehicle (beyond the paper)", "codesign")
     ideal, resonant, co = cmp["ideal_from_rest"], cmp["ideal_resonant"], cmp["codesigned_from_rest"]
-    page.store(f"{key}.codesigned_is_stand_in", codesigned_is_stand_in)
     sec.p(f"The paper designs the wing for an ideal drive: a sinusoid at a constant crank speed. Its optimized "
           f"design <code>{esc(ideal_vehicle.name)}</code> is put here on the coupled drive train (motor, gearbox, "
           "double four-bar and both wings, the crank speed a state) with the embedded vehicle's motor, gear ratio "
           "and linkage and no flywheel, and switched on from rest at full voltage; also shown at the resonant "
-          "operating point it was designed for, which a start from rest need not reach. The "
-          + ("vehicle standing in for the co-designed one" if codesigned_is_stand_in else
-             "co-designed vehicle (wing, springs, gear ratio, flywheel and linkage designed together)")
-          + f" <code>{esc(codesigned_vehicle.name)}</code> is switched on the same way. Weights count each vehicle's whole mass budget: the "
-          "mission's components and frame + four-bar allowance, its wings and its flywheel.")
-    if codesigned_is_stand_in:
-        sec.note("The co-designed vehicle here is a <b>stand-in</b>, not an optimizer's result: the embedded "
-                 f"vehicle with gear ratio {STAND_IN_GEAR_RATIO:g} and a 20 mm steel flywheel of 6&times;10<sup>-8</sup> "
-                 "kg m<sup>2</sup>, which reaches the resonance from rest. It will be replaced by the co-design "
-                 "(<code>flapmech optimize --drive coupled</code>).", kind="pending")
+          "operating point it was designed for, which a start from rest need not reach. The co-designed vehicle "
+          f"<code>{esc(codesigned_vehicle.name)}</code> (wing, springs, gear ratio, flywheel and buildable linkage "
+          "designed together on the coupled drive train, <code>flapmech optimize --drive coupled</code>) is "
+          "switched on the same way. Each vehicle is weighed as built: the mission's motor, gearbox, battery and "
+          "control, the links, plate, pins and springs <code>flapmech build</code> sizes for its design operating "
+          "point (the ideal-drive design's resonance; the co-designed vehicle's point from rest), its wings and "
+          "its flywheel.")
+    if note_html:
+        sec.note(note_html)
     data = {p.key: p.to_dict() for p in cmp.points}
     rows = []
 
@@ -245,7 +239,7 @@ def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=N
                                                      for p in cmp.points])
     row("mean crank speed", "mean_crank_speed_hz", "Hz")
     row("total lift, both wings", "total_lift_N", "mN", 1e3)
-    row("vehicle weight (mass budget)", "vehicle_weight_N", "mN", 1e3)
+    row("vehicle weight (built mass budget)", "vehicle_weight_N", "mN", 1e3)
     row("lift / weight", "lift_to_weight")
     row("crank-speed ripple", "speed_ripple", "%", 100)
     row("flap amplitude max |&theta;|", "flap_amplitude_deg", "deg")
@@ -255,6 +249,8 @@ def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=N
     row("flywheel inertia (motor shaft)", "flywheel_inertia_kg_m2", "kg*m**2")
     rows.append(["flywheel mass"] + ["not given" if math.isnan(data[p.key]["flywheel_mass_kg"])
                                      else num(p, "flywheel_mass_kg", "g", 1e3) for p in cmp.points])
+    rows.append(["parts sized at / buildable"] + [f"{num(p, 'parts_sized_at')} / {num(p, 'buildable')}"
+                                                  for p in cmp.points])
     for p in cmp.points:
         page.store(f"{key}.{p.key}.mass_budget_kg", data[p.key]["mass_budget_kg"])
     sec.table(["", *[p.label for p in cmp.points]], rows,
@@ -278,24 +274,31 @@ def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=N
     return sec, cmp
 
 
-def codesigned_vehicle_for_report():
-    """The co-designed vehicle the report shows, and whether it is a stand-in.
+@lru_cache(maxsize=1)
+def default_codesign():
+    """The co-design of the default mission (``flapmech.optimize.codesign()``, serial; about 30 s),
+    computed once per process: the co-designed vehicle of ``flapmech reproduce``."""
+    from flapmech.optimize import codesign
 
-    STAND-IN: until the co-design optimizer (``flapmech.optimize``, ``drive = "coupled"``) lands,
-    this returns :func:`stand_in_codesigned_vehicle`. Replace the body with the co-design of the
-    default mission (its result's ``Vehicle``) and return ``(vehicle, False)``.
-    """
-    return stand_in_codesigned_vehicle(), True
+    return codesign()
 
 
 def step_codesign(run) -> None:
     """``flapmech reproduce``'s step: the peak-power ideal-drive design on the default vehicle vs the
-    co-designed vehicle (:func:`codesigned_vehicle_for_report`)."""
+    co-design of the default mission (:func:`default_codesign`)."""
     from flapmech.vehicle import default_vehicle
 
     ideal = run.optimized().get("peak-power")
     if ideal is None:  # a report on a user's design has no optimized design to compare
         return
-    codesigned, stand_in = codesigned_vehicle_for_report()
-    codesign_section(run.page, run.save, vehicle_for_design(ideal, default_vehicle()), codesigned,
-                     codesigned_is_stand_in=stand_in)
+    run.say("co-designing the vehicle on the coupled drive train (the default mission; ~30 s)")
+    result = default_codesign()
+    page = run.page
+    note = (f"The co-design (<code>flapmech optimize --drive coupled</code>, {result.evaluations} operating points "
+            f"in {len(result.starts)} starts): "
+            f"{page.num('codesign.result.feasible', bool(result.feasible))}, binding requirement "
+            f"<code>{page.num('codesign.result.binding_constraint', result.binding_constraint)}</code> "
+            f"({esc(result.reason)}).")
+    page.store("codesign.result.reason", result.reason)
+    codesign_section(page, run.save, vehicle_for_design(ideal, default_vehicle()), result.vehicle,
+                     mission=result.mission, note_html=note)
