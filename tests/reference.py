@@ -318,10 +318,11 @@ def check_vehicle_requirements(vehicle, *, lift_margin=1.0, max_speed_ripple=0.1
 
     - ``settled``: the transient's change per revolution <= its ``tol`` (the start from rest reaches
       a periodic, attracting operating point);
-    - ``lift``: total mean lift >= ``lift_margin`` x weight; the weight (N) is ``weight_N``, else the
-      mass budget of the vehicle, wings, frame + linkage and flywheel included
-      (``flapmech.report.codesign.vehicle_weight_N`` with ``mission``); NaN (unmet) where the
-      flywheel's mass is not known;
+    - ``lift``: total mean lift >= ``lift_margin`` x weight; the weight (N) is ``weight_N`` (e.g. the
+      co-design's ``CoDesignResult.analysis.weight_N``), else the built mass budget with the
+      flywheel, parts sized at the vehicle's own start-up (``flapmech.report.codesign.vehicle_weight_N``
+      with ``mission``: the shooting solver gives those loads, not the requirement's lift); NaN
+      (unmet) where the flywheel's mass is not known;
     - ``speed_ripple`` <= ``max_speed_ripple``; ``flap_amplitude`` (deg) <= ``max_flap_amplitude_deg``;
     - ``current``: peak motor current <= ``max_current_A`` (default the motor's own limit);
     - ``lock``: max |psi| >= the lock angle - ``rotation_tolerance_deg`` (the wing reaches its lock).

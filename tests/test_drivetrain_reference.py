@@ -6,7 +6,8 @@ integrator, the section map or Newton is used. Its last revolution must be the p
 point that ``drivetrain_steady_state(start="rest")`` finds by shooting: the resonant point for a
 vehicle geared and flywheeled to reach it (gear ratio 35, 6e-8 kg m^2: 9.00 Hz, 274 mN, 9.3 %
 ripple), the fast, nearly non-flapping point for the default vehicle (17.6 Hz, 22.5 mN).
-Each transient takes ~2 s here (measured: 1.5 s and 0.4 s at rtol 1e-9).
+Each transient takes ~2 s here (measured: 1.5 s and 0.4 s at rtol 1e-9). The last test
+re-simulates the co-design of the default mission (~30 s for the co-design itself, once per process).
 """
 
 from __future__ import annotations

@@ -1,11 +1,13 @@
 """The report section "ideal-drive design vs co-designed vehicle" (report/codesign.py, issue 12).
 
-The section's numbers must be those of a direct solve of each vehicle, assembled here by hand
-from its parts (design, motor preset with its gear ratio, linkage, flywheel), and the weights
-those of the mission's mass budget with the wings and the flywheel. Physics: the paper's
-ideal-drive design (optimized for a constant-speed sinusoid at the motor's peak power), switched
-on from rest on the coupled drive train, runs away to the fast point far above its resonance and
-does not lift its vehicle; at its resonance it would.
+The section's numbers must be those of a direct solve of each vehicle (the ideal-drive design's
+assembled here by hand from the motor preset and the synthesized linkage), the co-designed column
+exactly what ``flapmech optimize --drive coupled --json`` reports, and the weights those of the
+built mass budget (``build_vehicle`` at the vehicle's design operating point, plus the flywheel).
+Physics: the paper's ideal-drive design (optimized for a constant-speed sinusoid at the motor's
+peak power), switched on from rest on the coupled drive train, runs away to the fast point far
+above its resonance and does not lift its vehicle; at its resonance it would. The co-design of
+the default mission (``default_codesign``, ~30 s once per process) is shared with the report test.
 """
 
 from __future__ import annotations
