@@ -222,6 +222,10 @@ def test_cli_optimize_json_keys_and_a_loadable_design(tmp_path, capsys):
               "actuator_power_W", "flap_amplitude_deg", "design_file", "binding_constraint", "endurance_s"):
         assert k in d, k
     assert d["design_file"] == str(out) and out.is_file()
+    # the keys the coupled co-design prints too (issue 12); the ideal drive has no ripple or flywheel
+    assert d["drive"] == "ideal" and d["speed_ripple"] == 0.0 and d["flywheel_mass_kg"] == 0.0
+    assert d["mean_crank_speed_hz"] == d["flap_frequency_hz"] and d["flight_time_s"] == d["endurance_s"]
+    assert sum(d["mass_budget_kg"].values()) == pytest.approx(d["vehicle_weight_N"] / 9.81, rel=1e-12)
     assert d["method"] == "iterative" and d["feasible"] is True
     assert d["total_lift_N"] >= d["vehicle_weight_N"]
     assert d["actuator_power_W"] == pytest.approx(1.5, rel=1e-4)

@@ -7,9 +7,8 @@
    ``codesign.max_evaluations`` candidates. Starts run on the study schedulers
    (``scheduler="serial"|"processes"|"local"|"tcp://..."``); each start is deterministic, so the
    result does not depend on where it ran.
-3. The best start (feasible first, then objective) is re-solved at the start design's number of
-   strips, from the mission's start-up (the ramp itself for ``startup = "ramp"``), rebuilt and
-   re-weighed; the summary says whether it still meets every requirement and, if not, which one
+3. The best start (feasible first, then objective) is re-solved from the mission's start-up (the
+   ramp itself for ``startup = "ramp"``), rebuilt and re-weighed; the summary says whether it still meets every requirement and, if not, which one
    binds. A mission no vehicle meets is reported infeasible with the requirement that binds.
 """
 
@@ -79,12 +78,14 @@ def run_start(mission: Mission, start: Design | None, index: int, values: dict, 
                 best[:] = [a]
         return cache[key]
 
-    cons = [{"type": "ineq", "fun": (lambda u, k=k: float(constraint_vector(get(u))[k]))} for k in range(len(REQUIREMENTS))]
+    # each requirement held with the slack to spare, so that the optimum meets it outright
+    cons = [{"type": "ineq", "fun": (lambda u, k=k: float(constraint_vector(get(u))[k]) - SLACK)}
+            for k in range(len(REQUIREMENTS))]
     cons += [{"type": "ineq", "fun": (lambda u, i=i: float(u[i]))} for i in range(len(p.free))]
     cons += [{"type": "ineq", "fun": (lambda u, i=i: float(1.0 - u[i]))} for i in range(len(p.free))]
     u0 = p.u_of(values)
     res = minimize(lambda u: _objective(get(u)), u0, method="COBYLA", constraints=cons,
-                   options=dict(maxiter=mission.codesign.max_evaluations, rhobeg=0.1, tol=1e-4, catol=SLACK))
+                   options=dict(maxiter=mission.codesign.max_evaluations, rhobeg=0.1, tol=1e-4, catol=SLACK / 2))
     a = best[0] if best else get(res.x)
     return StartOutcome(index=index, values=a.values, feasible=violation(a) <= SLACK, objective=a.objective,
                         violation=violation(a), evaluations=len(cache), message=str(res.message))
@@ -112,8 +113,8 @@ def _better(a: CoupledAnalysis, b: CoupledAnalysis | None) -> bool:
 class CoDesignResult:
     """The co-designed vehicle, its operating point from the mission's start-up, and how it was found.
 
-    ``vehicle`` is what ``flapmech drivetrain VEHICLE`` solves (at the start design's strips and
-    the mission's start-up): its total lift is ``total_lift_N``.
+    ``vehicle`` is what ``flapmech drivetrain VEHICLE`` solves (from the mission's start-up): its
+    total lift is ``total_lift_N``. The search runs at the start design's number of strips.
     """
 
     vehicle: object
@@ -222,7 +223,7 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
                       [(mission, start, i, v, p.linkage) for i, v in enumerate(points)])
     order = sorted(outcomes, key=lambda o: (not o.feasible, o.objective if o.feasible else o.violation))
     if progress:
-        progress("re-solving the best start at the design's resolution", 0.9)
+        progress("re-solving the best start from the mission's start-up", 0.9)
     result = None
     for o in order:  # the best start that still meets every requirement at full resolution
         a = final_analysis(p, o.values)
@@ -241,20 +242,18 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
 
 
 def final_analysis(p: CoupledProblem, values: dict) -> CoupledAnalysis:
-    """``values`` at the start design's strips, from the mission's own start-up (the ramp itself
-    for ``startup = "ramp"``), its design driven at the operating point's crank speed."""
-    n = p.base.aero.n_strips
+    """``values`` from the mission's own start-up (the ramp itself for ``startup = "ramp"``), its
+    wing part driven at the operating point's crank speed (what the wing commands read)."""
     start = "rest" if p.mission.codesign.startup == "rest" else "ramp"
-    a = analyse(p, values, n_strips=n, start=start)
-    if a.ok:  # the wing part's own drive frequency: the crank speed it runs at (for the wing commands)
-        f = a.steady.mean_crank_speed_hz
-        veh = p.vehicle(values, n, frequency_hz=f)
-        a.vehicle = veh
+    a = analyse(p, values, start=start)
+    if a.ok:
+        a.vehicle = p.vehicle(values, frequency_hz=a.steady.mean_crank_speed_hz)
     return a
 
 
 #: Why each requirement matters, for the one-line reason.
-_WHAT = dict(operating_point="a stable periodic operating point from the start-up",
+_WHAT = dict(operating_point="a periodic operating point from the start-up",
+             stability="a stable operating point (Floquet multipliers inside the unit circle)",
              lift="total lift >= margin x weight", speed_ripple="crank-speed ripple <= the limit",
              amplitude="flap amplitude <= the limit", current="peak motor current <= the motor's limit",
              rotation="the wing reaches and rests on the lock", bearing_stress="pin bearing stress <= the limit")
@@ -272,7 +271,8 @@ def judge(p: CoupledProblem, a: CoupledAnalysis) -> tuple[bool, str, str]:
                        f"{1e3 * a.weight_N:.1f} mN",
                   speed_ripple=f"ripple {100 * st.speed_ripple:.1f} % (limit {100 * m.codesign.max_speed_ripple:g} %)",
                   amplitude=f"flap amplitude {max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg):.1f} deg",
-                  current=f"peak current {st.peak_current_A:.3f} A").get(name, f"margin {c[k]:+.3g}")
+                  current=f"peak current {st.peak_current_A:.3f} A",
+                  stability=f"largest |Floquet multiplier| {st.floquet_max_abs:.3g}").get(name, f"margin {c[k]:+.3g}")
     build_ok = a.package.feasible
     if c[k] < -SLACK:
         return False, name, f"{_WHAT[name]} fails: {detail}"

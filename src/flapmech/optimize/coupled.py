@@ -34,7 +34,8 @@ from flapmech.optimize.mission import DRIVE_VARIABLE_NAMES, VARIABLE_NAMES, Miss
 from flapmech.optimize.problem import Scaling, actuator_of, build_design, lock_fraction, values_of
 
 #: The requirements of a co-designed vehicle, in the order of the search's constraint vector.
-REQUIREMENTS = ("operating_point", "lift", "speed_ripple", "amplitude", "current", "rotation", "bearing_stress")
+REQUIREMENTS = ("operating_point", "stability", "lift", "speed_ripple", "amplitude", "current", "rotation",
+                "bearing_stress")
 
 #: Seed of a start's gear ratio: the crank's no-load speed this many times the wings' resonance
 #: (a motor that cannot spin the crank far above the resonance has no fast operating point).
@@ -99,7 +100,7 @@ class CoupledProblem:
         """The candidate :class:`~flapmech.vehicle.Vehicle` of ``values`` (SI)."""
         from flapmech.vehicle import Linkage
 
-        n = self.mission.search.n_strips if n_strips is None else n_strips
+        n = self.base.aero.n_strips if n_strips is None else n_strips
         f = self.base.drive.frequency_hz if frequency_hz is None else frequency_hz
         d = build_design(self.base, values, n_strips=n, frequency_hz=f)
         cd = self.mission.codesign
@@ -114,12 +115,11 @@ class CoupledProblem:
 
     def start_values(self) -> dict:
         """The base design's wing, the gear ratio that puts the crank's no-load speed at
-        ``NO_LOAD_OVER_RESONANCE`` x the wings' resonance, the flywheel at 70 % of its largest radius."""
+        ``NO_LOAD_OVER_RESONANCE`` x the wings' resonance, the flywheel at its largest radius."""
         v = values_of(self.base)
         v["gear_ratio"] = seed_gear_ratio(self.mission, self.base.replace(drive=dict(
             amplitude_rad=float(self.linkage.amplitude_rad))))
-        lo, hi = self.ranges["flywheel_radius_m"]
-        v["flywheel_radius_m"] = lo + 0.7 * (hi - lo)
+        v["flywheel_radius_m"] = self.ranges["flywheel_radius_m"][1]
         return self.clip(v)
 
 
@@ -168,14 +168,24 @@ def buildable_linkage(mission: Mission):
 
 
 def seed_gear_ratio(mission: Mission, design: Design) -> float:
-    """The gear ratio whose no-load crank speed V / (n K_b) is ``NO_LOAD_OVER_RESONANCE`` x the
-    wings' flapping resonance with the rotation at the lock (``drivetrain.solve.wing_resonance_hz``)."""
-    from flapmech.actuator.drivetrain.solve import Train, wing_resonance_hz
+    """The gear ratio whose no-load crank speed (``MotorGearbox.operating_points``, friction
+    included) is ``NO_LOAD_OVER_RESONANCE`` x the wings' flapping resonance with the rotation at
+    the lock (``drivetrain.solve.wing_resonance_hz``), clipped to the mission's bounds."""
+    from dataclasses import replace
+
     from flapmech.actuator.drivetrain.kinematics import SinusoidalLinkage
+    from flapmech.actuator.drivetrain.solve import Train, wing_resonance_hz
 
     motor = actuator_of(mission)
-    f_r = wing_resonance_hz(Train(design, motor, SinusoidalLinkage(design.drive.amplitude_rad), 0.0, 1e-7, 1e-3))
-    n = motor.voltage_V / (motor.back_emf_constant_V_s_per_rad * 2 * math.pi * NO_LOAD_OVER_RESONANCE * f_r)
+    target = NO_LOAD_OVER_RESONANCE * wing_resonance_hz(Train(design, motor, SinusoidalLinkage(
+        design.drive.amplitude_rad), 0.0, 1e-7, 1e-3))
+    n = motor.voltage_V / (motor.back_emf_constant_V_s_per_rad * 2 * math.pi * target)  # frictionless
+    for _ in range(20):  # the no-load speed falls a little faster than 1/n (reflected friction)
+        f0 = replace(motor, gear_ratio=n).operating_points().no_load_crank_hz
+        n_new = n * f0 / target
+        if abs(n_new / n - 1.0) < 1e-10:
+            break
+        n = n_new
     lo, hi = mission.bounds["gear_ratio"]
     return float(min(max(n, lo), hi))
 
@@ -255,9 +265,6 @@ def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, sta
     if st is None or not st.converged:
         why = "the crank stalls" if st is None else f"no periodic operating point ({st.message})"
         return CoupledAnalysis(values, veh, False, why, steady=st)
-    if not st.stable:
-        return CoupledAnalysis(values, veh, False, f"its operating point is unstable (|mu| {st.floquet_max_abs:.3g})",
-                               steady=st)
     try:
         pkg = build_vehicle(steady=st, mission=m, rules=build_rules(m))
     except (InputError, ConvergenceError) as err:
@@ -309,8 +316,9 @@ def requirement_values(p: CoupledProblem, a: CoupledAnalysis) -> dict:
     speed_ripple: 1 - ripple / limit (also at the hover point for max-flight-time); amplitude:
     1 - max |theta| / limit; current: 1 - peak current / the motor's limit; rotation: as the ideal
     drive's (``problem.requirement_values``), on the wing that rests less on the lock;
-    bearing_stress: 1 - the largest pin bearing stress / the limit; operating_point: 1 (the
-    candidate has a stable periodic operating point, -1 when not).
+    bearing_stress: 1 - the largest pin bearing stress / the limit; stability: 1 - the largest
+    Floquet multiplier's modulus; operating_point: 1 (the candidate has a periodic operating point,
+    -1 when not).
     """
     m = p.mission
     req, cd, st = m.requirements, m.codesign, a.steady
@@ -330,6 +338,7 @@ def requirement_values(p: CoupledProblem, a: CoupledAnalysis) -> dict:
     amp = max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg)
     return dict(
         operating_point=1.0,
+        stability=1.0 - st.floquet_max_abs,
         lift=st.total_mean_lift_N / (req.lift_margin * a.weight_N) - 1.0 if req.lift_margin > 0 else 1.0,
         speed_ripple=1.0 - ripple / cd.max_speed_ripple,
         amplitude=1.0 - amp / math.degrees(req.max_flap_amplitude_rad),

@@ -140,7 +140,9 @@ class Search(Section):
     method: str = spec("", choices=METHODS, default="simultaneous",
                         doc="SLSQP on all free variables (J_h, K_f1 kept on the equalities), or the Fig. 3 loop")
     n_strips: int = spec("1", 2, 2000, default=10, integer=True,
-                          doc="blade elements during the search (the result is re-solved at the design's)")
+                          doc="blade elements during the ideal drive's search (the result is re-solved at the "
+                              "design's; the coupled co-design searches at the design's own: the stability of an "
+                              "operating point on the lock can change with the strips)")
     starts: int = spec("1", 1, 100, default=4, integer=True, doc="multi-start: number of starting points")
     seed: int = spec("1", 0, 2**31 - 1, default=0, integer=True, doc="random seed of the starting points")
     max_iter: int = spec("1", 1, 1000, default=40, integer=True, doc="SLSQP iterations per start")

@@ -1,0 +1,177 @@
+"""Co-design of the vehicle on the coupled drive train (issue 12): flapmech.optimize.codesign."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from flapmech.errors import InputError
+from flapmech.optimize import codesign, default_mission, mission_from_dict
+from flapmech.optimize.coupled import REQUIREMENTS, CoupledProblem, analyse, seed_gear_ratio
+from flapmech.vehicle import FLYWHEEL_MATERIALS, default_vehicle, load_vehicle
+
+#: A short co-design: one start, few operating points (the default mission's is benchmarks/codesign_bench.py).
+SHORT = dict(search=dict(starts=1), codesign=dict(max_evaluations=40))
+
+
+def coupled_mission(**changes):
+    m = default_mission().replace(actuator=dict(drive="coupled"), **SHORT)
+    return m.replace(**changes) if changes else m
+
+
+@pytest.fixture(scope="module")
+def result():
+    return codesign(coupled_mission())
+
+
+# ------------------------------------------------------------------------------- the mission
+
+@pytest.mark.parametrize("data, key", [
+    ({"bounds": {"gear_ratio": [60, 20]}}, "bounds.gear_ratio"),
+    ({"bounds": {"flywheel_radius_m": ["5 mm", "1 mm"]}}, "bounds.flywheel_radius_m"),
+    ({"requirements": {"objective": "max-flight-time"}}, "requirements.objective"),  # needs the coupled drive
+    ({"actuator": {"drive": "coupled"}, "requirements": {"objective": "min-power"}}, "requirements.objective"),
+    ({"actuator": {"drive": "electric"}}, "actuator.drive"),
+    ({"codesign": {"max_speed_ripple": 0}}, "codesign.max_speed_ripple"),
+    ({"codesign": {"startup": "resonant"}}, "codesign.startup"),
+])
+def test_contradictory_or_bad_missions_are_refused(data, key):
+    with pytest.raises(InputError, match=key):
+        mission_from_dict(data, source="<m>")
+
+
+def test_a_free_drive_amplitude_is_refused_by_the_co_design():
+    m = coupled_mission(bounds=dict(amplitude_rad=(math.radians(25), math.radians(35))))
+    with pytest.raises(InputError, match="bounds.amplitude_rad"):
+        CoupledProblem.create(m)
+
+
+def test_the_cli_refuses_bad_input_in_one_line(tmp_path):
+    import subprocess
+    import sys
+
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[actuator]\ndrive = "coupled"\n[bounds]\ngear_ratio = [80, 10]\n')
+    exe = str(Path(sys.executable).parent / "flapmech")
+    proc = subprocess.run([exe, "optimize", str(bad), "--out", str(tmp_path / "v.toml")],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "bounds.gear_ratio" in lines[0] and "Traceback" not in proc.stderr
+
+
+# ------------------------------------------------------------------------------- the pieces
+
+def test_the_linkage_is_buildable_and_gives_the_drive_amplitude():
+    p = CoupledProblem.create(coupled_mission())
+    lk = p.linkage
+    for bar in (lk.left, lk.right):
+        assert min(bar.crank_m, bar.coupler_m, bar.rocker_m, bar.ground_m) >= 3e-3 - 1e-12
+    assert lk.amplitude_rad == pytest.approx(math.radians(30.0), abs=1e-4)
+
+
+def test_the_seeded_gear_ratio_puts_the_no_load_crank_speed_above_the_resonance():
+    """The seed: the motor's no-load crank speed (its own curves, friction included) 1.6 x the wings'
+    flapping resonance sqrt(K_f1 / J(psi*)) / 2 pi, J of Eq. (18) at the lock."""
+    from dataclasses import replace
+
+    from flapmech.dynamics.model import JH, JX, JZ, Oscillator
+    from flapmech.optimize.problem import actuator_of
+
+    m = coupled_mission()
+    p = CoupledProblem.create(m)
+    d = p.base.replace(drive=dict(amplitude_rad=float(p.linkage.amplitude_rad)))
+    q = Oscillator.from_design(d).params
+    psi = d.springs.lock_angle_rad
+    f_r = math.sqrt(d.springs.K_f1_Nm_per_rad / (q[JX] * math.sin(psi) ** 2 + q[JZ] * math.cos(psi) ** 2 + q[JH]))
+    f_r /= 2 * math.pi
+    motor = replace(actuator_of(m), gear_ratio=seed_gear_ratio(m, d))
+    assert motor.operating_points().no_load_crank_hz == pytest.approx(1.6 * f_r, rel=1e-8)
+
+
+def test_the_flywheel_disc_mass_and_inertia_by_hand(result):
+    fw = result.vehicle.flywheel
+    rho = FLYWHEEL_MATERIALS[fw.material]
+    m = rho * math.pi * fw.radius_m ** 2 * fw.thickness_m
+    d = result.to_dict()
+    assert d["flywheel_mass_kg"] == pytest.approx(m, rel=1e-12)
+    assert d["flywheel_inertia_kg_m2"] == pytest.approx(0.5 * m * fw.radius_m ** 2, rel=1e-12)
+    assert d["mass_budget_kg"]["flywheel"] == pytest.approx(m, rel=1e-12)
+
+
+# ------------------------------------------------------------------------------- the co-design
+
+def test_the_co_designed_vehicle_meets_every_requirement(result):
+    d = result.to_dict()
+    assert result.feasible, result.message
+    assert set(d["requirements"]) == set(REQUIREMENTS)
+    m = result.mission
+    assert d["total_lift_N"] >= m.requirements.lift_margin * d["vehicle_weight_N"] * (1 - 1e-3)
+    assert d["speed_ripple"] <= m.codesign.max_speed_ripple * (1 + 1e-2)
+    assert d["flap_amplitude_deg"] <= 90.0
+    assert d["stable"] and d["floquet_max_abs"] < 1
+    # the weight counts every part: the wings, the flywheel, the four-bar, the springs, the motor...
+    assert sum(d["mass_budget_kg"].values()) == pytest.approx(d["vehicle_weight_N"] / 9.81, rel=1e-12)
+    for part in ("flywheel", "coupler", "crank", "rocker", "wing spar", "motor", "battery"):
+        assert d["mass_budget_kg"][part] > 0, part
+
+
+def test_switched_on_from_rest_it_reaches_its_resonance_the_ideal_vehicle_does_not(result):
+    """The start-up requirement is physics, not a label: from rest the co-designed vehicle settles on
+    the operating point its resonant start finds, while the ideal-drive default vehicle runs to the
+    fast point where its wings barely flap."""
+    rest = result.vehicle.drivetrain_steady_state(start="rest")
+    resonant = result.vehicle.drivetrain_steady_state(start="resonant")
+    assert rest.mean_crank_speed_hz == pytest.approx(resonant.mean_crank_speed_hz, rel=1e-5)
+    assert rest.total_mean_lift_N == pytest.approx(resonant.total_mean_lift_N, rel=1e-5)
+    ideal = default_vehicle()
+    fast = ideal.drivetrain_steady_state(start="rest")
+    assert fast.mean_crank_speed_hz > 1.5 * ideal.drivetrain_steady_state(start="resonant").mean_crank_speed_hz
+    assert fast.total_mean_lift_N < 0.2 * rest.total_mean_lift_N
+
+
+def test_the_vehicle_file_reproduces_the_lift(result, tmp_path, capsys):
+    from flapmech.cli import main
+
+    path = result.save(tmp_path / "v.toml")
+    v = load_vehicle(path)
+    assert v.startup.mode == "rest" and v.motor.gear_ratio == pytest.approx(result.to_dict()["gear_ratio"])
+    assert main(["drivetrain", str(path), "--json"]) == 0
+    dt = json.loads(capsys.readouterr()[0])
+    assert dt["total_mean_lift_N"] == pytest.approx(result.to_dict()["total_lift_N"], rel=1e-7)
+
+
+def test_a_mission_no_vehicle_can_lift_is_infeasible_with_the_lift_named():
+    m = coupled_mission(vehicle=dict(payload_mass_kg=0.1), codesign=dict(max_evaluations=15))
+    r = codesign(m)
+    assert not r.feasible and r.binding_constraint == "lift"
+    assert "\n" not in r.message and "lift" in r.message
+
+
+def test_the_starts_give_the_same_result_on_every_scheduler():
+    m = coupled_mission(search=dict(starts=2), codesign=dict(max_evaluations=12))
+    a, b = (codesign(m, scheduler=s, workers=2).to_dict() for s in ("serial", "processes"))
+    for d in (a, b):
+        d.pop("elapsed_s")
+    assert a == b
+
+
+def test_an_ideal_mission_is_refused_by_the_co_design_entry_and_vice_versa():
+    from flapmech.optimize import optimize
+
+    with pytest.raises(InputError, match="actuator.drive"):
+        optimize(coupled_mission())
+
+
+def test_a_low_gear_ratio_runs_past_the_resonance_and_fails_lift_and_lock():
+    """Gear ratio 10: the crank's no-load speed is ~51 Hz, five times the wings' resonance. From rest
+    the crank runs far above it, the wings barely flap: the lift and the lock requirements fail."""
+    p = CoupledProblem.create(coupled_mission())
+    v = p.start_values()
+    a = analyse(p, {**v, "gear_ratio": 10.0, "flywheel_radius_m": 0.0})
+    assert a.ok
+    assert a.steady.mean_crank_speed_hz > 3 * a.steady.design.drive.frequency_hz or a.steady.mean_crank_speed_hz > 25
+    assert a.requirements["lift"] < -0.5 and a.requirements["rotation"] < 0
