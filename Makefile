@@ -37,6 +37,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/drivetrain_bench.py
 	$(PY) benchmarks/explore_bench.py
 	$(PY) benchmarks/optimize_bench.py --repeats 1
+	$(PY) benchmarks/codesign_bench.py
 	$(PY) benchmarks/report_bench.py
 	$(PY) benchmarks/aero_bench.py
 

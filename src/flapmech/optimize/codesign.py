@@ -27,7 +27,8 @@ from flapmech.optimize.coupled import (REQUIREMENTS, CoupledAnalysis, CoupledPro
 from flapmech.optimize.mission import Mission, default_mission
 from flapmech.results import jsonable, result_repr
 
-#: Inequalities count as met within this slack (COBYLA lands on active ones to about its tolerance).
+#: The search holds every requirement with this much to spare (COBYLA lands on an active one to
+#: about half of it), so that the optimum meets each outright (>= 0).
 SLACK = 2e-3
 
 
@@ -87,7 +88,7 @@ def run_start(mission: Mission, start: Design | None, index: int, values: dict, 
     res = minimize(lambda u: _objective(get(u)), u0, method="COBYLA", constraints=cons,
                    options=dict(maxiter=mission.codesign.max_evaluations, rhobeg=0.1, tol=1e-4, catol=SLACK / 2))
     a = best[0] if best else get(res.x)
-    return StartOutcome(index=index, values=a.values, feasible=violation(a) <= SLACK, objective=a.objective,
+    return StartOutcome(index=index, values=a.values, feasible=violation(a) == 0.0, objective=a.objective,
                         violation=violation(a), evaluations=len(cache), message=str(res.message))
 
 
@@ -99,7 +100,7 @@ def _better(a: CoupledAnalysis, b: CoupledAnalysis | None) -> bool:
     """Feasible before infeasible; then the objective; among infeasible ones the smaller violation."""
     if b is None:
         return True
-    fa, fb = violation(a) <= SLACK, violation(b) <= SLACK
+    fa, fb = violation(a) == 0.0, violation(b) == 0.0
     if fa != fb:
         return fa
     return a.objective < b.objective if fa else violation(a) < violation(b)
@@ -228,7 +229,7 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
     for o in order:  # the best start that still meets every requirement at full resolution
         a = final_analysis(p, o.values)
         result = result or a
-        if a.ok and violation(a) <= SLACK:
+        if a.ok and violation(a) == 0.0:
             result = a
             break
         if not o.feasible:
@@ -273,9 +274,12 @@ def judge(p: CoupledProblem, a: CoupledAnalysis) -> tuple[bool, str, str]:
                   amplitude=f"flap amplitude {max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg):.1f} deg",
                   current=f"peak current {st.peak_current_A:.3f} A",
                   stability=f"largest |Floquet multiplier| {st.floquet_max_abs:.3g}").get(name, f"margin {c[k]:+.3g}")
-    build_ok = a.package.feasible
-    if c[k] < -SLACK:
+    if c[k] < 0.0:
         return False, name, f"{_WHAT[name]} fails: {detail}"
-    if not build_ok:
+    if not a.package.feasible:
         return False, "build", "; ".join(a.package.problems)
-    return True, name, f"closest requirement: {_WHAT[name]} ({detail}, margin {c[k]:+.3g})"
+    u = p.u_of(a.values)
+    at = [f"{n} at its {'upper' if u[i] > 0.5 else 'lower'} bound" for i, n in enumerate(p.free)
+          if min(u[i], 1.0 - u[i]) < 1e-3]
+    return True, name, (f"closest requirement: {_WHAT[name]} ({detail}, margin {c[k]:+.3g})"
+                        + (f"; {', '.join(at)}" if at else ""))
