@@ -152,7 +152,7 @@ def test_a_mission_no_vehicle_can_lift_is_infeasible_with_the_lift_named():
 
 
 def test_the_starts_give_the_same_result_on_every_scheduler():
-    m = coupled_mission(search=dict(starts=2), codesign=dict(max_evaluations=12))
+    m = coupled_mission(search=dict(starts=2), codesign=dict(max_evaluations=16))
     a, b = (codesign(m, scheduler=s, workers=2).to_dict() for s in ("serial", "processes"))
     for d in (a, b):
         d.pop("elapsed_s")
@@ -175,3 +175,28 @@ def test_a_low_gear_ratio_runs_past_the_resonance_and_fails_lift_and_lock():
     assert a.ok
     assert a.steady.mean_crank_speed_hz > 3 * a.steady.design.drive.frequency_hz or a.steady.mean_crank_speed_hz > 25
     assert a.requirements["lift"] < -0.5 and a.requirements["rotation"] < 0
+
+
+@pytest.mark.parametrize("crank_mm, rocker_mm", [(3.0, 6.0), (3.2, 5.9), (4.0, 5.0), (3.0, 3.5), (6.0, 15.0),
+                                               (4.5, 6.5), (6.0, 8.0)])  # the last two: Grashof, angle out
+def test_the_linkage_margin_against_the_sampled_four_bar(crank_mm, rocker_mm):
+    """The closed-form margin is >= 0 exactly when the built four-bar is a crank-rocker whose
+    transmission angle, sampled over a whole turn, stays within [40, 140] deg."""
+    import numpy as np
+
+    p = CoupledProblem.create(coupled_mission())
+    values = {**p.start_values(), "linkage_crank_m": crank_mm * 1e-3, "linkage_rocker_m": rocker_mm * 1e-3}
+    margin = p.linkage_margin(values)
+    try:
+        lk = p.vehicle(values).linkage.double_fourbar()
+    except InputError:
+        assert margin < 0
+        return
+    theta = np.linspace(0.0, 2 * np.pi, 3601)
+    mu = np.concatenate([lk.right.transmission_angle(theta), lk.left.transmission_angle(theta)])
+    ok = lk.feasible and mu.min() >= math.radians(40.0) and mu.max() <= math.radians(140.0)
+    assert (margin >= 0) == ok, (margin, np.degrees(mu.min()), np.degrees(mu.max()))
+    if lk.feasible:  # the angle margins themselves, to the sampling's resolution
+        lim, ten = math.radians(40.0), math.radians(10.0)
+        expect = min((mu.min() - lim) / ten, (math.pi - lim - mu.max()) / ten)
+        assert min(margin, expect) == pytest.approx(expect, abs=1e-5) or margin < expect

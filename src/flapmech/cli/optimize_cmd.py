@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 from typing import Optional
@@ -192,8 +193,9 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
             ("flap amplitude", f"{d['flap_amplitude_deg']:.1f} deg"),
             ("electrical power, flight time", f"{d['electrical_power_W']:.3f} W, {d['flight_time_s'] / 60:.2f} min"),
             ("wing span x chord", f"{1e3 * res.vehicle.wing.span_m:.1f} x {1e3 * res.vehicle.wing.chord_m:.1f} mm"),
-            ("four-bar crank / coupler / rocker", f"{1e3 * res.vehicle.linkage.right_crank_m:.2f} / "
-             f"{1e3 * res.vehicle.linkage.right_coupler_m:.2f} / {1e3 * res.vehicle.linkage.right_rocker_m:.2f} mm"),
+            ("four-bar crank / coupler / rocker, amplitude", f"{1e3 * res.vehicle.linkage.right_crank_m:.2f} / "
+             f"{1e3 * res.vehicle.linkage.right_coupler_m:.2f} / {1e3 * res.vehicle.linkage.right_rocker_m:.2f} mm, "
+             f"{math.degrees(d['linkage']['drive_amplitude_rad']):.1f} deg"),
         ]
     rows.append(("vehicle file", str(path)))
     for k, v in rows:

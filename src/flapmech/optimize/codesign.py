@@ -173,7 +173,7 @@ class CoDesignResult:
             startup=m.codesign.startup, objective=m.requirements.objective,
             requirements=a.requirements, stable=None if st is None else st.stable,
             floquet_max_abs=None if st is None else st.floquet_max_abs,
-            linkage={k: getattr(veh.linkage, k) for k in ("right_crank_m", "right_coupler_m", "right_rocker_m")},
+            linkage=_linkage_summary(veh),
             span_m=veh.wing.span_m, chord_m=veh.wing.chord_m,
             springs={k: getattr(veh.springs, k) for k in ("K_f1_Nm_per_rad", "K_f2_Nm_per_rad3", "K_r1_Nm_per_rad",
                                                           "K_r2_Nm_per_rad3", "K_r3_Nm_per_rad")},
@@ -196,6 +196,16 @@ class CoDesignResult:
         if self.steady is None:
             raise InputError("this result holds no operating point to draw", key="plot")
         return self.steady.plot(ax)
+
+
+def _linkage_summary(vehicle) -> dict:
+    lk = vehicle.linkage
+    dfb = lk.double_fourbar()
+    mu_lo, mu_hi = dfb.transmission_angle_range_rad
+    return dict(crank_m=lk.right_crank_m, coupler_m=lk.right_coupler_m, rocker_m=lk.right_rocker_m,
+                ground_m=dfb.right.ground_m, drive_amplitude_rad=dfb.amplitude_rad,
+                harmonic_distortion=dfb.harmonic_distortion, transmission_angle_min_rad=mu_lo,
+                transmission_angle_max_rad=mu_hi)
 
 
 def codesign(mission: Mission | None = None, *, start: Design | None = None, scheduler: str = "serial",
@@ -236,7 +246,7 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
             break
     feasible, binding, reason = judge(p, result)
     name = f"{mission.name}-coupled"
-    vehicle = result.vehicle.replace(name=name)
+    vehicle = (result.vehicle if result.vehicle is not None else p.vehicle(p.start_values())).replace(name=name)
     return CoDesignResult(vehicle=vehicle, mission=mission, analysis=result, feasible=feasible,
                           binding_constraint=binding, reason=reason, starts=outcomes,
                           evaluations=sum(o.evaluations for o in outcomes), elapsed_s=time.perf_counter() - t0)
@@ -253,7 +263,8 @@ def final_analysis(p: CoupledProblem, values: dict) -> CoupledAnalysis:
 
 
 #: Why each requirement matters, for the one-line reason.
-_WHAT = dict(operating_point="a periodic operating point from the start-up",
+_WHAT = dict(linkage="crank-rocker four-bars with the transmission angle within the limits",
+             operating_point="a periodic operating point from the start-up",
              stability="a stable operating point (Floquet multipliers inside the unit circle)",
              lift="total lift >= margin x weight", speed_ripple="crank-speed ripple <= the limit",
              amplitude="flap amplitude <= the limit", current="peak motor current <= the motor's limit",
@@ -263,7 +274,8 @@ _WHAT = dict(operating_point="a periodic operating point from the start-up",
 def judge(p: CoupledProblem, a: CoupledAnalysis) -> tuple[bool, str, str]:
     """(feasible, binding requirement, one-line reason)."""
     if not a.ok:
-        return False, "operating_point", f"the best candidate has no {_WHAT['operating_point']}: {a.message}"
+        key = "linkage" if a.requirements.get("linkage", 0.0) < 0 else "operating_point"
+        return False, key, f"the best candidate fails: {_WHAT[key]}: {a.message}"
     c = constraint_vector(a)
     k = int(np.argmin(c))
     name = REQUIREMENTS[k]

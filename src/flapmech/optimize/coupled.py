@@ -34,8 +34,8 @@ from flapmech.optimize.mission import DRIVE_VARIABLE_NAMES, VARIABLE_NAMES, Miss
 from flapmech.optimize.problem import Scaling, actuator_of, build_design, lock_fraction, values_of
 
 #: The requirements of a co-designed vehicle, in the order of the search's constraint vector.
-REQUIREMENTS = ("operating_point", "stability", "lift", "speed_ripple", "amplitude", "current", "rotation",
-                "bearing_stress")
+REQUIREMENTS = ("linkage", "operating_point", "stability", "lift", "speed_ripple", "amplitude", "current",
+                "rotation", "bearing_stress")
 
 #: Seed of a start's gear ratio: the crank's no-load speed this many times the wings' resonance
 #: (a motor that cannot spin the crank far above the resonance has no fast operating point).
@@ -108,10 +108,12 @@ class CoupledProblem:
         flywheel = (dict(radius_m=None, thickness_m=None, material=None, inertia_kg_m2=None) if r <= 0 else
                     dict(radius_m=r, thickness_m=cd.flywheel_thickness_m, material=cd.flywheel_material,
                          inertia_kg_m2=None))
+        crank, rocker = float(values["linkage_crank_m"]), float(values["linkage_rocker_m"])
+        links = {**linkage_fields(self.linkage), "right_crank_m": crank, "left_crank_m": crank,
+                 "right_rocker_m": rocker, "left_rocker_m": rocker}
         return self.template.replace(
             name=name or f"{self.mission.name}-coupled", wing=d.wing, springs=d.springs, drive=d.drive, aero=d.aero,
-            motor=dict(gear_ratio=float(values["gear_ratio"])), flywheel=flywheel,
-            linkage=Linkage(**linkage_fields(self.linkage)))
+            motor=dict(gear_ratio=float(values["gear_ratio"])), flywheel=flywheel, linkage=Linkage(**links))
 
     def start_values(self) -> dict:
         """The base design's wing, the gear ratio that puts the crank's no-load speed at
@@ -120,7 +122,25 @@ class CoupledProblem:
         v["gear_ratio"] = seed_gear_ratio(self.mission, self.base.replace(drive=dict(
             amplitude_rad=float(self.linkage.amplitude_rad))))
         v["flywheel_radius_m"] = self.ranges["flywheel_radius_m"][1]
+        v["linkage_crank_m"], v["linkage_rocker_m"] = self.linkage.right.crank_m, self.linkage.right.rocker_m
         return self.clip(v)
+
+    def linkage_margin(self, values: dict) -> float:
+        """>= 0 when the four-bars with this crank and rocker (the synthesized coupler and ground) are
+        crank-rockers (the crank the shortest link, s + l <= p + q: Grashof) with the transmission
+        angle within [mu_min, 180 deg - mu_min] over a turn (closed form: cos mu = (b^2 + c^2 -
+        (d -+ a)^2) / 2bc at the crank's two dead-centre positions). Each part relative: the
+        length margins to the longest link, the angle margins to 10 deg."""
+        a, c = values["linkage_crank_m"], values["linkage_rocker_m"]
+        b, d = self.linkage.right.coupler_m, self.linkage.right.ground_m
+        lengths = sorted((a, b, c, d))
+        grashof = (lengths[1] + lengths[2] - lengths[0] - lengths[3]) / lengths[3]
+        shortest = (min(b, c, d) - a) / lengths[3]
+        mu_lo = math.acos(max(-1.0, min(1.0, (b * b + c * c - (d - a) ** 2) / (2 * b * c))))
+        mu_hi = math.acos(max(-1.0, min(1.0, (b * b + c * c - (d + a) ** 2) / (2 * b * c))))
+        lim = self.mission.codesign.transmission_angle_min_rad
+        ten = math.radians(10.0)
+        return min(grashof, shortest, (mu_lo - lim) / ten, (math.pi - lim - mu_hi) / ten)
 
 
 def _template(mission: Mission):
@@ -258,17 +278,23 @@ def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, sta
     from flapmech.build.package import build_vehicle
 
     m = p.mission
-    veh = p.vehicle(values, n_strips)
+    margin = p.linkage_margin(values)
+    try:
+        veh = p.vehicle(values, n_strips)
+    except InputError as err:  # the four-bars do not assemble or their cranks do not turn
+        return CoupledAnalysis(values, None, False, f"the four-bar cannot be built ({err})",
+                               requirements=dict(linkage=min(margin, -1e-3)))
     if start is None:
         start = "rest" if m.codesign.startup == "rest" else "resonant"
     st = solve_vehicle(veh, start) if warm is None else solve_vehicle(veh, start, initial=warm)
     if st is None or not st.converged:
         why = "the crank stalls" if st is None else f"no periodic operating point ({st.message})"
-        return CoupledAnalysis(values, veh, False, why, steady=st)
+        return CoupledAnalysis(values, veh, False, why, steady=st, requirements=dict(linkage=margin))
     try:
         pkg = build_vehicle(steady=st, mission=m, rules=build_rules(m))
     except (InputError, ConvergenceError) as err:
-        return CoupledAnalysis(values, veh, False, f"cannot be built ({err})", steady=st)
+        return CoupledAnalysis(values, veh, False, f"cannot be built ({err})", steady=st,
+                               requirements=dict(linkage=margin))
     a = CoupledAnalysis(values, veh, True, "ok", steady=st, package=pkg, budget=vehicle_budget(pkg, veh))
     if m.requirements.objective == "max-flight-time":
         a.hover, a.hover_voltage_V = hover_point(veh, st, m.requirements.lift_margin * a.weight_N)
@@ -314,7 +340,8 @@ def requirement_values(p: CoupledProblem, a: CoupledAnalysis) -> dict:
 
     lift: L / (margin W) - 1 with W the built mass budget's weight (flywheel included);
     speed_ripple: 1 - ripple / limit (also at the hover point for max-flight-time); amplitude:
-    1 - max |theta| / limit; current: 1 - peak current / the motor's limit; rotation: as the ideal
+    1 - max |theta| / limit; current: 1 - peak current / the motor's limit; linkage:
+    :meth:`CoupledProblem.linkage_margin`; rotation: as the ideal
     drive's (``problem.requirement_values``), on the wing that rests less on the lock;
     bearing_stress: 1 - the largest pin bearing stress / the limit; stability: 1 - the largest
     Floquet multiplier's modulus; operating_point: 1 (the candidate has a periodic operating point,
@@ -337,6 +364,7 @@ def requirement_values(p: CoupledProblem, a: CoupledAnalysis) -> dict:
     bearing = max(loads.bearing_stress_Pa(pin) for pin in loads.pin_force_N)
     amp = max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg)
     return dict(
+        linkage=p.linkage_margin(a.values),
         operating_point=1.0,
         stability=1.0 - st.floquet_max_abs,
         lift=st.total_mean_lift_N / (req.lift_margin * a.weight_N) - 1.0 if req.lift_margin > 0 else 1.0,
@@ -363,10 +391,10 @@ def objective_value(p: CoupledProblem, a: CoupledAnalysis) -> float:
 
 
 def constraint_vector(a: CoupledAnalysis) -> np.ndarray:
-    """The requirements in ``REQUIREMENTS`` order (>= 0 holds); -1 everywhere without an operating point."""
-    if not a.ok:
-        return -np.ones(len(REQUIREMENTS))
-    return np.array([a.requirements[k] for k in REQUIREMENTS], float)
+    """The requirements in ``REQUIREMENTS`` order (>= 0 holds); without an operating point -1 for
+    each one that could not be evaluated (the linkage's is evaluated first, from the lengths)."""
+    return np.array([a.requirements.get(k, -1.0) if a.ok or k in a.requirements else -1.0
+                     for k in REQUIREMENTS], float)
 
 
 def violation(a: CoupledAnalysis) -> float:

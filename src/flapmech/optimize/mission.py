@@ -184,8 +184,12 @@ class Codesign(Section):
                                   doc="the flywheel disc's material")
     flywheel_thickness_m: float = spec("m", 0, 0.05, lo_open=True, default=0.3e-3, toml_unit="mm",
                                        doc="the flywheel disc's thickness")
-    max_evaluations: int = spec("1", 10, 100000, integer=True, default=160,
-                                doc="coupled operating points per start of the derivative-free search")
+    transmission_angle_min_rad: float = spec("rad", 0, math.pi / 2, lo_open=True, default=math.radians(40.0),
+                                             toml_unit="deg", doc="the four-bars' transmission angle stays within "
+                                                                  "[this, 180 deg - this] over a turn")
+    max_evaluations: int = spec("1", 16, 100000, integer=True, default=160,
+                                doc="coupled operating points per start of the derivative-free search (at least "
+                                    "the free variables + 2)")
 
 
 # --------------------------------------------------------------------------------------------
@@ -241,9 +245,15 @@ VARIABLE_NAMES = tuple(v.name for v in VARIABLES)
 DRIVE_VARIABLES: tuple[VariableSpec, ...] = (
     VariableSpec("gear_ratio", "vehicle", spec("1", 1.0, 1e4, doc="total reduction n of the gearbox (the motor's "
                                                                    "output stage kept; Eq. 26)").metadata),
-    VariableSpec("flywheel_radius_m", "vehicle", spec("m", 0.0, 0.1, doc="radius of the flywheel disc on the motor "
-                                                                         "shaft (0: none; [codesign] material, "
-                                                                         "thickness)").metadata),
+    VariableSpec("flywheel_radius_m", "vehicle", spec("m", 0.0, 0.1, toml_unit="mm",
+                                                      doc="radius of the flywheel disc on the motor shaft (0: none; "
+                                                          "[codesign] material, thickness)").metadata),
+    VariableSpec("linkage_crank_m", "vehicle", spec("m", 0.0, 0.1, lo_open=True, toml_unit="mm",
+                                                    doc="crank of both four-bars (the rest of the geometry is the one "
+                                                        "synthesized for amplitude_rad)").metadata),
+    VariableSpec("linkage_rocker_m", "vehicle", spec("m", 0.0, 0.1, lo_open=True, toml_unit="mm",
+                                                     doc="rocker of both four-bars (with the crank it sets the flap "
+                                                         "drive's amplitude and its distortion)").metadata),
 )
 DRIVE_VARIABLE_NAMES = tuple(v.name for v in DRIVE_VARIABLES)
 ALL_VARIABLE_NAMES = VARIABLE_NAMES + DRIVE_VARIABLE_NAMES
@@ -266,6 +276,8 @@ DEFAULT_BOUNDS: dict[str, Any] = {
     "amplitude_rad": math.radians(30.0),
     "gear_ratio": (10.0, 80.0),
     "flywheel_radius_m": (0.0, 12e-3),
+    "linkage_crank_m": (3e-3, 6e-3),
+    "linkage_rocker_m": (3e-3, 15e-3),
 }
 
 
@@ -368,6 +380,11 @@ class Mission:
         if self.requirements.objective == "max-flight-time" and self.actuator.drive != "coupled":
             raise InputError("max-flight-time throttles the coupled drive train; with actuator.drive = 'ideal' "
                              "use min-power (the least power at L = margin m g)", key="requirements.objective")
+        for name in ("linkage_crank_m", "linkage_rocker_m"):
+            lo = self.bounds[name][0]
+            if lo < self.codesign.min_link_m * (1 - 1e-12):
+                raise InputError(f"lower bound {1e3 * lo:g} mm is below codesign.min_link_m "
+                                 f"{1e3 * self.codesign.min_link_m:g} mm", key=f"bounds.{name}")
         if self.actuator.drive == "coupled" and self.requirements.objective == "min-power":
             raise InputError("min-power is the ideal drive's objective; with actuator.drive = 'coupled' use "
                              "max-flight-time (the least electrical power at L = margin m g)",
