@@ -145,7 +145,7 @@ def test_the_vehicle_file_reproduces_the_lift(result, tmp_path, capsys):
 
 
 def test_a_mission_no_vehicle_can_lift_is_infeasible_with_the_lift_named():
-    m = coupled_mission(vehicle=dict(payload_mass_kg=0.1), codesign=dict(max_evaluations=15))
+    m = coupled_mission(vehicle=dict(payload_mass_kg=0.1), codesign=dict(max_evaluations=16))
     r = codesign(m)
     assert not r.feasible and r.binding_constraint == "lift"
     assert "\n" not in r.message and "lift" in r.message
