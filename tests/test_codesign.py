@@ -200,3 +200,27 @@ def test_the_linkage_margin_against_the_sampled_four_bar(crank_mm, rocker_mm):
         lim, ten = math.radians(40.0), math.radians(10.0)
         expect = min((mu.min() - lim) / ten, (math.pi - lim - mu.max()) / ten)
         assert min(margin, expect) == pytest.approx(expect, abs=1e-5) or margin < expect
+
+
+def test_the_longest_flight_hovers_on_a_throttled_voltage():
+    """max-flight-time: the summary's power is the one at the throttled voltage where the lift equals
+    the weight, and an independent solve of the vehicle at that supply voltage lifts exactly that."""
+    m = coupled_mission(requirements=dict(objective="max-flight-time"))
+    r = codesign(m)
+    d = r.to_dict()
+    assert r.feasible, r.message
+    v_hover = d["hover_voltage_V"]
+    assert 0 < v_hover <= m.actuator.voltage_V
+    again = r.vehicle.replace(supply=dict(voltage_V=v_hover)).drivetrain_steady_state(start="resonant")
+    assert again.total_mean_lift_N == pytest.approx(m.requirements.lift_margin * d["vehicle_weight_N"], rel=2e-3)
+    assert d["electrical_power_W"] == pytest.approx(again.electrical_power_W, rel=5e-3)
+    assert d["flight_time_s"] == pytest.approx(m.battery.energy_J / again.electrical_power_W, rel=5e-3)
+    assert d["electrical_power_W"] <= d["full_voltage_electrical_power_W"]
+
+
+def test_a_ramp_start_up_is_checked_along_the_ramp():
+    m = coupled_mission(codesign=dict(startup="ramp", ramp_revolutions=60, max_evaluations=20))
+    r = codesign(m)
+    assert r.vehicle.startup.mode == "ramp" and r.steady.start == "ramp"
+    again = r.vehicle.drivetrain_steady_state()  # the vehicle file's own start-up: the ramp
+    assert again.total_mean_lift_N == pytest.approx(r.to_dict()["total_lift_N"], rel=1e-7)
