@@ -14,7 +14,6 @@ wall time counts other jobs too, CPU time (this process and its finished childre
 from __future__ import annotations
 
 import argparse
-import os
 import statistics
 import sys
 import time
@@ -22,14 +21,11 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from optimize_bench import _cpu  # noqa: E402  (CPU seconds of this process and its finished children)
+
 TARGET_S = 120.0
 LIFT_TO_WEIGHT = 1.1
 RIPPLE = 0.10
-
-
-def _cpu() -> float:
-    t = os.times()
-    return t.user + t.system + t.children_user + t.children_system
 
 
 def main(argv=None) -> int:
