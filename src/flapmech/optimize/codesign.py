@@ -7,9 +7,8 @@
    ``codesign.max_evaluations`` candidates. Starts run on the study schedulers
    (``scheduler="serial"|"processes"|"local"|"tcp://..."``); each start is deterministic, so the
    result does not depend on where it ran.
-3. The best start (feasible first, then objective) is re-solved at the start design's number of
-   strips, from the mission's start-up (the ramp itself for ``startup = "ramp"``), rebuilt and
-   re-weighed; the summary says whether it still meets every requirement and, if not, which one
+3. The best start (feasible first, then objective) is re-solved from the mission's start-up (the
+   ramp itself for ``startup = "ramp"``), rebuilt and re-weighed; the summary says whether it still meets every requirement and, if not, which one
    binds. A mission no vehicle meets is reported infeasible with the requirement that binds.
 """
 
@@ -28,7 +27,8 @@ from flapmech.optimize.coupled import (REQUIREMENTS, CoupledAnalysis, CoupledPro
 from flapmech.optimize.mission import Mission, default_mission
 from flapmech.results import jsonable, result_repr
 
-#: Inequalities count as met within this slack (COBYLA lands on active ones to about its tolerance).
+#: The search holds every requirement with this much to spare (COBYLA lands on an active one to
+#: about half of it), so that the optimum meets each outright (>= 0).
 SLACK = 2e-3
 
 
@@ -79,14 +79,16 @@ def run_start(mission: Mission, start: Design | None, index: int, values: dict, 
                 best[:] = [a]
         return cache[key]
 
-    cons = [{"type": "ineq", "fun": (lambda u, k=k: float(constraint_vector(get(u))[k]))} for k in range(len(REQUIREMENTS))]
+    # each requirement held with the slack to spare, so that the optimum meets it outright
+    cons = [{"type": "ineq", "fun": (lambda u, k=k: float(constraint_vector(get(u))[k]) - SLACK)}
+            for k in range(len(REQUIREMENTS))]
     cons += [{"type": "ineq", "fun": (lambda u, i=i: float(u[i]))} for i in range(len(p.free))]
     cons += [{"type": "ineq", "fun": (lambda u, i=i: float(1.0 - u[i]))} for i in range(len(p.free))]
     u0 = p.u_of(values)
     res = minimize(lambda u: _objective(get(u)), u0, method="COBYLA", constraints=cons,
-                   options=dict(maxiter=mission.codesign.max_evaluations, rhobeg=0.1, tol=1e-4, catol=SLACK))
+                   options=dict(maxiter=mission.codesign.max_evaluations, rhobeg=0.1, tol=1e-4, catol=SLACK / 2))
     a = best[0] if best else get(res.x)
-    return StartOutcome(index=index, values=a.values, feasible=violation(a) <= SLACK, objective=a.objective,
+    return StartOutcome(index=index, values=a.values, feasible=violation(a) == 0.0, objective=a.objective,
                         violation=violation(a), evaluations=len(cache), message=str(res.message))
 
 
@@ -98,7 +100,7 @@ def _better(a: CoupledAnalysis, b: CoupledAnalysis | None) -> bool:
     """Feasible before infeasible; then the objective; among infeasible ones the smaller violation."""
     if b is None:
         return True
-    fa, fb = violation(a) <= SLACK, violation(b) <= SLACK
+    fa, fb = violation(a) == 0.0, violation(b) == 0.0
     if fa != fb:
         return fa
     return a.objective < b.objective if fa else violation(a) < violation(b)
@@ -112,8 +114,8 @@ def _better(a: CoupledAnalysis, b: CoupledAnalysis | None) -> bool:
 class CoDesignResult:
     """The co-designed vehicle, its operating point from the mission's start-up, and how it was found.
 
-    ``vehicle`` is what ``flapmech drivetrain VEHICLE`` solves (at the start design's strips and
-    the mission's start-up): its total lift is ``total_lift_N``.
+    ``vehicle`` is what ``flapmech drivetrain VEHICLE`` solves (from the mission's start-up): its
+    total lift is ``total_lift_N``. The search runs at the start design's number of strips.
     """
 
     vehicle: object
@@ -171,7 +173,7 @@ class CoDesignResult:
             startup=m.codesign.startup, objective=m.requirements.objective,
             requirements=a.requirements, stable=None if st is None else st.stable,
             floquet_max_abs=None if st is None else st.floquet_max_abs,
-            linkage={k: getattr(veh.linkage, k) for k in ("right_crank_m", "right_coupler_m", "right_rocker_m")},
+            linkage=_linkage_summary(veh),
             span_m=veh.wing.span_m, chord_m=veh.wing.chord_m,
             springs={k: getattr(veh.springs, k) for k in ("K_f1_Nm_per_rad", "K_f2_Nm_per_rad3", "K_r1_Nm_per_rad",
                                                           "K_r2_Nm_per_rad3", "K_r3_Nm_per_rad")},
@@ -194,6 +196,16 @@ class CoDesignResult:
         if self.steady is None:
             raise InputError("this result holds no operating point to draw", key="plot")
         return self.steady.plot(ax)
+
+
+def _linkage_summary(vehicle) -> dict:
+    lk = vehicle.linkage
+    dfb = lk.double_fourbar()
+    mu_lo, mu_hi = dfb.transmission_angle_range_rad
+    return dict(crank_m=lk.right_crank_m, coupler_m=lk.right_coupler_m, rocker_m=lk.right_rocker_m,
+                ground_m=dfb.right.ground_m, drive_amplitude_rad=dfb.amplitude_rad,
+                harmonic_distortion=dfb.harmonic_distortion, transmission_angle_min_rad=mu_lo,
+                transmission_angle_max_rad=mu_hi)
 
 
 def codesign(mission: Mission | None = None, *, start: Design | None = None, scheduler: str = "serial",
@@ -222,39 +234,38 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
                       [(mission, start, i, v, p.linkage) for i, v in enumerate(points)])
     order = sorted(outcomes, key=lambda o: (not o.feasible, o.objective if o.feasible else o.violation))
     if progress:
-        progress("re-solving the best start at the design's resolution", 0.9)
+        progress("re-solving the best start from the mission's start-up", 0.9)
     result = None
     for o in order:  # the best start that still meets every requirement at full resolution
         a = final_analysis(p, o.values)
         result = result or a
-        if a.ok and violation(a) <= SLACK:
+        if a.ok and violation(a) == 0.0:
             result = a
             break
         if not o.feasible:
             break
     feasible, binding, reason = judge(p, result)
     name = f"{mission.name}-coupled"
-    vehicle = result.vehicle.replace(name=name)
+    vehicle = (result.vehicle if result.vehicle is not None else p.vehicle(p.start_values())).replace(name=name)
     return CoDesignResult(vehicle=vehicle, mission=mission, analysis=result, feasible=feasible,
                           binding_constraint=binding, reason=reason, starts=outcomes,
                           evaluations=sum(o.evaluations for o in outcomes), elapsed_s=time.perf_counter() - t0)
 
 
 def final_analysis(p: CoupledProblem, values: dict) -> CoupledAnalysis:
-    """``values`` at the start design's strips, from the mission's own start-up (the ramp itself
-    for ``startup = "ramp"``), its design driven at the operating point's crank speed."""
-    n = p.base.aero.n_strips
+    """``values`` from the mission's own start-up (the ramp itself for ``startup = "ramp"``), its
+    wing part driven at the operating point's crank speed (what the wing commands read)."""
     start = "rest" if p.mission.codesign.startup == "rest" else "ramp"
-    a = analyse(p, values, n_strips=n, start=start)
-    if a.ok:  # the wing part's own drive frequency: the crank speed it runs at (for the wing commands)
-        f = a.steady.mean_crank_speed_hz
-        veh = p.vehicle(values, n, frequency_hz=f)
-        a.vehicle = veh
+    a = analyse(p, values, start=start)
+    if a.ok:
+        a.vehicle = p.vehicle(values, frequency_hz=a.steady.mean_crank_speed_hz)
     return a
 
 
 #: Why each requirement matters, for the one-line reason.
-_WHAT = dict(operating_point="a stable periodic operating point from the start-up",
+_WHAT = dict(linkage="crank-rocker four-bars with the transmission angle within the limits",
+             operating_point="a periodic operating point from the start-up",
+             stability="a stable operating point (Floquet multipliers inside the unit circle)",
              lift="total lift >= margin x weight", speed_ripple="crank-speed ripple <= the limit",
              amplitude="flap amplitude <= the limit", current="peak motor current <= the motor's limit",
              rotation="the wing reaches and rests on the lock", bearing_stress="pin bearing stress <= the limit")
@@ -263,7 +274,8 @@ _WHAT = dict(operating_point="a stable periodic operating point from the start-u
 def judge(p: CoupledProblem, a: CoupledAnalysis) -> tuple[bool, str, str]:
     """(feasible, binding requirement, one-line reason)."""
     if not a.ok:
-        return False, "operating_point", f"the best candidate has no {_WHAT['operating_point']}: {a.message}"
+        key = "linkage" if a.requirements.get("linkage", 0.0) < 0 else "operating_point"
+        return False, key, f"the best candidate fails: {_WHAT[key]}: {a.message}"
     c = constraint_vector(a)
     k = int(np.argmin(c))
     name = REQUIREMENTS[k]
@@ -272,10 +284,14 @@ def judge(p: CoupledProblem, a: CoupledAnalysis) -> tuple[bool, str, str]:
                        f"{1e3 * a.weight_N:.1f} mN",
                   speed_ripple=f"ripple {100 * st.speed_ripple:.1f} % (limit {100 * m.codesign.max_speed_ripple:g} %)",
                   amplitude=f"flap amplitude {max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg):.1f} deg",
-                  current=f"peak current {st.peak_current_A:.3f} A").get(name, f"margin {c[k]:+.3g}")
-    build_ok = a.package.feasible
-    if c[k] < -SLACK:
+                  current=f"peak current {st.peak_current_A:.3f} A",
+                  stability=f"largest |Floquet multiplier| {st.floquet_max_abs:.3g}").get(name, f"margin {c[k]:+.3g}")
+    if c[k] < 0.0:
         return False, name, f"{_WHAT[name]} fails: {detail}"
-    if not build_ok:
+    if not a.package.feasible:
         return False, "build", "; ".join(a.package.problems)
-    return True, name, f"closest requirement: {_WHAT[name]} ({detail}, margin {c[k]:+.3g})"
+    u = p.u_of(a.values)
+    at = [f"{n} at its {'upper' if u[i] > 0.5 else 'lower'} bound" for i, n in enumerate(p.free)
+          if min(u[i], 1.0 - u[i]) < 1e-3]
+    return True, name, (f"closest requirement: {_WHAT[name]} ({detail}, margin {c[k]:+.3g})"
+                        + (f"; {', '.join(at)}" if at else ""))
