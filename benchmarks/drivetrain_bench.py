@@ -39,11 +39,11 @@ def main():
     for _ in range(9):
         runs["wing"] += [median_time(lambda: flapmech.steady_state(design), 1) for _ in range(3)]
         runs["cold"].append(median_time(lambda: drivetrain_steady_state(), 1))
-        runs["warm"].append(median_time(lambda: drivetrain_steady_state(motor=m33, initial=res), 1))
-        runs["warm_full"].append(median_time(
-            lambda: drivetrain_steady_state(motor=m33, initial=res, reuse_jacobian=False), 1))
+        runs["warm"].append(median_time(lambda: drivetrain_steady_state(motor=m33, initial=res, reuse_jacobian=True),
+                                        1))
+        runs["warm_full"].append(median_time(lambda: drivetrain_steady_state(motor=m33, initial=res), 1))
     t_wing, t_cold, t_warm, t_warm_full = (statistics.median(runs[k]) for k in ("wing", "cold", "warm", "warm_full"))
-    warm = drivetrain_steady_state(motor=m33, initial=res)
+    warm = drivetrain_steady_state(motor=m33, initial=res, reuse_jacobian=True)
     # a long transient from the same orbit, independently of the Newton solve
     train = Train(res.design, res.motor, res.linkage, 0.0, 1e-10, 1e-3)
     x, s = res.section_state.copy(), res.section_lock_states
@@ -61,11 +61,12 @@ def main():
           f"{res.mean_crank_speed_hz:.4f} Hz, lift {res.total_mean_lift_N*1e3:.3f} mN, stable={res.stable} "
           f"(|mu| {res.floquet_max_abs:.3f}); lift vs a {n_rev}-revolution transient from the orbit: {rel:.1e} "
           f"(target 1e-5)")
-    print(f"(d) warm-started drive-train steady state (3.31 V from 3.3 V): median {t_warm*1e3:.1f} ms = "
-          f"{t_warm/t_wing:.1f} wing steady states (target <= 3: {'met' if t_warm <= 3 * t_wing else 'NOT met'}); "
-          f"{warm.iterations} Newton iterations on the initial orbit's Jacobian (one revolution with the "
-          f"variational equations), histories from the last one; with a new Jacobian every iteration "
-          f"(reuse_jacobian=False): {t_warm_full*1e3:.1f} ms = {t_warm_full/t_wing:.1f}")
+    print(f"(d) warm-started drive-train steady state (3.31 V from 3.3 V), reuse_jacobian=True: median "
+          f"{t_warm*1e3:.1f} ms = {t_warm/t_wing:.1f} wing steady states (target <= 3: "
+          f"{'met' if t_warm <= 3 * t_wing else 'NOT met'}); {warm.iterations} Newton iterations on the initial "
+          f"orbit's Jacobian (one revolution with the variational equations), histories from the last one; "
+          f"the default (a new Jacobian every iteration, a retraced revolution): {t_warm_full*1e3:.1f} ms = "
+          f"{t_warm_full/t_wing:.1f}")
     for start in ("rest", "ramp"):
         t0 = time.perf_counter()
         r = drivetrain_steady_state(start=start)

@@ -1,6 +1,6 @@
 """A warm-started drive-train steady state (a continuation step) with chord steps on the initial
-orbit's Jacobian, against the same solve with a new Jacobian every iteration and against the
-retraced revolution its histories replace.
+orbit's Jacobian (``reuse_jacobian=True``), against the default solve with a new Jacobian every
+iteration and against the retraced revolution its histories replace.
 """
 
 import numpy as np
@@ -21,8 +21,8 @@ def base():
 @pytest.fixture(scope="module")
 def warm_pair(base):
     motor = base.motor.with_voltage(3.31)
-    chord = drivetrain_steady_state(motor=motor, initial=base)
-    full = drivetrain_steady_state(motor=motor, initial=base, reuse_jacobian=False)
+    chord = drivetrain_steady_state(motor=motor, initial=base, reuse_jacobian=True)
+    full = drivetrain_steady_state(motor=motor, initial=base)  # the default: a Jacobian every iteration
     return chord, full
 
 
@@ -79,7 +79,7 @@ def test_histories_are_the_orbits_own_samples(warm_pair):
 
 
 def test_a_warm_start_from_the_orbit_itself_keeps_its_jacobian(base):
-    again = drivetrain_steady_state(initial=base)
+    again = drivetrain_steady_state(initial=base, reuse_jacobian=True)
     assert again.converged and again.iterations == 1
     assert again.floquet_max_abs == base.floquet_max_abs  # the initial's Jacobian: within tol of this orbit
     assert again.total_mean_lift_N == pytest.approx(base.total_mean_lift_N, rel=1e-8)

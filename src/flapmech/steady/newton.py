@@ -54,6 +54,8 @@ class Newton:
     multipliers): until one is, the first iterate predicted (last contraction) to fall within it
     is integrated with the variational equations, once (0: not wanted).  trust_jacobian0 : count
     ``jacobian0`` as near enough (only a Jacobian computed here, far from the zero, is replaced).
+    chord_start_below : ``jacobian0`` is used only if the first residual is at most this; else the
+    iteration goes on as without it (a Jacobian at z0, Newton steps).
     chord_accept : an iterate reached by a step on an older Jacobian (not its predecessor's own)
     converges only at chord_accept * tol.  broyden : chord steps update the stepping Jacobian by
     Broyden's rank-one formula (the returned ``jacobian`` stays the last one computed).
@@ -72,6 +74,7 @@ class Newton:
     chord_accept: float = 1.0
     broyden: bool = False
     trust_jacobian0: bool = False
+    chord_start_below: float = float("inf")
 
 
 @dataclass
@@ -127,6 +130,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
     J_step = J_last  # the Jacobian the steps use (J_last, Broyden-updated along chord steps)
     z_eval = F_eval = None  # the last evaluated iterate and its residual
     asked_near = False  # fresh_jacobian_within has asked for its Jacobian
+    chord = method.chord_contraction > 0.0  # the chord rules apply (off when jacobian0 is refused)
     newton_step = True  # the step into the current iterate used that iterate's predecessor's own Jacobian
     hist: list[float] = []
     ev = None
@@ -158,7 +162,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         if ev.J is not None:
             J_last, fresh, res_J = ev.J, True, res
             J_step = J_last
-        elif method.broyden and J_step is not None and z_eval is not None:
+        elif chord and method.broyden and J_step is not None and z_eval is not None:
             # Broyden's (good) rank-one update of the stepping Jacobian along the last step
             s_ = z - z_eval
             ss_ = float(s_ @ s_)
@@ -178,10 +182,16 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         # from jacobian0); else (or predicted to converge but did not) it needs its own Jacobian
         ratio = res / hist[-2] if len(hist) >= 2 and hist[-2] > 0.0 else float("inf")
         first_chord = len(hist) == 1 and jacobian0 is not None
+        if first_chord and res > method.chord_start_below:
+            # too far for the old Jacobian (another orbit may be nearer along its step): a Jacobian
+            # here, and full Newton steps from here on, as without jacobian0
+            first_chord = chord = False
+            J_last = J_step = None
+            res_J = float("inf")
         keep = ev.J is None and J_last is not None and (
-            first_chord or (method.chord_contraction > 0.0 and ratio <= method.chord_contraction))
+            first_chord or (chord and ratio <= method.chord_contraction))
         # contracting, but slowly: one more chord step, and the next iterate gets its own Jacobian
-        slow = (ev.J is None and J_last is not None and not keep and method.chord_contraction > 0.0
+        slow = (ev.J is None and J_last is not None and not keep and chord
                 and ratio < 1.0)
         if ev.J is None and not keep and not slow:
             ev = evaluate(z, True, fine)
@@ -213,11 +223,11 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
                 and res < 100.0 * method.tol):
             C = res / max(hist[-2], 1e-300) ** 2
             with_var = C * res * res > 0.1 * method.tol
-        if res <= method.reuse_below or keep or (method.chord_contraction > 0.0 and J_last is not None):
+        if res <= method.reuse_below or keep or (chord and J_last is not None):
             with_var = False
         if slow:
             with_var = True
-        if (method.fresh_jacobian_within > 0.0 and res_J > method.fresh_jacobian_within and res > method.tol
+        if (chord and method.fresh_jacobian_within > 0.0 and res_J > method.fresh_jacobian_within and res > method.tol
                 and min(ratio, 1.0) * res <= method.fresh_jacobian_within and not asked_near):
             with_var = asked_near = True  # once: the iterate predicted within it is the one
     else:

@@ -488,6 +488,10 @@ CHORD_CONTRACTION = 0.2
 #: ... and an iterate reached by such a step converges at this fraction of tol (where a Newton step
 #: typically lands; the section map's slow mode, the crank speed under a heavy flywheel, needs it).
 CHORD_ACCEPT = 0.01
+#: A warm start farther than this (scaled residual) from its orbit gets a Jacobian of its own and
+#: Newton steps: chord steps on the old one may wander off to another orbit (a flywheel sizing's
+#: jumps in inertia; the default vehicle has several orbits near its resonance).
+CHORD_START_BELOW = 0.1
 
 
 def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rtol: float = 1e-5,
@@ -512,7 +516,8 @@ def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rt
         J0 = tm.jacobian(Phi0) if (Phi0 is not None and attempt == 0) else None
         nm = newton(tm, tm.to_z(x), Newton(tol=tol, max_iter=max_iterations, backtrack=True, coarse_until=3e-2,
                                            chord_contraction=CHORD_CONTRACTION if J0 is not None else 0.0,
-                                           fresh_jacobian_within=100.0 * tol, chord_accept=CHORD_ACCEPT),
+                                           fresh_jacobian_within=100.0 * tol, chord_accept=CHORD_ACCEPT,
+                                           chord_start_below=CHORD_START_BELOW),
                     fine_from_start=warm or J0 is not None, jacobian0=J0)
         n_rev += nm.evaluations
         if nm.converged:
@@ -535,7 +540,7 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                             settle_revolutions: int = 400, ramp_revolutions: int = 200,
                             rtol: float = 1e-7, tol: float = 1e-6, max_iterations: int = 25,
                             samples: int = 720, capture: float = 1e-3,
-                            reuse_jacobian: bool = True) -> DriveTrainSteadyState:
+                            reuse_jacobian: bool = False) -> DriveTrainSteadyState:
     """Periodic steady state of motor, crank, double four-bar and both wings, coupled.
 
     Parameters
@@ -578,11 +583,15 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
     capture : float
         Bounce-capture threshold of the paper-law lock, as a fraction of psi* (``model.lock_transition``).
     reuse_jacobian : bool
-        With ``initial``: Newton starts with chord steps on the initial orbit's section-map
-        derivative (revolutions without the variational equations), refreshed where a chord step
-        contracts poorly; the first iterate predicted to lie within 100 ``tol`` of the orbit is
-        integrated with them (its Floquet multipliers: as accurate as a cold solve's). False: a
-        new Jacobian on every iteration.
+        With ``initial`` (a fast continuation step): Newton starts with chord steps on the initial
+        orbit's section-map derivative (revolutions without the variational equations), refreshed
+        where a chord step contracts poorly, unless the initial is more than 0.1 (scaled residual)
+        from the orbit; the first iterate predicted to lie within 100 ``tol`` of the orbit is
+        integrated with them (its Floquet multipliers: as accurate as a cold solve's); the
+        histories are the last iterate's samples, over the previous iterate's period (to 1 % of a
+        spacing). The orbit agrees with the default's to ``tol``, not to the last digits a Newton
+        step lands on (False, the default: a new Jacobian on every iteration and the histories
+        from a retraced revolution, as before).
 
     Returns
     -------
@@ -637,8 +646,7 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
                 rev = train.revolution(x, s, rtol=1e-5)
                 x, s = next_state(train, x, rev), rev.s_end
                 n_rev += 1
-            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, restarts=1, warm=True,
-                                                     samples=samples)
+            x1, s1, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, restarts=1, warm=True)
             n_rev += n_newton
             if nm is not None and nm.converged and abs(x1[0] / TWO_PI - f_h) < 0.25 * f_h:
                 return _result(train, x1, s1, nm, tm, n_rev, samples, time.perf_counter() - t_start,
@@ -666,7 +674,7 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         if reuse_jacobian and Phi is not None and Phi.shape == (NV, 9) and np.all(np.isfinite(Phi)):
             Phi0 = Phi
     x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, warm=initial is not None, Phi0=Phi0,
-                                           period_s=period0, samples=samples)
+                                           period_s=period0, samples=samples if Phi0 is not None else 0)
     n_rev += n_newton
     if nm is None or not nm.converged:
         # the lock states at theta_1 = 0 keep changing (a wing switches right at the section):
@@ -678,7 +686,7 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
     # the warm start's Jacobian stands for this orbit's only if it started within 100 tol of it
     near = Phi0 is not None and nm is not None and bool(nm.history) and nm.history[0] <= 100.0 * tol
     return _result(train, x, s, nm, tm, n_rev, samples, time.perf_counter() - t_start, start_label,
-                   Phi0 if near else None)
+                   Phi0 if near else None, own_samples=Phi0 is not None)
 
 
 def robust_section(train: Train, x, s, period_s: float, n: int = 512):
@@ -746,13 +754,17 @@ def _inputs(train: Train) -> dict:
         lever=dict(crank_angle_rad=list(theta), left_drive_angle_rad=list(left), right_drive_angle_rad=list(right)))
 
 
-def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start, Phi0=None) -> DriveTrainSteadyState:
+def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start, Phi0=None,
+            own_samples: bool = False) -> DriveTrainSteadyState:
     """The result at the converged section state x. ``Phi0``: a variational matrix valid for this
-    orbit (a warm start's, from within 100 tol of it) where no iterate carried the equations."""
+    orbit (a warm start's, from within 100 tol of it) where no iterate carried the equations.
+    ``own_samples``: the histories may be the last iterate's own samples (a chord warm start)."""
     last = nm.evaluation.payload[1] if (nm is not None and nm.evaluation is not None) else None
-    # the histories, equally spaced over the orbit's own period: the last iterate's own samples
-    # where they were taken over its period, else the (deterministic) last revolution retraced
-    got = None if (last is None or tm is None or nm is None or not nm.converged) else tm.samples_of(last, samples)
+    # the histories, equally spaced over the orbit's own period: the (deterministic) last
+    # revolution retraced once with those sample times; or, in a chord warm start, the last
+    # iterate's own samples where they were taken over its period (to 1 % of a spacing)
+    got = None if (not own_samples or last is None or tm is None or nm is None or not nm.converged) else \
+        tm.samples_of(last, samples)
     if got is not None:
         rev, (t, Y) = last, got
         out = np.empty((samples, 6))
