@@ -23,10 +23,12 @@ solution (the previous point of a continuation, a warm start). A chord evaluatio
 converge is re-evaluated with the variational equations at the same iterate, unless
 ``chord_contraction`` > 0 and its residual fell from the iterate before's: by at least that
 factor (the old Jacobian still serves: another chord step), or by less (one more chord step, and
-the next iterate is integrated with the variational equations). The returned ``jacobian`` is the last one
-computed (or ``jacobian0`` if none was): ``jacobian_fresh`` says whether it was computed in this
-iteration; ``z_next`` is the converged z plus one more step with it (no integration), the best
-estimate of the zero, e.g. for a continuation's predictor (the result itself is at ``z``).
+the next iterate is integrated with the variational equations). The settings below say more
+(Broyden updates, when a Jacobian near the zero is wanted, when ``jacobian0`` is refused). The
+returned ``jacobian`` is the last one computed (or ``jacobian0`` if none was): ``jacobian_fresh``
+says whether it was computed in this iteration; ``z_next`` is the converged z plus one more step
+(no integration), the best estimate of the zero, e.g. for a continuation's predictor (the result
+itself is at ``z``).
 """
 
 from __future__ import annotations
@@ -227,8 +229,9 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
             with_var = False
         if slow:
             with_var = True
-        if (chord and method.fresh_jacobian_within > 0.0 and res_J > method.fresh_jacobian_within and res > method.tol
-                and min(ratio, 1.0) * res <= method.fresh_jacobian_within and not asked_near):
+        near = method.fresh_jacobian_within
+        if (chord and near > 0.0 and res_J > near and res > method.tol and min(ratio, 1.0) * res <= near
+                and not asked_near):
             with_var = asked_near = True  # once: the iterate predicted within it is the one
     else:
         msg = f"no convergence in {method.max_iter} Newton iterations (residual {hist[-1]:.2e})" if hist else \
