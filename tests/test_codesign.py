@@ -224,3 +224,15 @@ def test_a_ramp_start_up_is_checked_along_the_ramp():
     assert r.vehicle.startup.mode == "ramp" and r.steady.start == "ramp"
     again = r.vehicle.drivetrain_steady_state()  # the vehicle file's own start-up: the ramp
     assert again.total_mean_lift_N == pytest.approx(r.to_dict()["total_lift_N"], rel=1e-7)
+
+
+@pytest.mark.parametrize("argv, flag", [(["--drive", "coupled", "--method", "iterative"], "--method"),
+                                        (["--drive", "coupled", "--operating-point", "peak-power"], "--operating-point"),
+                                        (["--drive", "ideal", "--scheduler", "processes"], "--scheduler"),
+                                        (["--drive", "hybrid"], "--drive")])
+def test_options_of_the_other_drive_are_refused(argv, flag, tmp_path, capsys):
+    from flapmech.cli import main
+
+    assert main(["optimize", *argv, "--out", str(tmp_path / "x.toml")]) == 2
+    err = capsys.readouterr()[1].strip()
+    assert flag in err and len(err.splitlines()) == 1

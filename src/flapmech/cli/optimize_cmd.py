@@ -69,10 +69,10 @@ def optimize_cmd(
              "the vehicle (wing, springs, gear ratio, flywheel, a buildable four-bar) on the coupled drive train, "
              "judged where a start from rest takes it (the mission's [codesign]). Default: the mission's "
              "actuator.drive."),
-    scheduler: str = typer.Option(
-        "serial", "--scheduler", metavar="serial|processes|local|tcp://HOST:PORT",
+    scheduler: Optional[str] = typer.Option(
+        None, "--scheduler", metavar="serial|processes|local|tcp://HOST:PORT",
         help="Where the co-design's starts run (as `flapmech explore`): this process, a process pool, a local "
-             "Dask cluster or a running Dask scheduler. The result does not depend on it."),
+             "Dask cluster or a running Dask scheduler. The result does not depend on it. Default: serial."),
     workers: Optional[int] = typer.Option(
         None, "--workers", help="Workers of a local scheduler (default: the cores)."),
     json_out: bool = typer.Option(
@@ -111,8 +111,16 @@ def optimize_cmd(
             raise InputError(f"{drive!r} is not allowed; use {' or '.join(DRIVES)}", key="--drive")
         m = m.replace(actuator=dict(drive=drive))
     if m.actuator.drive == "coupled":
-        _codesign(m, out, start, scheduler, workers, json_out)
+        for flag, value in (("--operating-point", operating_point), ("--method", method)):
+            if value is not None:
+                raise InputError("is the ideal drive's (the co-design finds its own operating point, by COBYLA)",
+                                 key=flag)
+        _codesign(m, out, start, scheduler or "serial", workers, json_out)
         return
+    for flag, value in (("--scheduler", scheduler), ("--workers", workers)):
+        if value is not None:
+            raise InputError("is the co-design's (--drive coupled); the ideal drive runs its starts on the "
+                             "mission's search.workers", key=flag)
     start_design = resolve_design(start) if start is not None else None
     if out is None:  # the default name is known before the search: check it now, not after
         check_output_file(Path(f"{m.name}-{operating_point or m.actuator.operating_point}.toml"), "--out",
