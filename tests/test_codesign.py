@@ -236,3 +236,11 @@ def test_options_of_the_other_drive_are_refused(argv, flag, tmp_path, capsys):
     assert main(["optimize", *argv, "--out", str(tmp_path / "x.toml")]) == 2
     err = capsys.readouterr()[1].strip()
     assert flag in err and len(err.splitlines()) == 1
+
+
+def test_the_wing_part_is_driven_at_the_amplitude_and_speed_the_drive_train_gives(result):
+    """What the wing commands read from the vehicle file: its [drive] is the four-bars' amplitude and
+    the operating point's mean crank speed."""
+    v = result.vehicle
+    assert v.drive.amplitude_rad == pytest.approx(v.linkage.double_fourbar().amplitude_rad, rel=1e-12)
+    assert v.drive.frequency_hz == pytest.approx(result.steady.mean_crank_speed_hz, rel=1e-12)

@@ -102,18 +102,20 @@ class CoupledProblem:
 
         n = self.base.aero.n_strips if n_strips is None else n_strips
         f = self.base.drive.frequency_hz if frequency_hz is None else frequency_hz
-        d = build_design(self.base, values, n_strips=n, frequency_hz=f)
+        crank, rocker = float(values["linkage_crank_m"]), float(values["linkage_rocker_m"])
+        linkage = Linkage(**{**linkage_fields(self.linkage), "right_crank_m": crank, "left_crank_m": crank,
+                             "right_rocker_m": rocker, "left_rocker_m": rocker})
+        # the wing part's drive amplitude is the one these four-bars give (what the wing commands run)
+        amp = float(linkage.double_fourbar().amplitude_rad)
+        d = build_design(self.base, {**values, "amplitude_rad": amp}, n_strips=n, frequency_hz=f)
         cd = self.mission.codesign
         r = values["flywheel_radius_m"]
         flywheel = (dict(radius_m=None, thickness_m=None, material=None, inertia_kg_m2=None) if r <= 0 else
                     dict(radius_m=r, thickness_m=cd.flywheel_thickness_m, material=cd.flywheel_material,
                          inertia_kg_m2=None))
-        crank, rocker = float(values["linkage_crank_m"]), float(values["linkage_rocker_m"])
-        links = {**linkage_fields(self.linkage), "right_crank_m": crank, "left_crank_m": crank,
-                 "right_rocker_m": rocker, "left_rocker_m": rocker}
         return self.template.replace(
             name=name or f"{self.mission.name}-coupled", wing=d.wing, springs=d.springs, drive=d.drive, aero=d.aero,
-            motor=dict(gear_ratio=float(values["gear_ratio"])), flywheel=flywheel, linkage=Linkage(**links))
+            motor=dict(gear_ratio=float(values["gear_ratio"])), flywheel=flywheel, linkage=linkage)
 
     def start_values(self) -> dict:
         """The base design's wing, the gear ratio that puts the crank's no-load speed at
