@@ -101,15 +101,16 @@ def optimize_cmd(
     if method is not None and method not in METHODS:
         raise InputError(f"{method!r} is not allowed; use {' or '.join(METHODS)}", key="--method")
     strategy = None if method is None else method_named(method)
-    if out is not None:
-        check_output_file(out, "--out", (".toml",), "design file")
-    m = resolve_mission(mission)
     if drive is not None:
         from flapmech.optimize.mission import DRIVES
 
         if drive not in DRIVES:
             raise InputError(f"{drive!r} is not allowed; use {' or '.join(DRIVES)}", key="--drive")
+    m = resolve_mission(mission)
+    if drive is not None:
         m = m.replace(actuator=dict(drive=drive))
+    if out is not None:
+        check_output_file(out, "--out", (".toml",), "vehicle file" if m.actuator.drive == "coupled" else "design file")
     if m.actuator.drive == "coupled":
         for flag, value in (("--operating-point", operating_point), ("--method", method)):
             if value is not None:
