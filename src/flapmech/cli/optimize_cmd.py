@@ -52,8 +52,9 @@ def optimize_cmd(
              "actuator.operating_point."),
     out: Optional[Path] = typer.Option(
         None, "--out", metavar="DESIGN.toml",
-        help="Write the optimized design (one wing, driven at the crank speed) here; every command reads it. "
-             "Default: <mission name>-<operating point>.toml in the current directory."),
+        help="Write the optimized design (one wing, driven at the crank speed) here, or with --drive coupled the "
+             "co-designed vehicle file; every command reads it. Default: <mission name>-<operating point>.toml "
+             "(coupled: <mission name>-coupled.toml) in the current directory."),
     method: Optional[str] = typer.Option(
         None, "--method", metavar="simultaneous|iterative",
         help="simultaneous: SLSQP on all free variables with multi-start; iterative: the paper's Fig. 3 loop "
