@@ -146,6 +146,31 @@ def test_section_map_derivative_equals_finite_differences(coupled, motor, linkag
     assert coupled.floquet_max_abs == pytest.approx(rho_fd, abs=1e-3)
 
 
+def test_section_map_voltage_column_equals_finite_differences(coupled, motor, linkage):
+    """The voltage as a constant variational coordinate: Phi's column is d(section map)/dV at a fixed
+    section state, against central differences of the map at V +- dV; the other columns unchanged."""
+    from flapmech.actuator.drivetrain.model import NV
+    from flapmech.actuator.drivetrain.solve import _MAP, Train
+
+    x, s = coupled.section_state, coupled.section_lock_states
+    V = motor.voltage_V
+    train = Train(coupled.design, motor, linkage, 0.0, 1e-12, 1e-3)
+    rev = train.revolution(x, s, with_var=True, voltage_column=True)
+    assert rev.Phi.shape == (NV + 1, 10)
+    assert np.allclose(rev.Phi[:NV, :9], train.revolution(x, s, with_var=True).Phi, rtol=0, atol=1e-12)
+    assert np.array_equal(rev.Phi[NV], np.eye(10)[9])  # dV/dt = 0: V stays V
+    dV = 1e-5 * V
+    ends = [Train(coupled.design, motor.with_voltage(V + sg * dV), linkage, 0.0, 1e-12, 1e-3).revolution(x, s)
+            for sg in (1, -1)]
+    assert ends[0].s_end == ends[1].s_end == rev.s_end and ends[0].n_events == ends[1].n_events == rev.n_events
+    fd = (ends[0].y_end[_MAP] - ends[1].y_end[_MAP]) / (2 * dV)
+    w = x[0]
+    scale = np.array([w, 1, 1, w, w, 1, 1, w, w])  # rad, rad/s over omega, per volt
+    assert np.max(np.abs(fd / scale)) > 0.1  # the voltage moves the orbit
+    # (measured: 7e-6 of the largest, the same for dV = 1e-4 ... 1e-6 V)
+    assert np.max(np.abs((rev.Phi[_MAP, 9] - fd) / scale)) < 1e-4 * np.max(np.abs(fd / scale))
+
+
 def test_steady_state_is_periodic_for_an_independent_long_integration(coupled, motor, linkage):
     """Lift and power of the periodic orbit against scipy's DOP853 marching 5 revolutions from it."""
     from flapmech.actuator.drivetrain.model import IL, IR, Q_ELEC
@@ -421,7 +446,8 @@ def test_train_jacobian_equals_finite_differences(resonant, motor, linkage, s):
     """The drive train's Jacobian (variational coordinates: crank angle and speed, both wings'
     mechanics, the crank impulse) against central differences of its right-hand side, at random
     states of every lock state; the four-bar's d G / d theta_1 included."""
-    from flapmech.actuator.drivetrain.model import N_TRAIN, NV, PSI_STAR as _P, train_jacobian, train_rhs
+    from flapmech.actuator.drivetrain.model import (MV, N_TRAIN, NV, NV_V, PSI_STAR as _P, SUPPLY_V,
+                                                    train_jacobian, train_rhs)
     from flapmech.actuator.drivetrain.solve import Train
 
     train = Train(resonant, motor, linkage, 0.0, 1e-8, 1e-3)
@@ -460,3 +486,18 @@ def test_train_jacobian_equals_finite_differences(resonant, motor, linkage, s):
                 fd[:, k + 3] = J[:, k + 3]
         scale = np.maximum(np.abs(fd).max(axis=1, keepdims=True), 1e-9)
         assert np.max(np.abs(J - fd) / scale) < 1e-5
+        # with the supply voltage as a 12th coordinate: the same block, a zero row, d f / d V
+        JV = np.empty((NV_V, NV_V))
+        train_jacobian(y, train.P, sv, JV, ws)
+        assert np.array_equal(JV[:NV, :NV], J) and not np.any(JV[SUPPLY_V])
+        h = 1e-6 * train.P[4][MV]
+        dfdv = []
+        for sign in (1, -1):
+            mp = train.P[4].copy()
+            mp[MV] += sign * h
+            d = np.empty(N_TRAIN)
+            train_rhs(y, train.P[:4] + (mp, train.P[5]), sv, d, ws)
+            dfdv.append(d[:NV])
+        fd_v = (dfdv[0] - dfdv[1]) / (2 * h)
+        assert np.any(fd_v != 0.0)
+        assert np.max(np.abs(JV[:NV, SUPPLY_V] - fd_v)) < 1e-6 * np.max(np.abs(fd_v))

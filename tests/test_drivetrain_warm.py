@@ -1,29 +1,58 @@
-"""A warm-started drive-train steady state (a continuation step) with chord steps on the initial
-orbit's Jacobian (``reuse_jacobian=True``), against the default solve with a new Jacobian every
-iteration and against the retraced revolution its histories replace.
+"""A warm-started drive-train steady state (a continuation step, 3.3 V -> 3.31 V on the default vehicle).
+
+At another supply voltage the warm start begins at the orbit predicted along the initial's tangent
+(its section-map derivative with the voltage column), checked here against finite differences of
+solved orbits, against the old start and against a cold solve. Without the tangent (an initial that
+carries no voltage column) the warm start is as before: chord steps on the initial orbit's Jacobian
+(``reuse_jacobian=True``), against the default with a new Jacobian every iteration and against the
+retraced revolution its histories replace.
 """
+
+import dataclasses
 
 import numpy as np
 import pytest
 
 from flapmech.actuator.drivetrain import drivetrain_steady_state
 from flapmech.actuator.drivetrain.model import ML, MR, TH1, W1
-from flapmech.actuator.drivetrain.solve import Train
+from flapmech.actuator.drivetrain.solve import Train, TrainMap, voltage_prediction, voltage_tangent
+
+SC = np.array([1 / 60.0] + [1, 1, 1 / 60.0, 1 / 60.0] * 2)  # rad, rad/s over ~omega
 
 
 @pytest.fixture(scope="module")
 def base():
     res = drivetrain_steady_state(start="resonant")
     assert res.converged and res.section_map_derivative is not None
+    assert res.section_map_voltage_derivative is not None
     return res
 
 
 @pytest.fixture(scope="module")
-def warm_pair(base):
-    motor = base.motor.with_voltage(3.31)
-    chord = drivetrain_steady_state(motor=motor, initial=base, reuse_jacobian=True)
-    full = drivetrain_steady_state(motor=motor, initial=base)  # the default: a Jacobian every iteration
+def unpredicted(base):
+    """The same initial without its voltage column: the warm start as before the tangent."""
+    return dataclasses.replace(base, section_map_voltage_derivative=None)
+
+
+@pytest.fixture(scope="module")
+def warm_pair(unpredicted):
+    motor = unpredicted.motor.with_voltage(3.31)
+    chord = drivetrain_steady_state(motor=motor, initial=unpredicted, reuse_jacobian=True)
+    full = drivetrain_steady_state(motor=motor, initial=unpredicted)  # a Jacobian every iteration
     return chord, full
+
+
+@pytest.fixture(scope="module")
+def predicted(base):
+    return drivetrain_steady_state(motor=base.motor.with_voltage(3.31), initial=base)
+
+
+@pytest.fixture(scope="module")
+def cold():
+    """Cold solves (start "resonant") at 3.305 and 3.31 V."""
+    from flapmech.actuator.motor import load_motor
+
+    return {v: drivetrain_steady_state(motor=load_motor("kp00").with_voltage(v)) for v in (3.305, 3.31)}
 
 
 def test_chord_warm_start_finds_the_orbit_of_the_full_newton_warm_start(warm_pair):
@@ -40,7 +69,78 @@ def test_chord_warm_start_finds_the_orbit_of_the_full_newton_warm_start(warm_pai
     assert chord.floquet_max_abs == pytest.approx(full.floquet_max_abs, abs=1e-3)
 
 
-def test_chord_warm_start_integrates_the_variational_equations_less(base, monkeypatch):
+def test_voltage_tangent_equals_finite_differences_of_solved_orbits():
+    """d x*/dV from one orbit's variational equations (implicit function theorem) against central
+    differences of orbits solved at V +- dV, all to tol 1e-10 at rtol 1e-10: the differences
+    converge to it as dV^2."""
+    from flapmech.actuator.motor import load_motor
+
+    m = load_motor("kp00")
+    V = m.voltage_V
+    kw = dict(rtol=1e-10, tol=1e-10)
+    mid = drivetrain_steady_state(motor=m, **kw)
+    assert mid.converged
+    tangent = voltage_tangent(Train(mid.design, m, mid.linkage, 0.0, 1e-10, 1e-3), mid)
+    err = {}
+    for dV in (1e-3, 3e-4):
+        ends = [drivetrain_steady_state(motor=m.with_voltage(V + sg * dV), initial=mid, **kw) for sg in (1, -1)]
+        assert all(e.converged for e in ends)
+        fd = (ends[0].section_state - ends[1].section_state) / (2 * dV)
+        assert np.max(np.abs(fd * SC)) > 1.0  # the orbit moves: ~1.6 (scaled) per volt
+        err[dV] = np.max(np.abs((tangent - fd) * SC)) / np.max(np.abs(fd * SC))
+    # (measured: 3.3e-3 and 3.0e-4: the curve bends sharply here, 6 % off at dV = 3 mV)
+    assert err[3e-4] < 1e-3 and err[1e-3] > 5 * err[3e-4]
+
+
+def test_the_prediction_is_second_order_in_the_voltage_step(base, cold):
+    """The tangent prediction's error falls ~4x when the step halves (the old start's ~2x), and it
+    starts nearer the orbit, with a smaller residual, than the initial orbit itself."""
+    err = {}
+    for v, c in cold.items():
+        assert c.converged and c.section_lock_states == base.section_lock_states
+        tr = Train(base.design, base.motor.with_voltage(v), base.linkage, 0.0, 1e-7, 1e-3)
+        x_pred = voltage_prediction(tr, base, base.section_lock_states)
+        assert x_pred is not None
+        err[v] = [np.max(np.abs((x - c.section_state) * SC)) for x in (x_pred, base.section_state)]
+        if v == 3.31:
+            tm = TrainMap(tr, base.section_lock_states, base.section_state[0], 1e-5)
+            r_pred, r_old = (np.max(np.abs(tm(tm.to_z(x), False, True).F)) for x in (x_pred, base.section_state))
+            assert r_pred < 0.2 * r_old  # (measured: 2.0e-3 against 2.0e-2)
+    ratio_pred = err[3.31][0] / err[3.305][0]
+    ratio_old = err[3.31][1] / err[3.305][1]
+    assert err[3.31][0] < 0.25 * err[3.31][1]  # (measured: 0.14)
+    assert 3.0 < ratio_pred < 5.0 and 1.5 < ratio_old < 2.5
+
+
+def test_the_prediction_applies_to_a_voltage_change_only(base):
+    s = base.section_lock_states
+    same_v = Train(base.design, base.motor, base.linkage, 0.0, 1e-7, 1e-3)
+    flywheel = Train(base.design, base.motor.with_voltage(3.31), base.linkage, 1e-9, 1e-7, 1e-3)
+    assert voltage_prediction(same_v, base, s) is None and voltage_prediction(flywheel, base, s) is None
+    far = Train(base.design, base.motor.with_voltage(4.5), base.linkage, 0.0, 1e-7, 1e-3)
+    assert voltage_prediction(far, base, s) is None  # a step beyond PREDICT_BELOW: not trusted
+
+
+def test_predicted_warm_start_equals_a_cold_solve(base, predicted, cold, warm_pair):
+    c = cold[3.31]
+    assert predicted.converged and c.converged
+    assert np.max(np.abs((predicted.section_state - c.section_state) * SC)) < 1e-6
+    for other in (c, warm_pair[1]):
+        assert predicted.mean_crank_speed_hz == pytest.approx(other.mean_crank_speed_hz, rel=1e-8)
+        assert predicted.total_mean_lift_N == pytest.approx(other.total_mean_lift_N, rel=1e-7)
+        assert predicted.electrical_power_W == pytest.approx(other.electrical_power_W, rel=1e-7)
+    assert abs(predicted.energy_balance_error) < 1e-6
+    # its multipliers are its own orbit's, not the initial's (they move fast here: 0.295 at 3.3 V)
+    assert predicted.stable == c.stable
+    assert abs(base.floquet_max_abs - c.floquet_max_abs) > 0.05
+    assert predicted.floquet_max_abs == pytest.approx(c.floquet_max_abs, abs=1e-3)
+    mine, theirs = (np.sort(np.abs(r.floquet_multipliers))[-4:] for r in (predicted, c))
+    assert np.max(np.abs(mine - theirs)) < 2e-3
+    # ... and it carries its own tangent for the next step
+    assert predicted.section_map_voltage_derivative is not None
+
+
+def test_warm_starts_integrate_the_variational_equations_less(base, unpredicted, monkeypatch):
     import flapmech.actuator.drivetrain.solve as solve
 
     counts = {True: 0, False: 0}
@@ -53,29 +153,37 @@ def test_chord_warm_start_integrates_the_variational_equations_less(base, monkey
     monkeypatch.setattr(solve.Train, "revolution", counted)
     motor = base.motor.with_voltage(3.31)
     seen = {}
-    for reuse in (True, False):
+    for key, initial, reuse in (("chord", unpredicted, True), ("full", unpredicted, False), ("predicted", base, False),
+                                ("predicted+reuse", base, True)):
         counts.update({True: 0, False: 0})
-        drivetrain_steady_state(motor=motor, initial=base, reuse_jacobian=reuse)
-        seen[reuse] = dict(counts)
-    # a revolution with the variational equations (11 x 9) costs ~1.9 without: one instead of three
-    assert seen[True][True] == 1 and seen[False][True] >= 2
-    assert seen[True][True] * 1.9 + seen[True][False] < seen[False][True] * 1.9 + seen[False][False]
+        drivetrain_steady_state(motor=motor, initial=initial, reuse_jacobian=reuse)
+        seen[key] = dict(counts)
+
+    def work(k):  # a revolution with the variational equations (11 x 9) costs ~1.9 without
+        return seen[k][True] * 1.9 + seen[k][False]
+
+    assert seen["chord"][True] == 1 and seen["full"][True] >= 2
+    assert work("chord") < work("full")
+    # from the prediction: one chord revolution, one with the variational equations, one to finish
+    assert seen["predicted"] == seen["predicted+reuse"] == {True: 1, False: 2}
+    assert work("predicted") < work("chord")
 
 
-def test_histories_are_the_orbits_own_samples(warm_pair):
+@pytest.mark.parametrize("which", ["chord", "predicted"])
+def test_histories_are_the_orbits_own_samples(warm_pair, predicted, which):
     """The histories come from the last iterate's revolution, sampled over the previous iterate's
     period: they equal a fresh sampling of the converged orbit over its own period."""
-    chord, _ = warm_pair
-    n = chord.time_s.size
-    assert chord.time_s[1] * n == pytest.approx(chord.period_s, rel=0.01 / n)
-    train = Train(chord.design, chord.motor, chord.linkage, chord.flywheel_inertia_kg_m2, 1e-7, 1e-3)
-    _, t, Y, out = train.periodic_samples(chord.section_state, chord.section_lock_states, n, chord.period_s)
-    for mine, col in ((chord.crank_angle_rad, TH1), (chord.crank_speed_rad_s, W1), (chord.theta_left_rad, ML),
-                      (chord.psi_right_rad, MR + 1)):
+    res = warm_pair[0] if which == "chord" else predicted
+    n = res.time_s.size
+    assert res.time_s[1] * n == pytest.approx(res.period_s, rel=0.01 / n)
+    train = Train(res.design, res.motor, res.linkage, res.flywheel_inertia_kg_m2, 1e-7, 1e-3)
+    _, t, Y, out = train.periodic_samples(res.section_state, res.section_lock_states, n, res.period_s)
+    for mine, col in ((res.crank_angle_rad, TH1), (res.crank_speed_rad_s, W1), (res.theta_left_rad, ML),
+                      (res.psi_right_rad, MR + 1)):
         # the sample times differ by at most 1 % of a spacing; the states by that much of their change
         scale = np.max(np.abs(np.diff(Y[:, col])))
         assert np.max(np.abs(mine - Y[:, col])) < 0.02 * scale + 1e-9
-    assert np.mean(chord.lift_left_N + chord.lift_right_N) == pytest.approx(chord.total_mean_lift_N, rel=1e-3)
+    assert np.mean(res.lift_left_N + res.lift_right_N) == pytest.approx(res.total_mean_lift_N, rel=1e-3)
 
 
 def test_a_warm_start_from_the_orbit_itself_keeps_its_jacobian(base):

@@ -18,7 +18,8 @@ with its lock rules; both wings share the design (mirror images).
 State layout (the first ``NV`` are the variational coordinates of ``flapmech.hybrid``): crank
 angle and speed, each wing's (theta, psi, theta_dot, psi_dot), the crank's angular impulse
 int (n K_m I - B_1 omega_1 - tau_l) dt (I_1 times the speed change; a coordinate so that the
-periodicity of an arbitrarily heavy crank stays well conditioned), then the running integrals:
+periodicity of an arbitrarily heavy crank stays well conditioned), the supply voltage (a constant:
+with it as a 12th variational coordinate, ``NV_V``, Phi carries d / dV), then the running integrals:
 each wing's lift, input, aero and loss energy (``model.py``'s last four) and the drive train's
 energies and torque impulses. Regions: the two wings' lock states. Stop surface: the section's
 crank angle plus 2 pi (``kinematics.LK_STOP``; theta_1 = 2 pi for the section theta_1 = 0).
@@ -47,15 +48,20 @@ TH1, W1 = 0, 1  # crank angle (rad), crank speed (rad/s)
 ML, MR = 2, 6  # the left / right wing's (theta, psi, theta_dot, psi_dot)
 Q_IMPULSE = 10  # int (n K_m I - B_1 omega_1 - tau_l) dt (N m s)
 NV = 11  # variational coordinates
-IL, IR = 11, 15  # the left / right wing's running integrals (lift N s, input, aero, loss J)
-Q_ELEC = 19  # int V I dt (J): electrical energy from the supply, Eq. (30)
-Q_COPPER = 20  # int I^2 R dt (J)
-Q_FRICTION = 21  # int B_1 omega_1^2 dt (J), Eq. (27)
-Q_MOTOR_TORQUE = 22  # int (n K_m I - B_1 omega_1) dt (N m s): the torque of Eq. (29) at the crank
-Q_LOAD_TORQUE = 23  # int tau_l dt (N m s)
-Q_LIMITER = 24  # int (V - I R - n K_b omega_1) I dt (J): dissipated by a current limiter
-Q_SHAFT = 25  # int n K_m I omega_1 dt (J): mechanical power the motor delivers to the crank
-N_TRAIN = 26
+# The supply voltage (V) as a constant coordinate, dV/dt = 0: with NV_V variational coordinates
+# its column of Phi is the section map's derivative with respect to the voltage (the tangent of a
+# warm start or a continuation in V). The kernel reads V from ``mp[MV]``; the slot carries the column.
+SUPPLY_V = 11
+NV_V = 12  # variational coordinates with the voltage
+IL, IR = 12, 16  # the left / right wing's running integrals (lift N s, input, aero, loss J)
+Q_ELEC = 20  # int V I dt (J): electrical energy from the supply, Eq. (30)
+Q_COPPER = 21  # int I^2 R dt (J)
+Q_FRICTION = 22  # int B_1 omega_1^2 dt (J), Eq. (27)
+Q_MOTOR_TORQUE = 23  # int (n K_m I - B_1 omega_1) dt (N m s): the torque of Eq. (29) at the crank
+Q_LOAD_TORQUE = 24  # int tau_l dt (N m s)
+Q_LIMITER = 25  # int (V - I R - n K_b omega_1) I dt (J): dissipated by a current limiter
+Q_SHAFT = 26  # int n K_m I omega_1 dt (J): mechanical power the motor delivers to the crank
+N_TRAIN = 27
 WINGS = ((ML, IL), (MR, IR))  # (mechanics, integrals) offsets of each wing
 KINKS = (ML + 1, ML + 2, MR + 1, MR + 2)  # each wing's psi and theta_dot (blade-element kinks)
 
@@ -129,6 +135,7 @@ def train_rhs(y, P, s, dy, ws):
     dy[TH1] = w
     dy[W1] = net * mp[MINV_I1]  # Eq. (25)
     dy[Q_IMPULSE] = net
+    dy[SUPPLY_V] = 0.0
     dy[Q_ELEC] = mp[MV] * cur  # Eq. (30)
     dy[Q_COPPER] = cur * cur * mp[MR_OHM]
     dy[Q_FRICTION] = mp[MB1] * w * w
@@ -185,10 +192,12 @@ def train_fallback(k, y, P):
 
 @njit(_nrt=False, cache=True)
 def train_jacobian(y, P, s, J, ws):
-    """d f / d y of the first ``NV`` coordinates (exact; tests check it against finite differences)."""
+    """d f / d y of the first ``NV`` coordinates, or ``NV_V`` (``J``'s size: with the supply voltage's
+    column, d f / d V) (exact; tests check it against finite differences)."""
     p, r, c, dr, mp, lk = P
-    for a in range(NV):
-        for b in range(NV):
+    nv = J.shape[0]
+    for a in range(nv):
+        for b in range(nv):
             J[a, b] = 0.0
     J[TH1, W1] = 1.0
     w = y[W1]
@@ -216,10 +225,12 @@ def train_jacobian(y, P, s, J, ws):
         J[Q_IMPULSE, o] = g * k_d
         dnet_dth1 -= dg * tau + g * g * k_d
     _, i_free = motor_current(w, mp)
-    di_dw = -mp[MNKB] / mp[MR_OHM] if abs(i_free) < mp[MILIM] else 0.0
+    di_dv = 1.0 / mp[MR_OHM] if abs(i_free) < mp[MILIM] else 0.0  # Eq. (28), unless clipped
     J[Q_IMPULSE, TH1] = dnet_dth1
-    J[Q_IMPULSE, W1] = mp[MNKM] * di_dw - mp[MB1]
-    for b in range(NV):
+    J[Q_IMPULSE, W1] = -mp[MNKM] * mp[MNKB] * di_dv - mp[MB1]
+    if nv > SUPPLY_V:
+        J[Q_IMPULSE, SUPPLY_V] = mp[MNKM] * di_dv
+    for b in range(nv):
         J[W1, b] = J[Q_IMPULSE, b] * mp[MINV_I1]
 
 

@@ -169,6 +169,9 @@ class DriveTrainSteadyState:
     # d y[:NV] after one revolution / d section unknowns, from the variational equations of the last
     # revolution that carried them (the Floquet multipliers' source; a warm start reuses it)
     section_map_derivative: np.ndarray | None = field(default=None, repr=False)
+    # d y[:NV] after one revolution / d supply voltage at a fixed section state (1/V units of y), from
+    # the same revolution (its voltage column): with the above, the orbit's tangent in the voltage
+    section_map_voltage_derivative: np.ndarray | None = field(default=None, repr=False)
 
     @property
     def mean_crank_speed_rad_s(self) -> float:

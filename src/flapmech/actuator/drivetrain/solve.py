@@ -33,10 +33,10 @@ from functools import lru_cache
 import numpy as np
 
 from flapmech.actuator.drivetrain.kinematics import LK_STOP, TWO_PI, lever_kinematics, linkage_vector
-from flapmech.actuator.drivetrain.model import (IL, IR, KINKS, ML, MR, MV, N_TRAIN, NV, Q_COPPER, Q_ELEC,
+from flapmech.actuator.drivetrain.model import (IL, IR, KINKS, ML, MR, MV, N_TRAIN, NV, NV_V, Q_COPPER, Q_ELEC,
                                                 Q_FRICTION, Q_IMPULSE, Q_LIMITER, Q_LOAD_TORQUE,
-                                                Q_MOTOR_TORQUE, Q_SHAFT, TH1, W1, MINV_I1, motor_current, motor_vector,
-                                                outputs_along)
+                                                Q_MOTOR_TORQUE, Q_SHAFT, SUPPLY_V, TH1, W1, MINV_I1, motor_current,
+                                                motor_vector, outputs_along)
 from flapmech.actuator.drivetrain.results import DriveTrainSteadyState, WingCycle
 from flapmech.design import Design
 from flapmech.dynamics.model import AERO_ON, PSI_STAR, Oscillator
@@ -49,12 +49,14 @@ from flapmech.steady.newton import MapEvaluation, Newton, newton
 STARTS = ("resonant", "rest", "ramp")
 SEED_REVOLUTIONS = 3  # revolutions marched from the one-harmonic seed before Newton
 _MAP = np.array([W1, ML, ML + 1, ML + 2, ML + 3, MR, MR + 1, MR + 2, MR + 3])  # section unknowns in y
+_MAP_V = np.append(_MAP, SUPPLY_V)  # ... and the supply voltage (Phi's column of d / dV)
 _KINK_IDX = np.array(KINKS, dtype=np.int64)
 
 
 @dataclass
 class Revolution:
-    """One revolution from the section: its period, end state and lock states, and the map derivative."""
+    """One revolution from the section: its period, end state and lock states, and the map derivative
+    ``Phi`` (d y[:NV] / d x, NV x 9; with the voltage column d y[:NV_V] / d (x, V), NV_V x 10)."""
 
     period_s: float
     y_end: np.ndarray
@@ -144,11 +146,13 @@ class Train:
         y = np.zeros(N_TRAIN)
         y[_MAP] = x
         y[TH1] = self.section_angle_rad
+        y[SUPPLY_V] = self.mp[MV]
         return y
 
     def revolution(self, x, s, *, with_var: bool = False, rtol: float | None = None, t_out=None,
-                   t_max: float | None = None) -> Revolution:
-        """Integrate from the section theta_1 = 0 with section state ``x`` to theta_1 = 2 pi."""
+                   t_max: float | None = None, voltage_column: bool = False) -> Revolution:
+        """Integrate from the section theta_1 = 0 with section state ``x`` to theta_1 = 2 pi; with
+        ``with_var`` the variational equations, and with ``voltage_column`` their column in V too."""
         rtol = self.rtol if rtol is None else rtol
         y0 = self.start_state(x)
         w_ref = max(abs(float(x[0])), 1.0)
@@ -161,7 +165,8 @@ class Train:
         ev = np.zeros(0)
         evi = np.zeros(0, dtype=np.int64)
         sv = np.array(s, dtype=np.int64)
-        Phi = np.eye(NV)[:, _MAP].copy()  # d y[:NV] / d x: only the section unknowns are perturbed
+        # d y[:NV] / d x: only the section unknowns are perturbed (and the voltage, a constant coordinate)
+        Phi = (np.eye(NV_V)[:, _MAP_V] if (with_var and voltage_column) else np.eye(NV)[:, _MAP]).copy()
         y_end, t_end, status, n_steps, n_rej, n_ev, _, n_fev = integrate(
             TRAIN, self.P, y0, sv, 0.0, float(t_max), float(rtol), self.atol(w_ref, rtol), period / 200.0,
             period / 40.0, t_out, Y, S, ev, evi, evi, 5_000_000, float(self.capture), bool(with_var), Phi,
@@ -199,9 +204,12 @@ class TrainMap:
     (omega_1(T) - omega_1(0)) / w_ref when the crank's own time constant is shorter than a
     revolution, else the crank's angular impulse over the revolution divided by 2 pi b (b: the
     slope of Eq. 29), which stays well conditioned as I_1 -> infinity (exactly: the mean net torque).
+    With ``voltage_column`` its revolutions with the variational equations carry d / dV as well
+    (:meth:`voltage_derivative`: dF/dV, the tangent's parameter column).
     """
 
-    def __init__(self, train: Train, s, w_ref: float, coarse_rtol: float, samples: int = 0):
+    def __init__(self, train: Train, s, w_ref: float, coarse_rtol: float, samples: int = 0,
+                 voltage_column: bool = False):
         self.train = train
         self.samples = samples
         self.period_guess = TWO_PI / w_ref
@@ -216,6 +224,7 @@ class TrainMap:
         self.mask = m
         self.use_impulse = train.crank_inertia_kg_m2 >= TWO_PI / w_ref * train.b
         self.n_fev = 0
+        self.voltage_column = voltage_column
         self.x_template = None
         self.last_var_rev = None
 
@@ -237,12 +246,19 @@ class TrainMap:
         return F, None if rev.Phi is None else self.jacobian(rev.Phi)
 
     def jacobian(self, Phi):
-        """dF/dz from a revolution's variational matrix ``Phi`` (d y[:NV] / d x)."""
-        dx = Phi[_MAP] - np.eye(9)
+        """dF/dz from a revolution's variational matrix ``Phi`` (d y[:NV] / d x; a voltage column ignored)."""
+        dx = Phi[_MAP, :9] - np.eye(9)
         if self.use_impulse:
-            dx[0] = Phi[Q_IMPULSE] * self.w_ref / (TWO_PI * self.train.b)
+            dx[0] = Phi[Q_IMPULSE, :9] * self.w_ref / (TWO_PI * self.train.b)
         Jz = self.sc[:, None] * dx / self.sc[None, :]
         return Jz[np.ix_(self.mask, self.mask)]
+
+    def voltage_derivative(self, column):
+        """dF/dV (1/V) from d y[:NV] / dV at a fixed section state (Phi's voltage column)."""
+        dx = np.array(column[_MAP], dtype=float)
+        if self.use_impulse:
+            dx[0] = column[Q_IMPULSE] * self.w_ref / (TWO_PI * self.train.b)
+        return (dx * self.sc)[self.mask]
 
     def __call__(self, z, with_var, fine):
         x = self.to_x(z)
@@ -252,7 +268,8 @@ class TrainMap:
         # sampled as it goes, at the last iterate's period: the converged iterate is the result
         t_out = self.period_guess * np.arange(self.samples) / max(self.samples, 1)
         try:
-            rev = self.train.revolution(x, self.s, with_var=with_var, rtol=rtol, t_out=t_out)
+            rev = self.train.revolution(x, self.s, with_var=with_var, rtol=rtol, t_out=t_out,
+                                        voltage_column=self.voltage_column)
         except ConvergenceError:
             return None
         self.n_fev += rev.n_fev
@@ -269,7 +286,7 @@ class TrainMap:
         """Floquet multipliers: eigenvalues of the section map's derivative (free coordinates); ``rev``
         a revolution with the variational equations, or its matrix Phi."""
         Phi = rev.Phi if isinstance(rev, Revolution) else rev
-        M = Phi[_MAP][np.ix_(self.mask, self.mask)]
+        M = Phi[_MAP, :9][np.ix_(self.mask, self.mask)]
         return np.linalg.eigvals(M)
 
     def samples_of(self, rev, n: int):
@@ -492,11 +509,63 @@ CHORD_ACCEPT = 0.01
 #: Newton steps: chord steps on the old one may wander off to another orbit (a flywheel sizing's
 #: jumps in inertia; the default vehicle has several orbits near its resonance).
 CHORD_START_BELOW = 0.1
+#: A warm start at another voltage starts from the orbit predicted along its tangent where that
+#: moves the (scaled) section unknowns by at most this; the corrector stays within it too.
+PREDICT_BELOW = 0.1
+
+
+def voltage_tangent(train: Train, result: DriveTrainSteadyState):
+    """d x* / dV: how ``result``'s orbit moves with the supply voltage (section unknowns per volt:
+    rad/s/V, rad/V, ...), or None where ``result`` carries no voltage column or F_z is singular.
+
+    The implicit function theorem on F(z, V) = 0 (``TrainMap``'s residual, on ``train``'s map):
+    F_z dz/dV = -F_V, both from ``result``'s section-map derivative and its voltage column. A
+    wing held at its stop keeps its pinned psi, psi_dot (zero).
+    """
+    Phi, col = result.section_map_derivative, result.section_map_voltage_derivative
+    if Phi is None or col is None:
+        return None
+    tm = TrainMap(train, result.section_lock_states, max(float(result.section_state[0]), 1.0), train.rtol)
+    try:
+        dz = -np.linalg.solve(tm.jacobian(Phi), tm.voltage_derivative(col))
+    except np.linalg.LinAlgError:
+        return None
+    dx = np.zeros(9)
+    dx[tm.mask] = dz
+    dx /= tm.sc
+    return dx if np.all(np.isfinite(dx)) else None
+
+
+def voltage_prediction(train: Train, initial: DriveTrainSteadyState, s):
+    """The section state of the orbit at ``train``'s supply voltage predicted along ``initial``'s
+    tangent (:func:`voltage_tangent`): x* + dx*/dV (V - V*), its error second order in the step.
+
+    None where it does not apply: the same voltage, other lock states at the section, another
+    part changed (design, linkage, flywheel, another motor field), no tangent, or a step longer
+    than ``PREDICT_BELOW`` in the scaled unknowns.
+    """
+    dV = train.motor.voltage_V - initial.motor.voltage_V
+    if dV == 0.0 or tuple(s) != tuple(initial.section_lock_states):
+        return None
+    try:
+        same = (initial.flywheel_inertia_kg_m2 == train.flywheel_inertia_kg_m2 and initial.linkage == train.linkage
+                and initial.motor.with_voltage(train.motor.voltage_V) == train.motor
+                and initial.design == train.design)
+    except (TypeError, ValueError):  # parts that do not compare
+        same = False
+    dx = voltage_tangent(train, initial) if same else None
+    if dx is None:
+        return None
+    x = np.array(initial.section_state, dtype=float)
+    sc = TrainMap(train, s, max(float(x[0]), 1.0), train.rtol).sc
+    if np.max(np.abs(dx * dV * sc)) > PREDICT_BELOW:
+        return None
+    return x + dx * dV
 
 
 def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rtol: float = 1e-5,
                   restarts: int = 8, samples: int = 0, warm: bool = False, Phi0=None,
-                  period_s: float | None = None):
+                  period_s: float | None = None, predicted: bool = False):
     """Newton on the section map from (x, s); where the lock states at the section change, march
     one revolution and start again. Returns (x, s, NewtonResult, TrainMap, revolutions).
 
@@ -506,18 +575,24 @@ def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rt
     first iterate's samples are taken over it). ``samples``: each iterate's revolution is sampled
     at that many times, equally spaced over the previous iterate's period (the result's histories,
     without retracing the last revolution, where the period moved by less than 1 % of a spacing).
+    ``predicted``: x is a tangent prediction (:func:`voltage_prediction`) and ``Phi0`` the derivative
+    it was predicted with: after the first chord step on it the next iterate carries the
+    variational equations (the multipliers' source, a Newton step from there), and the iteration
+    stops where it leaves the prediction's neighbourhood (``PREDICT_BELOW``).
+    The maps carry the voltage column (the result's ``section_map_voltage_derivative``).
     """
     n_rev = 0
     nm = tm = None
     for attempt in range(restarts):
-        tm = TrainMap(train, s, max(float(x[0]), 1.0), coarse_rtol, samples)
+        tm = TrainMap(train, s, max(float(x[0]), 1.0), coarse_rtol, samples, voltage_column=True)
         if period_s is not None:
             tm.period_guess = float(period_s)
         J0 = tm.jacobian(Phi0) if (Phi0 is not None and attempt == 0) else None
         nm = newton(tm, tm.to_z(x), Newton(tol=tol, max_iter=max_iterations, backtrack=True, coarse_until=3e-2,
                                            chord_contraction=CHORD_CONTRACTION if J0 is not None else 0.0,
-                                           fresh_jacobian_within=100.0 * tol, chord_accept=CHORD_ACCEPT,
-                                           chord_start_below=CHORD_START_BELOW),
+                                           fresh_jacobian_within=PREDICT_BELOW if predicted else 100.0 * tol,
+                                           chord_accept=CHORD_ACCEPT, chord_start_below=CHORD_START_BELOW,
+                                           radius=PREDICT_BELOW if predicted else math.inf),
                     fine_from_start=warm or J0 is not None, jacobian0=J0)
         n_rev += nm.evaluations
         if nm.converged:
@@ -670,9 +745,20 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
     Phi0 = period0 = None
     if initial is not None:
         period0 = initial.period_s
+        # at another voltage: from the orbit predicted along the initial's tangent, where it applies
+        x_pred = voltage_prediction(train, initial, s)
+        if x_pred is not None:
+            xp, sp, nm, tm, n_newton = solve_section(train, x_pred, s, tol, max_iterations, restarts=1, warm=True,
+                                                     Phi0=initial.section_map_derivative, period_s=period0,
+                                                     samples=samples, predicted=True)
+            n_rev += n_newton
+            if nm.converged:
+                return _result(train, xp, sp, nm, tm, n_rev, samples, time.perf_counter() - t_start, start_label,
+                               own_samples=True)
         Phi = initial.section_map_derivative
         if reuse_jacobian and Phi is not None and Phi.shape == (NV, 9) and np.all(np.isfinite(Phi)):
-            Phi0 = Phi
+            col = initial.section_map_voltage_derivative
+            Phi0 = Phi if col is None else np.column_stack([Phi, col])
     x, s, nm, tm, n_newton = solve_section(train, x, s, tol, max_iterations, warm=initial is not None, Phi0=Phi0,
                                            period_s=period0, samples=samples if Phi0 is not None else 0)
     n_rev += n_newton
@@ -780,7 +866,7 @@ def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start, Phi0=No
     elif Phi0 is not None:
         Phi = Phi0  # the warm start was already within 100 tol of this orbit: its Jacobian is this one's
     if Phi is None:
-        Phi = train.revolution(x, s, with_var=True).Phi
+        Phi = train.revolution(x, s, with_var=True, voltage_column=True).Phi
         n_rev += 1
     mu = tm.multipliers(Phi) if tm is not None else np.full(1, np.nan)
     mu_max = float(np.max(np.abs(mu)))
@@ -821,7 +907,8 @@ def _result(train: Train, x, s, nm, tm, n_rev, samples, run_time, start, Phi0=No
         theta_right_rad=Y[:, MR], psi_right_rad=Y[:, MR + 1], lift_left_N=out[:, 4], lift_right_N=out[:, 5],
         section_state=np.array(x, dtype=float), section_lock_states=(int(s[0]), int(s[1])),
         design=train.design, motor=train.motor, linkage=train.linkage, floquet_multipliers=mu, start=start,
-        inputs=_inputs(train), section_map_derivative=None if Phi is None else np.array(Phi))
+        inputs=_inputs(train), section_map_derivative=np.array(Phi[:NV, :9]),
+        section_map_voltage_derivative=np.array(Phi[:NV, 9]) if Phi.shape[1] > 9 else None)
 
 
 def _extreme(v, sign):
