@@ -5,13 +5,16 @@ Targets (issue 11), ratios measured in this run on the same machine:
   four-bar, both wings; start "resonant") <= 10 cold wing steady states (``flapmech.steady_state``
   of the default design at 9.2 Hz), with its total lift agreeing with a long transient from the same
   orbit (40 revolutions of the hybrid integrator at rtol 1e-10) to 1e-5;
-- a warm-started one (a continuation step: 3.31 V from the 3.3 V orbit) <= 3 cold wing steady states.
+- a warm-started one (a continuation step: 3.31 V from the 3.3 V orbit) <= 3 cold wing steady states
+  (it starts from the orbit predicted along the 3.3 V orbit's voltage tangent; also printed: the
+  same step from an initial without the tangent, the chord path before it).
 Also printed: the start from rest, the slow ramp, and a voltage continuation over 3.25-3.6 V.
 Medians; the machine is shared and noisy.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import sys
 import time
@@ -34,16 +37,22 @@ def main():
     flapmech.steady_state(design)  # compile / load the kernel
     res = drivetrain_steady_state()
     m33 = res.motor.with_voltage(3.31)
+    untangent = dataclasses.replace(res, section_map_voltage_derivative=None)  # no tangent: no prediction
     # interleaved, so that every median sees the same load on the shared machine
-    runs = {"wing": [], "cold": [], "warm": [], "warm_full": []}
+    runs = {"wing": [], "cold": [], "warm": [], "warm_full": [], "warm_chord": []}
     for _ in range(9):
         runs["wing"] += [median_time(lambda: flapmech.steady_state(design), 1) for _ in range(3)]
         runs["cold"].append(median_time(lambda: drivetrain_steady_state(), 1))
         runs["warm"].append(median_time(lambda: drivetrain_steady_state(motor=m33, initial=res, reuse_jacobian=True),
                                         1))
         runs["warm_full"].append(median_time(lambda: drivetrain_steady_state(motor=m33, initial=res), 1))
-    t_wing, t_cold, t_warm, t_warm_full = (statistics.median(runs[k]) for k in ("wing", "cold", "warm", "warm_full"))
-    warm = drivetrain_steady_state(motor=m33, initial=res, reuse_jacobian=True)
+        runs["warm_chord"].append(median_time(
+            lambda: drivetrain_steady_state(motor=m33, initial=untangent, reuse_jacobian=True), 1))
+    t_wing, t_cold, t_warm, t_warm_full, t_chord = (statistics.median(runs[k]) for k in
+                                                     ("wing", "cold", "warm", "warm_full", "warm_chord"))
+    warm, n_warm = counted(lambda: drivetrain_steady_state(motor=m33, initial=res, reuse_jacobian=True))
+    chord, n_chord = counted(lambda: drivetrain_steady_state(motor=m33, initial=untangent, reuse_jacobian=True))
+    _, n_full = counted(lambda: drivetrain_steady_state(motor=m33, initial=untangent))
     # a long transient from the same orbit, independently of the Newton solve
     train = Train(res.design, res.motor, res.linkage, 0.0, 1e-10, 1e-3)
     x, s = res.section_state.copy(), res.section_lock_states
@@ -63,10 +72,13 @@ def main():
           f"(target 1e-5)")
     print(f"(d) warm-started drive-train steady state (3.31 V from 3.3 V), reuse_jacobian=True: median "
           f"{t_warm*1e3:.1f} ms = {t_warm/t_wing:.1f} wing steady states (target <= 3: "
-          f"{'met' if t_warm <= 3 * t_wing else 'NOT met'}); {warm.iterations} Newton iterations on the initial "
-          f"orbit's Jacobian (one revolution with the variational equations), histories from the last one; "
-          f"the default (a new Jacobian every iteration, a retraced revolution): {t_warm_full*1e3:.1f} ms = "
-          f"{t_warm_full/t_wing:.1f}")
+          f"{'met' if t_warm <= 3 * t_wing else 'NOT met'}); from the tangent prediction: {warm.iterations} "
+          f"Newton iterations, revolutions {n_warm} (with / without the variational equations), histories "
+          f"from the last one; the default (reuse_jacobian=False, the same path here): {t_warm_full*1e3:.1f} ms "
+          f"= {t_warm_full/t_wing:.1f}")
+    print(f"    without the tangent (the initial's voltage column dropped): chord steps {t_chord*1e3:.1f} ms = "
+          f"{t_chord/t_wing:.1f} ({chord.iterations} iterations, revolutions {n_chord}); a new Jacobian every "
+          f"iteration: revolutions {n_full}")
     for start in ("rest", "ramp"):
         t0 = time.perf_counter()
         r = drivetrain_steady_state(start=start)
@@ -80,6 +92,26 @@ def main():
     print(f"    voltage continuation 3.25-3.6 V: {dt:.1f} s, {sw.parameter_value.size} points, folds at "
           f"{np.round(sw.fold_values, 4).tolist()} V; at 3.3 V: "
           + ", ".join(f"{r['mean_crank_speed_hz']:.3f} Hz ({'stable' if r['stable'] else 'unstable'})" for r in at))
+
+
+def counted(solve):
+    """(result, "v + p"): ``solve()`` and the revolutions it integrated with (v) and without (p) the
+    variational equations (a revolution with them costs ~1.8 without)."""
+    from flapmech.actuator.drivetrain.solve import Train
+
+    n = {True: 0, False: 0}
+    revolution = Train.revolution
+
+    def counting(self, x, s, **kw):
+        n[bool(kw.get("with_var", False))] += 1
+        return revolution(self, x, s, **kw)
+
+    Train.revolution = counting
+    try:
+        res = solve()
+    finally:
+        Train.revolution = revolution
+    return res, f"{n[True]} + {n[False]}"
 
 
 if __name__ == "__main__":

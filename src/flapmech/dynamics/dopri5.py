@@ -59,10 +59,17 @@ def solution(y, h, K, out):
 
 @njit(_nrt=False, cache=True)
 def error_norm(y, ynew, h, K, atol, rtol):
-    """RMS of the embedded error estimate, scaled by atol + rtol max(|y|, |y_new|) per component."""
-    n = y.shape[0]
+    """RMS of the embedded error estimate, scaled by atol + rtol max(|y|, |y_new|) per component.
+
+    A component with an infinite atol is a constant of the system (the drive train's supply
+    voltage): it is left out of the mean, so that carrying it does not change the steps.
+    """
+    n = 0
     err = 0.0
-    for k in range(n):
+    for k in range(y.shape[0]):
+        if atol[k] == math.inf:
+            continue
+        n += 1
         e = 0.0
         for j in range(7):
             e += E[j] * K[j, k]

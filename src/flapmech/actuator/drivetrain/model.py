@@ -225,11 +225,12 @@ def train_jacobian(y, P, s, J, ws):
         J[Q_IMPULSE, o] = g * k_d
         dnet_dth1 -= dg * tau + g * g * k_d
     _, i_free = motor_current(w, mp)
-    di_dv = 1.0 / mp[MR_OHM] if abs(i_free) < mp[MILIM] else 0.0  # Eq. (28), unless clipped
+    unclipped = abs(i_free) < mp[MILIM]
+    di_dw = -mp[MNKB] / mp[MR_OHM] if unclipped else 0.0  # Eq. (28)
     J[Q_IMPULSE, TH1] = dnet_dth1
-    J[Q_IMPULSE, W1] = -mp[MNKM] * mp[MNKB] * di_dv - mp[MB1]
+    J[Q_IMPULSE, W1] = mp[MNKM] * di_dw - mp[MB1]
     if nv > SUPPLY_V:
-        J[Q_IMPULSE, SUPPLY_V] = mp[MNKM] * di_dv
+        J[Q_IMPULSE, SUPPLY_V] = mp[MNKM] / mp[MR_OHM] if unclipped else 0.0  # d/dV of Eq. (28)
     for b in range(nv):
         J[W1, b] = J[Q_IMPULSE, b] * mp[MINV_I1]
 

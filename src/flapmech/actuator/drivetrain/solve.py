@@ -7,7 +7,12 @@ their values one revolution later. One revolution is one call of the hybrid inte
 (``flapmech.hybrid``) ending on the section; its variational equations, with the saltation
 matrices of every lock switch and the projection onto the section, give the map's derivative, and
 the one periodic-orbit Newton (``steady/newton.py``) finds the fixed point. The eigenvalues of
-the map's derivative are the orbit's nontrivial Floquet multipliers.
+the map's derivative are the orbit's nontrivial Floquet multipliers. The supply voltage rides
+along as a constant variational coordinate (``model.SUPPLY_V``), so the same revolution gives the
+map's derivative in V: with the implicit function theorem, the orbit's voltage tangent
+(:func:`voltage_tangent`), from which a warm start at another voltage predicts its orbit
+(:func:`voltage_prediction`, second order in the step: 3.31 V from 3.3 V starts at residual
+2e-3 instead of 2e-2).
 
 Where to start matters: the default vehicle has two stable operating points at 3.3 V
 (docs/paper-discrepancies.md, the constant-speed assumption). ``start`` says which one is sought:
@@ -136,6 +141,7 @@ class Train:
 
     def atol(self, w_ref: float, rtol: float) -> np.ndarray:
         a = np.full(N_TRAIN, rtol * 1e-9)  # running integrals: relative control
+        a[SUPPLY_V] = math.inf  # a constant: not error-controlled (``dopri5.error_norm``)
         a[TH1] = 1e-3 * rtol
         a[W1] = 1e-3 * rtol * w_ref
         for o in (ML, MR):
@@ -637,7 +643,15 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         wings' resonance, where a start from rest at full voltage settles, or where a slow voltage
         ramp settles.
     initial : DriveTrainSteadyState, optional
-        Warm start from a solved state (skips ``start``).
+        Warm start from a solved state (skips ``start``). Where only the supply voltage differs
+        (the same design, linkage, flywheel and other motor fields; a step of at most
+        ``PREDICT_BELOW`` in the scaled unknowns), Newton starts from the orbit predicted along
+        the initial's voltage tangent (:func:`voltage_prediction`, from its
+        ``section_map_voltage_derivative``) with chord steps on its section-map derivative: one
+        revolution without the variational equations, the next with them (the multipliers'
+        source, a Newton step from there), then as a cold solve; the histories are the last
+        iterate's samples (as with ``reuse_jacobian``). Where that does not converge within the
+        prediction's neighbourhood, the warm start is as without a tangent (``reuse_jacobian``).
     initial_crank_speed_hz : float, optional
         With ``start="resonant"``: the constant-speed guess at this crank speed (Hz) instead of
         the power balance; picks another periodic orbit where there are several.
@@ -658,7 +672,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
     capture : float
         Bounce-capture threshold of the paper-law lock, as a fraction of psi* (``model.lock_transition``).
     reuse_jacobian : bool
-        With ``initial`` (a fast continuation step): Newton starts with chord steps on the initial
+        With ``initial`` and no tangent prediction (another part than the voltage changed, an
+        initial without ``section_map_voltage_derivative``): Newton starts with chord steps on the initial
         orbit's section-map derivative (revolutions without the variational equations), refreshed
         where a chord step contracts poorly, unless the initial is more than 0.1 (scaled residual)
         from the orbit; the first iterate predicted to lie within 100 ``tol`` of the orbit is
