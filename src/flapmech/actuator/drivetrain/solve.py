@@ -582,9 +582,11 @@ def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rt
     at that many times, equally spaced over the previous iterate's period (the result's histories,
     without retracing the last revolution, where the period moved by less than 1 % of a spacing).
     ``predicted``: x is a tangent prediction (:func:`voltage_prediction`) and ``Phi0`` the derivative
-    it was predicted with: after the first chord step on it the next iterate carries the
-    variational equations (the multipliers' source, a Newton step from there), and the iteration
-    stops where it leaves the prediction's neighbourhood (``PREDICT_BELOW``).
+    it was predicted with: the first iterate is integrated at ``coarse_rtol`` (its residual, ~1e-3
+    on a small voltage step, is only needed to ~5 %: measured 2.0e-3 at rtol 1e-7 against 1.95e-3
+    at 1e-5), after the chord step on ``Phi0`` the next iterate carries the variational equations
+    (the multipliers' source, a Newton step from there), and the iteration stops where it leaves
+    the prediction's neighbourhood (``PREDICT_BELOW``).
     The maps carry the voltage column (the result's ``section_map_voltage_derivative``).
     """
     n_rev = 0
@@ -599,7 +601,7 @@ def solve_section(train: Train, x, s, tol: float, max_iterations: int, coarse_rt
                                            fresh_jacobian_within=PREDICT_BELOW if predicted else 100.0 * tol,
                                            chord_accept=CHORD_ACCEPT, chord_start_below=CHORD_START_BELOW,
                                            radius=PREDICT_BELOW if predicted else math.inf),
-                    fine_from_start=warm or J0 is not None, jacobian0=J0)
+                    fine_from_start=(warm or J0 is not None) and not predicted, jacobian0=J0)
         n_rev += nm.evaluations
         if nm.converged:
             return tm.to_x(nm.z), s, nm, tm, n_rev
@@ -648,8 +650,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         ``PREDICT_BELOW`` in the scaled unknowns), Newton starts from the orbit predicted along
         the initial's voltage tangent (:func:`voltage_prediction`, from its
         ``section_map_voltage_derivative``) with chord steps on its section-map derivative: one
-        revolution without the variational equations, the next with them (the multipliers'
-        source, a Newton step from there), then as a cold solve; the histories are the last
+        revolution without the variational equations (at rtol 1e-5), the next with them (the
+        multipliers' source, a Newton step from there), then as a cold solve; the histories are the last
         iterate's samples (as with ``reuse_jacobian``). Where that does not converge within the
         prediction's neighbourhood, the warm start is as without a tangent (``reuse_jacobian``).
     initial_crank_speed_hz : float, optional
