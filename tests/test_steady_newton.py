@@ -102,3 +102,27 @@ def test_a_map_without_a_zero_is_reported_as_not_converged(kw):
     nm = newton(no_zero, Z_STAR + 0.3, Newton(tol=1e-8, max_iter=12, **kw),
                 jacobian0=np.eye(3) if kw else None)
     assert not nm.converged and nm.message != "converged" and nm.residual >= 0.1
+
+
+def test_a_square_root_kink_makes_newton_cycle_and_the_stall_window_stops_it_early():
+    """F(z) = sign(z) sqrt|z| (the shape of a map at a grazing contact): Newton's step is exactly
+    z -> -z, a two-cycle that never converges. The default stall test gives up after 9 iterates;
+    a window of 2 after 3 gives up at the 4th, with the same message."""
+    calls = []
+
+    def kink(z, with_var, fine):
+        calls.append(1)
+        x = float(z[0])
+        r = np.sqrt(abs(x))
+        return MapEvaluation(np.array([np.sign(x) * r]), np.array([[0.5 / r]]) if with_var else None)
+
+    slow = newton(kink, [0.01], Newton(tol=1e-10, max_step=1.0, skip_last_variational=False))
+    n_slow = len(calls)
+    calls.clear()
+    fast = newton(kink, [0.01], Newton(tol=1e-10, max_step=1.0, skip_last_variational=False,
+                                       stall_window=2, stall_after=3))
+    assert not slow.converged and not fast.converged
+    assert "stalled" in slow.message and "stalled" in fast.message
+    assert np.allclose(slow.history, 0.1)  # the residual repeats: |F(+-0.01)| = 0.1
+    assert len(fast.history) == 4 and n_slow == len(slow.history) == 9
+    assert len(calls) == 4

@@ -258,7 +258,10 @@ def _segments(stable, frequency_hz):
 # passes the section, so its secant is no guide; the multipliers do not depend on the section).
 _FOLD_NEAR = 0.1  # min |eig(G_z)| below which a fold is near: go on in arclength
 _FOLD_POSSIBLE = 0.3  # ... below which a failed or jumping natural step is taken to have passed one
-_MIN_STEP = 1e-6  # arclength step (scaled) below which the corrector has stalled (a kink)
+_MIN_STEP = 1e-5  # arclength step (scaled) below which the corrector has stalled (a kink)
+# A natural corrector whose residual has not halved in two iterations, after three, is cycling
+# across a kink of the map (the wing grazing its lock: the map has a square-root term there)
+_STALL_WINDOW, _STALL_AFTER = 2, 3
 _KINK_CURVATURE = 1e3  # a turn of the tangent sharper than this (rad per unit arclength) is a kink
 _RANGE_MARGIN = 0.1  # fraction of the range the trace may leave it by to get round a fold
 
@@ -493,7 +496,8 @@ class _Tracer:
                                               skip_last_variational=False, reuse_below=SKIP_VAR_RESIDUAL,
                                               chord_contraction=CHORD_CONTRACTION if J0 is not None else 0.0,
                                               broyden=J0 is not None, fresh_jacobian_within=SKIP_VAR_RESIDUAL,
-                                              trust_jacobian0=True),
+                                              trust_jacobian0=True, stall_window=_STALL_WINDOW,
+                                              stall_after=_STALL_AFTER),
                     fine_from_start=True, jacobian0=J0)
         if not nm.converged:
             return None

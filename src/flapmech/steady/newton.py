@@ -61,6 +61,10 @@ class Newton:
     chord_accept : an iterate reached by a step on an older Jacobian (not its predecessor's own)
     converges only at chord_accept * tol.  broyden : chord steps update the stepping Jacobian by
     Broyden's rank-one formula (the returned ``jacobian`` stays the last one computed).
+    stall_window, stall_after : after more than ``stall_after`` iterates, the iteration has stalled
+    when the residual is not below half the smallest one before the last ``stall_window`` (a
+    corrector cycling across a kink of the map, e.g. the wing grazing its lock, stops early with
+    a window of 2 after 3).
     """
 
     tol: float = 1e-6
@@ -77,6 +81,8 @@ class Newton:
     broyden: bool = False
     trust_jacobian0: bool = False
     chord_start_below: float = float("inf")
+    stall_window: int = 5
+    stall_after: int = 8
 
 
 @dataclass
@@ -177,7 +183,7 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         if res <= method.tol * (1.0 if newton_step else method.chord_accept) and fine:
             converged = True
             break
-        if len(hist) > 8 and res > 0.5 * min(hist[:-5]):
+        if len(hist) > method.stall_after and res > 0.5 * min(hist[:-method.stall_window]):
             msg = f"Newton stalled at residual {res:.2e} (no fixed point of the period map nearby)"
             break
         # a chord evaluation keeps the old Jacobian where it still contracts (or on the first step
