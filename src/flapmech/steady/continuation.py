@@ -743,8 +743,10 @@ class _Tracer:
                 return "jump"
         return None
 
-    def creep(self, hist, lam, branch, depth=6):
-        """Approach lam from the last solution in halved steps, following the branch as far as it goes."""
+    def creep(self, hist, lam, branch, depth=3):
+        """Approach lam from the last solution in halved steps, following the branch as far as it goes
+        (to within 1/8 of the step: where it needs to go closer, the branch usually ends at a graze of
+        the lock, and a fresh solve follows)."""
         hist = list(hist)
         for _ in range(depth):
             last = hist[-1]
