@@ -119,6 +119,23 @@ def reference_steady(osc, rtol=1e-12, tol=1e-6, max_cycles=400):
     return lift, max_cycles
 
 
+def response_floor(design, fr, rtol):
+    """The least work any point-by-point frequency response can do: one integration of each requested
+    point's own orbit (half a period, or a whole one where it breaks the symmetry) at the solution's
+    tolerance, from its section state. Returns (right-hand sides, seconds)."""
+    from flapmech.dynamics.model import Oscillator
+    from flapmech.dynamics.simulate import run
+
+    osc = Oscillator.from_design(design)
+    m = fr.requested
+    jobs = []
+    for f, t0, x, sym in zip(fr.frequency_hz[m], fr.section_time_s[m], fr.section_state[m], fr.symmetric_orbit[m]):
+        jobs.append((osc.at_frequency(f), x, t0, t0 + (0.5 if sym else 1.0) / f))
+    t = time.perf_counter()
+    n = sum(run(o, x, a, b, rtol=rtol, atol=rtol * 1e-3).n_fev for o, x, a, b in jobs)
+    return n, time.perf_counter() - t
+
+
 def median_time(fn, n):
     ts = []
     for _ in range(n):
@@ -170,6 +187,10 @@ def main():
           f"{fr.variational_evaluations} of its half periods with variational equations; "
           f"{fr.frequency_hz.size} points, peak {fr.peak_amplitude_deg:.3f} deg at {fr.peak_frequency_hz:.5f} Hz; "
           f"per point {t_fr/200*1e3:.1f} ms")
+    n_floor, t_floor = response_floor(design, fr, 1e-7)
+    print(f"    floor (one integration of each requested point's own orbit, nothing else): {n_floor} right-hand "
+          f"sides = {n_floor/ss.rhs_evaluations:.0f} cold steady states in counted work, {t_floor:.2f} s = "
+          f"{t_floor/t_ss2:.0f} in time; the response does {fr.rhs_evaluations/n_floor:.2f}x its floor")
 
 
 if __name__ == "__main__":
