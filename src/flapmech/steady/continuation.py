@@ -33,6 +33,7 @@ from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import InputError, check_range
 from flapmech.results import figure_axes, jsonable, result_repr
+from flapmech.roots import illinois
 from flapmech.steady.newton import MapEvaluation, Newton, newton
 from flapmech.steady.shooting import MAX_STEPS_PER_HALF_PERIOD, Shooting, _peak, steady_state
 
@@ -873,33 +874,15 @@ class _Tracer:
         return out
 
     def locate_fold(self, a: _Point, b: _Point, max_iter=5):
-        """The fold between a and b (tangent frequency components of opposite signs): a secant
-        (regula falsi, Illinois) on that component along the arc. Returns (points, lambda)."""
-        pts = []
-        s_lo, s_hi = 0.0, float(a.tangent @ (b.u - a.u))
-        f_lo, f_hi = a.tangent[4], b.tangent[4]
-        side = 0
-        for _ in range(max_iter):
-            s = s_lo + (s_hi - s_lo) * f_lo / (f_lo - f_hi)
+        """The fold between a and b (tangent frequency components of opposite signs): regula falsi
+        (``flapmech.roots.illinois``) on that component along the arc. Returns (points, lambda)."""
+        def turn(s, near):
             step = self.arc_step(a, a.tangent, s)
-            if step is None:
-                break
-            c = step[0]
-            pts.append((s, c))
-            fc = c.tangent[4]
-            if abs(fc) < 1e-5:
-                break
-            if np.sign(fc) == np.sign(f_lo):
-                s_lo, f_lo = s, fc
-                if side == -1:
-                    f_hi *= 0.5
-                side = -1
-            else:
-                s_hi, f_hi = s, fc
-                if side == 1:
-                    f_lo *= 0.5
-                side = 1
-        pts.sort(key=lambda sc: sc[0])
+            return None if step is None else (step[0].tangent[4], step[0])
+
+        evals, _ = illinois(turn, 0.0, a.tangent[4], float(a.tangent @ (b.u - a.u)), b.tangent[4], ftol=1e-5,
+                            max_evaluations=max_iter)
+        pts = sorted([(s, c) for s, _, c in evals], key=lambda sc: sc[0])
         # lambda' = t_lambda is linear in s near the fold: fit it through the two points nearest
         # the fold, and integrate it from the nearest one to its zero
         near = sorted([(0.0, a), (float(a.tangent @ (b.u - a.u)), b)] + pts, key=lambda sc: abs(sc[1].tangent[4]))

@@ -10,6 +10,7 @@ from flapmech.actuator.drivetrain.results import DriveTrainSteadyState
 from flapmech.actuator.drivetrain.solve import drivetrain_steady_state, resolve_parts
 from flapmech.design import Design
 from flapmech.errors import InputError, check_range
+from flapmech.roots import illinois
 
 
 @dataclass(frozen=True)
@@ -51,7 +52,7 @@ def size_flywheel(design: Design | None = None, motor=None, linkage=None, ripple
                   rtol: float = 0.01, max_evaluations: int = 12, **solve_kwargs) -> FlywheelSizing:
     """The flywheel inertia on the motor shaft that brings the crank-speed ripple to ``ripple_target``.
 
-    A bracketing root find (Illinois regula falsi) on u = log I_1 for log(ripple / target): the
+    A bracketing root find (``flapmech.roots.illinois``) on u = log I_1 for log(ripple / target): the
     ripple falls roughly as 1 / I_1 once inertia dominates, so this is nearly linear in u. Each
     evaluation is a periodic solve warm-started from the nearest one already solved.
 
@@ -115,22 +116,8 @@ def size_flywheel(design: Design | None = None, motor=None, linkage=None, ripple
         u_lo, g_lo, r_lo = u_hi, g_hi, r_hi
         u_hi = u_hi + 1.5 * g_hi
         g_hi, r_hi = solve(u_hi)
-    side = 0
-    best = min(((g_lo, r_lo), (g_hi, r_hi)), key=lambda item: abs(item[0]))
-    while abs(best[0]) > tol_g and len(solved) < max_evaluations:
-        u = (u_lo * g_hi - u_hi * g_lo) / (g_hi - g_lo)
-        g, r = solve(u)
-        if abs(g) < abs(best[0]):
-            best = (g, r)
-        if g > 0.0:
-            u_lo, g_lo = u, g
-            if side == 1:
-                g_hi *= 0.5
-            side = 1
-        else:
-            u_hi, g_hi = u, g
-            if side == -1:
-                g_lo *= 0.5
-            side = -1
+    evals, _ = illinois(lambda u, near: solve(u), u_lo, g_lo, u_hi, g_hi, ftol=tol_g,
+                        max_evaluations=max_evaluations - len(solved))
+    best = min([(g_lo, r_lo), (g_hi, r_hi)] + [(g, r) for _, g, r in evals], key=lambda item: abs(item[0]))
     return finish(best[1], abs(best[0]) <= tol_g)
 
