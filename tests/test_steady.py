@@ -47,6 +47,31 @@ def test_floquet_multipliers_agree_with_finite_difference_monodromy(design, ss):
     np.testing.assert_allclose(mu[:2], mu_fd[:2], rtol=1e-4, atol=1e-6)
 
 
+def test_floquet_modulus_is_the_decay_rate_of_a_marched_perturbation(design):
+    """What |mu| means, checked without variational equations or differences: a perturbed orbit
+    marched period by period (rtol 1e-11) approaches the unperturbed one by |mu| per period once
+    the faster mode has died. 8.5 Hz: the slowest-decaying orbit of the default sweep (|mu| 0.79),
+    just below the grazes of the lock at 8.51-8.7 Hz (docs/paper-discrepancies.md, item 20)."""
+    f = 8.5
+    ss = steady_state(design, f)
+    assert ss.converged and ss.stable
+    osc = Oscillator.from_design(design).at_frequency(f)
+    T, t0, w = 1 / f, ss.section_time_s, 2 * math.pi * f
+    D = np.array([1.0, 1.0, 1 / w, 1 / w])
+
+    def period(y):
+        return run(osc, y, t0, t0 + T, rtol=1e-11, atol=1e-14).y_end[:4]
+
+    ref = pert = ss.section_state
+    pert = pert + 1e-5 * np.array([0.5, -0.5, 0.5, 0.5]) / D
+    dev = []
+    for _ in range(10):
+        ref, pert = period(ref), period(pert)
+        dev.append(np.linalg.norm(D * (pert - ref)))
+    rate = (dev[-1] / dev[3]) ** (1 / 6)
+    assert rate == pytest.approx(ss.floquet_max_abs, rel=0.02)
+
+
 def test_variational_jacobian_is_the_derivative_of_the_rhs(design):
     rng = np.random.default_rng(3)
     for model in ("paper", "dickinson1999", "whitney2010"):
