@@ -72,3 +72,38 @@ def run_period(design, f, t0, y0):
 
     osc = Oscillator.from_design(design).at_frequency(f)
     return run(osc, y0, t0, t0 + 1.0 / f, rtol=1e-11, atol=1e-14).y_end[:4]
+
+
+def test_where_the_wing_grazes_its_lock_the_steady_state_is_a_period_3_orbit():
+    """At 11.22 Hz the default wing's one lock contact per stroke lasts ~2 us (a graze: the
+    half-period map has a square-root term there, docs/paper-discrepancies.md item 20). The
+    symmetric shooting has no fixed point, the whole-period one finds an unstable orbit, and a
+    march settles on an orbit that repeats after three drive periods: steady_state returns that."""
+    design = flapmech.default_design()
+    f = 11.2211055
+    ss = steady_state(design, f)
+    assert ss.converged and ss.stable and ss.periods == 3, ss.message
+    assert "period-3" in ss.message and ss.to_dict()["periods"] == 3
+    one = steady_state(design, f, method=Shooting(max_periods=1))
+    assert one.converged and not one.symmetric_orbit and not one.stable  # what it gave before
+    # checked by integration alone: back to the start after 3 periods, not after 1 or 2
+    from flapmech.dynamics.model import Oscillator
+    from flapmech.dynamics.simulate import run
+
+    osc = Oscillator.from_design(design).at_frequency(f)
+    t0, x, T, w = ss.section_time_s, ss.section_state, 1 / f, 2 * np.pi * f
+    tr = run(osc, x, t0, t0 + 3 * T, t0 + T * np.arange(4), rtol=1e-11, atol=1e-14)
+    gap = [np.max(np.abs((tr.y[k, :4] - x) * [1, 1, 1 / w, 1 / w])) for k in (1, 2, 3)]
+    assert gap[2] < 1e-6 and min(gap[:2]) > 1e-4
+    assert ss.mean_lift_N == pytest.approx((tr.y[3, 4] - tr.y[0, 4]) / (3 * T), rel=1e-6)
+    assert ss.t[-1] - ss.t[0] == pytest.approx(3 * T)
+    # stable: a perturbed start comes back (decay per 3 periods ~ |mu|)
+    e = 1e-5 * np.array([1.0, -1.0, w, w])
+    a = run(osc, x + e, t0, t0 + 12 * T, rtol=1e-11, atol=1e-14).y_end[:4]
+    b = run(osc, x, t0, t0 + 12 * T, rtol=1e-11, atol=1e-14).y_end[:4]
+    assert np.max(np.abs((a - b) * [1, 1, 1 / w, 1 / w])) < 1e-5 * ss.floquet_max_abs ** 2
+
+
+def test_an_aperiodic_graze_is_reported_as_such():
+    ss = steady_state(flapmech.default_design(), 8.51515)
+    assert not ss.converged and "aperiodic" in ss.message

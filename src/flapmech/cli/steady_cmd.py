@@ -26,7 +26,9 @@ def steady_cmd(
         "Print one JSON object (SI, one wing): frequency_hz, flap_amplitude_deg, rotation_max_deg, mean_lift_N, "
         "mean_input_power_W, converged, stable, floquet_max_abs, model, then mean_aero_power_W, "
         "mean_loss_power_W, peak_drive_torque_Nm, phase_lag_deg, residual, iterations, message and "
-        "symmetric_orbit (false: an orbit that breaks the mirror symmetry, solved over the whole period).")),
+        "symmetric_orbit (false: an orbit that breaks the mirror symmetry, solved over the whole period) and "
+        "periods (the drive periods after which the orbit repeats: 1, or 2-6 for a subharmonic orbit where "
+        "the wing grazes its lock).")),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write one steady period (Fig. 6) to this PNG/SVG."),
 ):
     """Periodic steady state of one wing by Newton shooting: amplitude, rotation, lift, power, stability."""
@@ -51,7 +53,8 @@ def steady_cmd(
     from rich.console import Console
     from rich.table import Table
 
-    tab = Table(title=f"{d.name}: periodic steady state at {ss.frequency_hz:g} Hz (one wing)")
+    sub = f", repeating every {ss.periods} drive periods" if ss.periods > 1 else ""
+    tab = Table(title=f"{d.name}: periodic steady state at {ss.frequency_hz:g} Hz (one wing{sub})")
     tab.add_column("quantity")
     tab.add_column("value", justify="right")
     for name, val in (("flap amplitude", f"{ss.flap_amplitude_deg:.3f} deg"),

@@ -543,7 +543,9 @@ class _Tracer:
 
     def _fresh_solve(self, lam, requested):
         f = lam * self.f_ref
-        ss = steady_state(self.design, f, method=Shooting(rtol=self.m.rtol, tol=self.m.tol), oscillator=self.osc)
+        # period-1 orbits only: the response follows them (a subharmonic is a point of no curve here)
+        ss = steady_state(self.design, f, method=Shooting(rtol=self.m.rtol, tol=self.m.tol, max_periods=1),
+                          oscillator=self.osc)
         self.work[0] += ss.rhs_evaluations
         if not ss.converged:
             return None

@@ -30,6 +30,11 @@ from flapmech.results import figure_axes, jsonable, result_repr
 from flapmech.steady.newton import MapEvaluation, Newton, newton
 
 
+#: Drive periods marched (from the one-harmonic guess) to find a subharmonic orbit's period, and
+#: how closely the march must repeat itself after n periods (scaled state) to be taken as one.
+SUBHARMONIC_MARCH = 60
+SUBHARMONIC_CLOSURE = 1e-5
+
 #: A half period takes a few hundred steps; an iterate that needs this many has left the orbit's
 #: neighbourhood (a Newton step into a chattering state) and is abandoned.
 MAX_STEPS_PER_HALF_PERIOD = 200_000
@@ -46,6 +51,11 @@ class Shooting:
     transient_cycles : drive periods integrated from the initial guess before Newton starts.
     symmetric : shoot over half a period using the mirror symmetry (default) or the whole period.
     samples : output samples per period of the returned time histories.
+    periods : the orbit's period in drive periods; > 1 shoots over that many (a subharmonic orbit,
+    whole periods, ``symmetric`` not used).
+    max_periods : where no period-1 orbit is found, march from the one-harmonic guess for
+    ``SUBHARMONIC_MARCH`` periods and shoot for an orbit of up to this many periods that the march
+    repeats (1: do not look). Near a graze of the lock the attractor can be period 2 or 3.
     """
 
     rtol: float = 1e-7
@@ -55,6 +65,8 @@ class Shooting:
     symmetric: bool = True
     samples: int = 256
     coarse_rtol: float = 1e-5
+    periods: int = 1
+    max_periods: int = 6
 
 
 @dataclass(frozen=True)
@@ -96,6 +108,7 @@ class SteadyState:
     model: dict = field(default_factory=dict, repr=False)
     rhs_evaluations: int = 0  # right-hand sides the solve evaluated (Newton, transient): its cost
     symmetric_orbit: bool = True  # found as a mirror-symmetric orbit (half-period shooting)
+    periods: int = 1  # the orbit repeats after this many drive periods (> 1: a subharmonic)
 
     def summary(self) -> dict:
         """Scalars, as ``flapmech steady --json`` prints them."""
@@ -106,14 +119,15 @@ class SteadyState:
             mean_loss_power_W=self.mean_loss_power_W, peak_drive_torque_Nm=self.peak_drive_torque_Nm,
             phase_lag_deg=self.phase_lag_deg, converged=self.converged, stable=self.stable,
             floquet_max_abs=self.floquet_max_abs, residual=self.residual, iterations=self.iterations,
-            message=self.message, symmetric_orbit=self.symmetric_orbit, model=self.model)
+            message=self.message, symmetric_orbit=self.symmetric_orbit, periods=self.periods, model=self.model)
 
     def to_dict(self) -> dict:
         """:meth:`summary`, JSON-safe (NaN as None): what ``flapmech steady --json`` prints."""
         return jsonable(self.summary())
 
     def __repr__(self) -> str:
-        return result_repr(f"SteadyState at {self.frequency_hz:g} Hz", dict(
+        return result_repr(f"SteadyState at {self.frequency_hz:g} Hz"
+                           + (f" (period {self.periods} drive periods)" if self.periods > 1 else ""), dict(
             flap_amplitude_deg=self.flap_amplitude_deg, rotation_max_deg=self.rotation_max_deg,
             mean_lift_N=self.mean_lift_N, mean_input_power_W=self.mean_input_power_W,
             floquet_max_abs=self.floquet_max_abs, stable=self.stable), "converged", self.converged, self.message)
@@ -148,6 +162,7 @@ class SteadyState:
         axes[2].set_ylabel("lift, one wing (mN)")
         axes[2].set_xlabel("time (drive periods)")
         axes[0].set_title(f"periodic steady state at {self.frequency_hz:.4g} Hz"
+                          + (f", period {self.periods} drive periods" if self.periods > 1 else "")
                           + ("" if self.converged else " (NOT converged)"))
         for ax in axes:
             ax.grid(alpha=0.3)
@@ -237,7 +252,8 @@ def steady_state(design: Design, frequency_hz: float | None = None, *, method: S
     if that does not converge, it starts again after a three-period transient from it, and if
     the half-period (mirror-symmetric) shooting still fails -- the orbit may have broken the
     symmetry, which the lock and the capture at the stop allow -- it shoots over the whole
-    period from a longer transient.
+    period from a longer transient. If no period-1 orbit is found at all, it looks for a
+    subharmonic one (``Shooting.max_periods``): the result's ``periods`` says which.
     """
     out = _solve(design, frequency_hz, method, initial, oscillator)
     if out.converged or initial is not None:
@@ -253,7 +269,58 @@ def steady_state(design: Design, frequency_hz: float | None = None, *, method: S
         n_fev += out.rhs_evaluations
         if out.converged:
             break
+    # no period-1 orbit, or only an unstable one that breaks the symmetry (where the wing grazes its
+    # lock): the motion may settle on a subharmonic orbit instead
+    lost = not out.converged or (not out.symmetric_orbit and not out.stable)
+    if lost and method.periods == 1 and method.max_periods > 1:
+        sub = _subharmonic(design, frequency_hz, method, oscillator,
+                           "unstable" if out.converged else "not found")
+        n_fev += sub.rhs_evaluations
+        if sub.converged and (sub.stable or not out.converged):
+            out = sub
+        elif not out.converged:
+            out = replace(out, message=f"{out.message}; {sub.message}")
     return replace(out, rhs_evaluations=n_fev)
+
+
+def _subharmonic(design, frequency_hz, method, oscillator, why="not found") -> SteadyState:
+    """March from the one-harmonic guess, find the fewest periods n <= max_periods after which the
+    motion repeats itself, and shoot over n periods from a section of the march's end, at the fine
+    tolerance from the start (near a graze the map is only as smooth as its integration), and once
+    more at 1/100 of it if that stalls."""
+    f = design.drive.frequency_hz if frequency_hz is None else frequency_hz
+    osc = (oscillator or Oscillator.from_design(design)).at_frequency(f)
+    T = 1.0 / f
+    t_g, y_g = harmonic_guess(osc)
+    m = SUBHARMONIC_MARCH
+    tr = run(osc, y_g, t_g, t_g + m * T, t_g + T * np.arange(m + 1), rtol=method.rtol, atol=method.rtol * 1e-3)
+    if not tr.ok:
+        return replace(_failed(osc, f, "the subharmonic search's march failed"), rhs_evaluations=tr.n_fev)
+    X = tr.y[:, :4] * _scale(osc.params[OMEGA])
+    n_max = min(int(method.max_periods), m // 4)
+    closure = [float(np.max(np.abs(X[m - n + 1:] - X[m - 2 * n + 1:m - n + 1]))) for n in range(1, n_max + 1)]
+    n = next((k + 1 for k, c in enumerate(closure) if c <= SUBHARMONIC_CLOSURE), None)
+    if n is None or n == 1:
+        what = (f"marched {m} periods, the motion repeats itself after 1 to {n_max} periods to no better than "
+                f"{min(closure):.1e} (aperiodic, e.g. where the wing grazes its lock)") if n is None else \
+            "the march repeats itself every period, but no period-1 orbit converged from it"
+        return replace(_failed(osc, f, f"no subharmonic orbit: {what}"), rhs_evaluations=tr.n_fev)
+    sec = _section(osc, tr.y_end[:4], t_g + m * T, 1, method.rtol)
+    if sec is None:
+        return replace(_failed(osc, f, "the subharmonic search's march failed"), rhs_evaluations=tr.n_fev)
+    (t0, x, _), n_sec = sec
+    n_fev = tr.n_fev + n_sec
+    for rtol in (method.rtol, max(method.rtol * 1e-2, 1e-12)):
+        m_n = replace(method, periods=n, symmetric=False, max_periods=1, rtol=rtol, coarse_rtol=rtol)
+        out = _solve(design, f, m_n, (t0, x), oscillator)
+        n_fev += out.rhs_evaluations
+        if out.converged:
+            break
+    msg = (f"converged to a period-{n} orbit (the period-1 orbit: {why}; the motion "
+           f"marched from the one-harmonic guess repeats itself every {n} periods"
+           + ("" if rtol == method.rtol else f"; integrated at rtol {rtol:.0e}") + ")") if out.converged else \
+        f"the period-{n} orbit the march suggests did not converge: {out.message}"
+    return replace(out, message=msg, rhs_evaluations=n_fev)
 
 
 def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
@@ -262,8 +329,10 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     osc = (oscillator or Oscillator.from_design(design)).at_frequency(f)
     w = osc.params[OMEGA]
     T = 1.0 / f
-    span = T / 2 if method.symmetric else T
-    sign = -1.0 if method.symmetric else 1.0
+    n_per = max(int(method.periods), 1)
+    symmetric = bool(method.symmetric) and n_per == 1
+    span = T / 2 if symmetric else n_per * T
+    sign = -1.0 if symmetric else 1.0
     D = _scale(w)
     n_transient = 0
     if initial is None:
@@ -278,7 +347,7 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     else:
         t0, x = float(initial[0]), np.asarray(initial[1], float).copy()
         s0 = int(lock_state(x[1], osc.params[PSI_STAR]))
-    n_span = int(method.samples) // 2 if method.symmetric else int(method.samples)
+    n_span = int(method.samples) // 2 if symmetric else int(method.samples) * n_per
     t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
     held = s0 not in (-1, 0, 1)
     n_fev = [n_transient]
@@ -301,16 +370,17 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         return replace(_failed(osc, f, nm.message), rhs_evaluations=n_fev[0])
     x_tr, tr = nm.evaluation.payload
     Phi = None if nm.jacobian is None else D[None, :] * nm.jacobian / D[:, None] + sign * np.eye(4)
-    out = _finish(osc, f, t0, x_tr, tr, Phi, method, nm.converged, nm.residual, nm.iterations, nm.message)
-    return replace(out, rhs_evaluations=n_fev[0], symmetric_orbit=bool(method.symmetric))
+    out = _finish(osc, f, t0, x_tr, tr, Phi, symmetric, n_per, nm.converged, nm.residual, nm.iterations, nm.message)
+    return replace(out, rhs_evaluations=n_fev[0], symmetric_orbit=symmetric)
 
 
-def _finish(osc, f, t0, x, tr, Phi, method, converged, res, it, msg):
-    """The result from the converged iterate's own trajectory ``tr`` (started at x), monodromy ``Phi``."""
-    T = 1.0 / f
+def _finish(osc, f, t0, x, tr, Phi, symmetric, periods, converged, res, it, msg):
+    """The result from the converged iterate's own trajectory ``tr`` (started at x), monodromy ``Phi``
+    (of the half period if ``symmetric``, else of the ``periods`` drive periods)."""
+    T = periods / f
     n_span = tr.t.size - 1
     Y = tr.y
-    if method.symmetric:
+    if symmetric:
         # the second half period is the first with the sign of the mechanical states flipped
         Y2 = Y[1:].copy()
         Y2[:, :4] *= -1
@@ -322,7 +392,7 @@ def _finish(osc, f, t0, x, tr, Phi, method, converged, res, it, msg):
     means = (Y[-1, 4:] - Y[0, 4:]) / T
     out = np.zeros((t.size, 6))
     outputs_along(t, np.ascontiguousarray(Y), *osc.kernel_args, out)
-    mu = np.linalg.eigvals(Phi @ Phi if method.symmetric else Phi)
+    mu = np.linalg.eigvals(Phi @ Phi if symmetric else Phi)
     mu_max = float(np.max(np.abs(mu)))
     theta = Y[:, 0]
     amp = _peak(theta)
@@ -339,7 +409,7 @@ def _finish(osc, f, t0, x, tr, Phi, method, converged, res, it, msg):
         converged=converged, residual=float(res), iterations=int(it), message=msg, t=t,
         theta_rad=theta, psi_rad=Y[:, 1], theta_dot_rad_s=Y[:, 2], psi_dot_rad_s=Y[:, 3], phi_rad=out[:, 5],
         lift_N=out[:, 0], input_power_W=out[:, 3], section_time_s=float(t0), section_state=np.asarray(x).copy(),
-        model=osc.model_dict())
+        model=osc.model_dict(), periods=int(periods))
 
 
 def _peak(v: np.ndarray) -> float:
