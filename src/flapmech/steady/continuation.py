@@ -33,6 +33,7 @@ from flapmech.dynamics.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import InputError, check_range
 from flapmech.results import figure_axes, jsonable, result_repr
+from flapmech.roots import illinois
 from flapmech.steady.newton import MapEvaluation, Newton, newton
 from flapmech.steady.shooting import MAX_STEPS_PER_HALF_PERIOD, Shooting, _peak, steady_state
 
@@ -258,7 +259,10 @@ def _segments(stable, frequency_hz):
 # passes the section, so its secant is no guide; the multipliers do not depend on the section).
 _FOLD_NEAR = 0.1  # min |eig(G_z)| below which a fold is near: go on in arclength
 _FOLD_POSSIBLE = 0.3  # ... below which a failed or jumping natural step is taken to have passed one
-_MIN_STEP = 1e-6  # arclength step (scaled) below which the corrector has stalled (a kink)
+_MIN_STEP = 1e-5  # arclength step (scaled) below which the corrector has stalled (a kink)
+# A natural corrector whose residual has not halved in two iterations, after three, is cycling
+# across a kink of the map (the wing grazing its lock: the map has a square-root term there)
+_STALL_WINDOW, _STALL_AFTER = 2, 3
 _KINK_CURVATURE = 1e3  # a turn of the tangent sharper than this (rad per unit arclength) is a kink
 _RANGE_MARGIN = 0.1  # fraction of the range the trace may leave it by to get round a fold
 
@@ -493,7 +497,8 @@ class _Tracer:
                                               skip_last_variational=False, reuse_below=SKIP_VAR_RESIDUAL,
                                               chord_contraction=CHORD_CONTRACTION if J0 is not None else 0.0,
                                               broyden=J0 is not None, fresh_jacobian_within=SKIP_VAR_RESIDUAL,
-                                              trust_jacobian0=True),
+                                              trust_jacobian0=True, stall_window=_STALL_WINDOW,
+                                              stall_after=_STALL_AFTER),
                     fine_from_start=True, jacobian0=J0)
         if not nm.converged:
             return None
@@ -538,7 +543,9 @@ class _Tracer:
 
     def _fresh_solve(self, lam, requested):
         f = lam * self.f_ref
-        ss = steady_state(self.design, f, method=Shooting(rtol=self.m.rtol, tol=self.m.tol), oscillator=self.osc)
+        # period-1 orbits only: the response follows them (a subharmonic is a point of no curve here)
+        ss = steady_state(self.design, f, method=Shooting(rtol=self.m.rtol, tol=self.m.tol, max_periods=1),
+                          oscillator=self.osc)
         self.work[0] += ss.rhs_evaluations
         if not ss.converged:
             return None
@@ -739,8 +746,10 @@ class _Tracer:
                 return "jump"
         return None
 
-    def creep(self, hist, lam, branch, depth=6):
-        """Approach lam from the last solution in halved steps, following the branch as far as it goes."""
+    def creep(self, hist, lam, branch, depth=3):
+        """Approach lam from the last solution in halved steps, following the branch as far as it goes
+        (to within 1/8 of the step: where it needs to go closer, the branch usually ends at a graze of
+        the lock, and a fresh solve follows)."""
         hist = list(hist)
         for _ in range(depth):
             last = hist[-1]
@@ -867,33 +876,15 @@ class _Tracer:
         return out
 
     def locate_fold(self, a: _Point, b: _Point, max_iter=5):
-        """The fold between a and b (tangent frequency components of opposite signs): a secant
-        (regula falsi, Illinois) on that component along the arc. Returns (points, lambda)."""
-        pts = []
-        s_lo, s_hi = 0.0, float(a.tangent @ (b.u - a.u))
-        f_lo, f_hi = a.tangent[4], b.tangent[4]
-        side = 0
-        for _ in range(max_iter):
-            s = s_lo + (s_hi - s_lo) * f_lo / (f_lo - f_hi)
+        """The fold between a and b (tangent frequency components of opposite signs): regula falsi
+        (``flapmech.roots.illinois``) on that component along the arc. Returns (points, lambda)."""
+        def turn(s, near):
             step = self.arc_step(a, a.tangent, s)
-            if step is None:
-                break
-            c = step[0]
-            pts.append((s, c))
-            fc = c.tangent[4]
-            if abs(fc) < 1e-5:
-                break
-            if np.sign(fc) == np.sign(f_lo):
-                s_lo, f_lo = s, fc
-                if side == -1:
-                    f_hi *= 0.5
-                side = -1
-            else:
-                s_hi, f_hi = s, fc
-                if side == 1:
-                    f_lo *= 0.5
-                side = 1
-        pts.sort(key=lambda sc: sc[0])
+            return None if step is None else (step[0].tangent[4], step[0])
+
+        evals, _ = illinois(turn, 0.0, a.tangent[4], float(a.tangent @ (b.u - a.u)), b.tangent[4], ftol=1e-5,
+                            max_evaluations=max_iter)
+        pts = sorted([(s, c) for s, _, c in evals], key=lambda sc: sc[0])
         # lambda' = t_lambda is linear in s near the fold: fit it through the two points nearest
         # the fold, and integrate it from the nearest one to its zero
         near = sorted([(0.0, a), (float(a.tangent @ (b.u - a.u)), b)] + pts, key=lambda sc: abs(sc[1].tangent[4]))
