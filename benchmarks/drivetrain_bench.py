@@ -73,8 +73,9 @@ def main():
     print(f"(d) warm-started drive-train steady state (3.31 V from 3.3 V), reuse_jacobian=True: median "
           f"{t_warm*1e3:.1f} ms = {t_warm/t_wing:.1f} wing steady states (target <= 3: "
           f"{'met' if t_warm <= 3 * t_wing else 'NOT met'}); from the tangent prediction: {warm.iterations} "
-          f"Newton iterations, revolutions {n_warm} (with / without the variational equations), histories "
-          f"from the last one; the default (reuse_jacobian=False, the same path here): {t_warm_full*1e3:.1f} ms "
+          f"Newton iterations, revolutions {n_warm} (with / without the variational equations; the first "
+          f"without at rtol 1e-5), histories from the last one; the default (reuse_jacobian=False: no prediction, "
+          f"a Jacobian every iteration, as before): {t_warm_full*1e3:.1f} ms "
           f"= {t_warm_full/t_wing:.1f}")
     print(f"    without the tangent (the initial's voltage column dropped): chord steps {t_chord*1e3:.1f} ms = "
           f"{t_chord/t_wing:.1f} ({chord.iterations} iterations, revolutions {n_chord}); a new Jacobian every "

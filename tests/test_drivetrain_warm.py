@@ -1,6 +1,6 @@
 """A warm-started drive-train steady state (a continuation step, 3.3 V -> 3.31 V on the default vehicle).
 
-At another supply voltage the warm start begins at the orbit predicted along the initial's tangent
+At another supply voltage the warm start (``reuse_jacobian=True``) begins at the orbit predicted along the initial's tangent
 (its section-map derivative with the voltage column), checked here against finite differences of
 solved orbits, against the old start and against a cold solve. Without the tangent (an initial that
 carries no voltage column) the warm start is as before: chord steps on the initial orbit's Jacobian
@@ -44,7 +44,7 @@ def warm_pair(unpredicted):
 
 @pytest.fixture(scope="module")
 def predicted(base):
-    return drivetrain_steady_state(motor=base.motor.with_voltage(3.31), initial=base)
+    return drivetrain_steady_state(motor=base.motor.with_voltage(3.31), initial=base, reuse_jacobian=True)
 
 
 @pytest.fixture(scope="module")
@@ -153,8 +153,8 @@ def test_warm_starts_integrate_the_variational_equations_less(base, unpredicted,
     monkeypatch.setattr(solve.Train, "revolution", counted)
     motor = base.motor.with_voltage(3.31)
     seen = {}
-    for key, initial, reuse in (("chord", unpredicted, True), ("full", unpredicted, False), ("predicted", base, False),
-                                ("predicted+reuse", base, True)):
+    for key, initial, reuse in (("chord", unpredicted, True), ("full", unpredicted, False), ("predicted", base, True),
+                                ("default", base, False)):
         counts.update({True: 0, False: 0})
         drivetrain_steady_state(motor=motor, initial=initial, reuse_jacobian=reuse)
         seen[key] = dict(counts)
@@ -165,7 +165,8 @@ def test_warm_starts_integrate_the_variational_equations_less(base, unpredicted,
     assert seen["chord"][True] == 1 and seen["full"][True] >= 2
     assert work("chord") < work("full")
     # from the prediction: one chord revolution, one with the variational equations, one to finish
-    assert seen["predicted"] == seen["predicted+reuse"] == {True: 1, False: 2}
+    assert seen["predicted"] == {True: 1, False: 2}
+    assert seen["default"] == seen["full"]  # the default warm start does not predict (opt-in)
     assert work("predicted") < work("chord")
 
 

@@ -645,7 +645,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         wings' resonance, where a start from rest at full voltage settles, or where a slow voltage
         ramp settles.
     initial : DriveTrainSteadyState, optional
-        Warm start from a solved state (skips ``start``). Where only the supply voltage differs
+        Warm start from a solved state (skips ``start``). With ``reuse_jacobian``, where only the
+        supply voltage differs
         (the same design, linkage, flywheel and other motor fields; a step of at most
         ``PREDICT_BELOW`` in the scaled unknowns), Newton starts from the orbit predicted along
         the initial's voltage tangent (:func:`voltage_prediction`, from its
@@ -653,7 +654,9 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         revolution without the variational equations (at rtol 1e-5), the next with them (the
         multipliers' source, a Newton step from there), then as a cold solve; the histories are the last
         iterate's samples (as with ``reuse_jacobian``). Where that does not converge within the
-        prediction's neighbourhood, the warm start is as without a tangent (``reuse_jacobian``).
+        prediction's neighbourhood, the warm start is as without a tangent. Opt-in like the chord
+        steps: the orbit agrees with the default's to ``tol``, not to the last digits (the wing
+        optimizer of docs/tutorial.md ends elsewhere when the default warm starts change so).
     initial_crank_speed_hz : float, optional
         With ``start="resonant"``: the constant-speed guess at this crank speed (Hz) instead of
         the power balance; picks another periodic orbit where there are several.
@@ -674,8 +677,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
     capture : float
         Bounce-capture threshold of the paper-law lock, as a fraction of psi* (``model.lock_transition``).
     reuse_jacobian : bool
-        With ``initial`` and no tangent prediction (another part than the voltage changed, an
-        initial without ``section_map_voltage_derivative``): Newton starts with chord steps on the initial
+        With ``initial``: the tangent prediction above where it applies; else (another part than
+        the voltage changed, an initial without ``section_map_voltage_derivative``) Newton starts with chord steps on the initial
         orbit's section-map derivative (revolutions without the variational equations), refreshed
         where a chord step contracts poorly, unless the initial is more than 0.1 (scaled residual)
         from the orbit; the first iterate predicted to lie within 100 ``tol`` of the orbit is
@@ -763,7 +766,7 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
     if initial is not None:
         period0 = initial.period_s
         # at another voltage: from the orbit predicted along the initial's tangent, where it applies
-        x_pred = voltage_prediction(train, initial, s)
+        x_pred = voltage_prediction(train, initial, s) if reuse_jacobian else None
         if x_pred is not None:
             xp, sp, nm, tm, n_newton = solve_section(train, x_pred, s, tol, max_iterations, restarts=1, warm=True,
                                                      Phi0=initial.section_map_derivative, period_s=period0,
