@@ -34,6 +34,7 @@ OUTPUTS = {
     "iterations": ("i", "1", "Newton iterations of the shooting solve"),
     "stable": ("b", "1", "converged and all Floquet multipliers inside the unit circle"),
     "converged": ("b", "1", "the shooting solve met its tolerance"),
+    "periods": ("i", "1", "drive periods after which the orbit repeats (more than 1: a subharmonic, at a graze)"),
     "wing_mass_kg": ("f", "kg", "mass of one wing"),
 }
 PEAK_OUTPUTS = {

@@ -275,7 +275,7 @@ class Evaluator:
         self.h = problem.mission.search.frequency_step
         f = problem.op.crank_speed_hz
         self.freqs = (f * math.exp(-self.h), f, f * math.exp(self.h))
-        self.method = method or Shooting(rtol=1e-7)
+        self.method = method or Shooting(rtol=1e-7, max_periods=1)  # operating points are period-1 orbits
         self.solves = 0
         self.analyses = 0
 
@@ -473,7 +473,7 @@ def refine_peak(design: Design, crank_speed_hz: float, warm_state, *, width: flo
     """
     from scipy.optimize import minimize_scalar
 
-    method = method or Shooting()
+    method = method or Shooting(max_periods=1)
     osc = Oscillator.from_design(design)
     known = {}  # f -> (phase, y0)
     known[crank_speed_hz] = warm_state

@@ -325,7 +325,7 @@ def resolve_parts(design, motor, linkage):
 
 
 #: The constant-speed guess needs the wings' power to ~1e-4, not to the orbit's accuracy.
-_GUESS_SHOOTING = dict(rtol=1e-5, coarse_rtol=1e-5, tol=1e-4, samples=16)
+_GUESS_SHOOTING = dict(rtol=1e-5, coarse_rtol=1e-5, tol=1e-4, samples=16, max_periods=1)  # a period-1 guess
 
 
 def _ideal_wing_state(design: Design, frequency_hz: float, warm, phase: float = 0.0):
