@@ -655,8 +655,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         multipliers' source, a Newton step from there), then as a cold solve; the histories are the last
         iterate's samples (as with ``reuse_jacobian``). Where that does not converge within the
         prediction's neighbourhood, the warm start is as without a tangent. Opt-in like the chord
-        steps: the orbit agrees with the default's to ``tol``, not to the last digits (the wing
-        optimizer of docs/tutorial.md ends elsewhere when the default warm starts change so).
+        steps: the orbit agrees with the default's to ``tol``, not to the last digits, and the
+        default warm starts (the co-design's hover-voltage search among them) stay as before.
     initial_crank_speed_hz : float, optional
         With ``start="resonant"``: the constant-speed guess at this crank speed (Hz) instead of
         the power balance; picks another periodic orbit where there are several.
