@@ -49,6 +49,7 @@ from flapmech.dynamics.springs import is_held, lock_state
 from flapmech.errors import ConvergenceError, InputError, check_range
 from flapmech.hybrid.integrator import STATUS_OK, STATUS_TEXT, integrate
 from flapmech.hybrid.systems import TRAIN
+from flapmech.roots import illinois
 from flapmech.steady.newton import MapEvaluation, Newton, newton
 
 STARTS = ("resonant", "rest", "ramp")
@@ -425,7 +426,7 @@ def constant_speed_guess(train: Train, f_guess_hz: float | None):
 
     The wings run on the ideal sinusoid at the linkage's amplitude and a constant speed. Without
     ``f_guess_hz`` the speed is where the motor's output power (Eq. 30) first falls to what both
-    wings absorb, sweeping up from low speed with warm starts and refined by regula falsi to 1e-3
+    wings absorb, sweeping up from low speed with warm starts and refined by regula falsi (``flapmech.roots``) to 1e-3
     (a guess: Newton on the coupled map does the rest).
     """
     from flapmech.actuator.motor import crank_speed_for_load_rad_s, output_power_W
@@ -457,27 +458,15 @@ def constant_speed_guess(train: Train, f_guess_hz: float | None):
         warm = w_k
     else:  # cannot happen: at the no-load speed the motor gives nothing
         return grid[-1], y_k
-    side = 0
-    f_best, s_best, y_best = hi, s_hi, y_hi
     p_scale = float(output_power_W(motor, TWO_PI * hi)) + 2.0 * abs(s_hi)
-    for _ in range(8):  # Illinois regula falsi on the power balance
-        f = (lo * s_hi - hi * s_lo) / (s_hi - s_lo)
-        near = w_lo if (f - lo) < (hi - f) and w_lo is not None else w_hi
-        s_f, y_f, w_f = surplus(f, near)
-        if abs(s_f) < abs(s_best):
-            f_best, s_best, y_best = f, s_f, y_f
-        if abs(s_f) <= 1e-3 * p_scale or hi - lo <= 1e-3 * hi:
-            break
-        if s_f > 0.0:
-            lo, s_lo, w_lo = f, s_f, w_f
-            if side == 1:
-                s_hi *= 0.5
-            side = 1
-        else:
-            hi, s_hi, w_hi = f, s_f, w_f
-            if side == -1:
-                s_lo *= 0.5
-            side = -1
+
+    def balance(f, near):  # the power balance, warm-started from the nearer end of the bracket
+        s_f, y_f, w_f = surplus(f, near[1])
+        return s_f, (y_f, w_f)
+
+    evals, _ = illinois(balance, lo, s_lo, hi, s_hi, ftol=1e-3 * p_scale, xrtol=1e-3, max_evaluations=8,
+                        payload_a=None if w_lo is None else (None, w_lo), payload_b=(y_hi, w_hi))
+    f_best, _, (y_best, _) = min([(hi, s_hi, (y_hi, w_hi))] + evals, key=lambda e: abs(e[1]))
     return f_best, y_best
 
 
@@ -678,8 +667,8 @@ def drivetrain_steady_state(design: Design | None = None, motor=None, linkage=No
         Bounce-capture threshold of the paper-law lock, as a fraction of psi* (``model.lock_transition``).
     reuse_jacobian : bool
         With ``initial``: the tangent prediction above where it applies; else (another part than
-        the voltage changed, an initial without ``section_map_voltage_derivative``) Newton starts with chord steps on the initial
-        orbit's section-map derivative (revolutions without the variational equations), refreshed
+        the voltage changed, an initial without ``section_map_voltage_derivative``) Newton starts
+        with chord steps on the initial orbit's section-map derivative (revolutions without the variational equations), refreshed
         where a chord step contracts poorly, unless the initial is more than 0.1 (scaled residual)
         from the orbit; the first iterate predicted to lie within 100 ``tol`` of the orbit is
         integrated with them (its Floquet multipliers: as accurate as a cold solve's); the
