@@ -122,7 +122,7 @@ def reference_steady(osc, rtol=1e-12, tol=1e-6, max_cycles=400):
 def response_floor(design, fr, rtol):
     """The least work any point-by-point frequency response can do: one integration of each requested
     point's own orbit (half a period, or a whole one where it breaks the symmetry) at the solution's
-    tolerance, from its section state. Returns (right-hand sides, seconds)."""
+    tolerance, from its section state. Returns (right-hand sides, median seconds of 5)."""
     from flapmech.dynamics.model import Oscillator
     from flapmech.dynamics.simulate import run
 
@@ -131,9 +131,8 @@ def response_floor(design, fr, rtol):
     jobs = []
     for f, t0, x, sym in zip(fr.frequency_hz[m], fr.section_time_s[m], fr.section_state[m], fr.symmetric_orbit[m]):
         jobs.append((osc.at_frequency(f), x, t0, t0 + (0.5 if sym else 1.0) / f))
-    t = time.perf_counter()
     n = sum(run(o, x, a, b, rtol=rtol, atol=rtol * 1e-3).n_fev for o, x, a, b in jobs)
-    return n, time.perf_counter() - t
+    return n, median_time(lambda: [run(o, x, a, b, rtol=rtol, atol=rtol * 1e-3) for o, x, a, b in jobs], 5)
 
 
 def median_time(fn, n):
