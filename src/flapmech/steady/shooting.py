@@ -53,7 +53,8 @@ class Shooting:
     samples : output samples per period of the returned time histories.
     periods : the orbit's period in drive periods; > 1 shoots over that many (a subharmonic orbit,
     whole periods, ``symmetric`` not used).
-    max_periods : where no period-1 orbit is found, march from the one-harmonic guess for
+    max_periods : where no period-1 orbit is found (or only an unstable one that breaks the
+    symmetry), march from the one-harmonic guess for
     ``SUBHARMONIC_MARCH`` periods and shoot for an orbit of up to this many periods that the march
     repeats (1: do not look). Near a graze of the lock the attractor can be period 2 or 3.
     """
@@ -252,8 +253,10 @@ def steady_state(design: Design, frequency_hz: float | None = None, *, method: S
     if that does not converge, it starts again after a three-period transient from it, and if
     the half-period (mirror-symmetric) shooting still fails -- the orbit may have broken the
     symmetry, which the lock and the capture at the stop allow -- it shoots over the whole
-    period from a longer transient. If no period-1 orbit is found at all, it looks for a
-    subharmonic one (``Shooting.max_periods``): the result's ``periods`` says which.
+    period from a longer transient. If that finds no orbit, or only an unstable one (where the
+    wing grazes its lock), it looks for the subharmonic orbit a march settles on
+    (``Shooting.max_periods``) and returns it if it converges (and is stable, in the second case):
+    the result's ``periods`` says how many drive periods it repeats after.
     """
     out = _solve(design, frequency_hz, method, initial, oscillator)
     if out.converged or initial is not None:
