@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from flapmech.solvers.drivetrain import (DriveTrainSweep, Ramp, Resonant, Rest, Warm, drivetrain_continuation,
-                                         drivetrain_steady_state, start_from)
+                                         drivetrain_steady_state, start_from, vehicle_start)
 from flapmech.errors import InputError
 from flapmech.vehicle import VehicleParts
 
@@ -62,11 +62,100 @@ def test_a_start_from_rest_settles_on_the_fast_point_by_an_independent_integrati
     assert abs(speeds[-1] - speeds[-2]) < 1e-4 * speeds[-1]  # settled
 
 
-def test_a_slow_voltage_ramp_reaches_the_resonant_point(resonant):
-    ramp = drivetrain_steady_state(start=Ramp())
+def test_a_slow_voltage_ramp_reaches_the_resonant_point(resonant, from_rest):
+    ramp = drivetrain_steady_state(start=Ramp(2.0))
     assert ramp.converged and ramp.start == "ramp"
     assert ramp.mean_crank_speed_hz == pytest.approx(resonant.mean_crank_speed_hz, rel=1e-6)
     assert ramp.total_lift_N == pytest.approx(resonant.total_lift_N, rel=1e-5)
+    # ... where switching on at full voltage runs off to the fast point, and so does a ramp too short
+    # for the crank to follow (0.3 s measured; 0.35 s reaches the resonance)
+    assert from_rest.mean_crank_speed_hz > 1.5 * ramp.mean_crank_speed_hz
+    short = drivetrain_steady_state(start=Ramp(0.1))
+    assert short.mean_crank_speed_hz == pytest.approx(from_rest.mean_crank_speed_hz, rel=1e-6)
+
+
+def _train(vehicle_or_parts):
+    from flapmech.solvers.drivetrain.section import Train
+    from flapmech.solvers.drivetrain.solve import vehicle_parts
+
+    p = vehicle_parts(vehicle_or_parts)
+    return Train(p.design, p.motor, p.linkage, p.flywheel_inertia_kg_m2, 1e-7, 1e-3)
+
+
+def _at_rest():
+    x = np.zeros(9)
+    x[0] = 1e-3
+    return x
+
+
+def test_a_ramp_tending_to_zero_length_is_the_switch_on_at_full_voltage():
+    """The state one revolution after switching on: a ramp of length e differs from it by O(e)."""
+    from flapmech.solvers.drivetrain.section import next_state
+    from flapmech.solvers.drivetrain.startup import ramped_from_rest
+
+    train = _train(None)
+    rev = train.revolution(_at_rest(), (0, 0), rtol=1e-10)
+    x_rest = next_state(train, _at_rest(), rev)
+    gaps = []
+    for e in (1e-3, 1e-4):
+        x, s, n = ramped_from_rest(train, Ramp(e), _at_rest(), (0, 0), rtol=1e-10)
+        assert n == 1 and s == rev.s_end
+        gaps.append(np.max(np.abs(x - x_rest) / np.maximum(np.abs(x_rest), 1.0)))
+    assert gaps[1] < 1e-3
+    assert gaps[1] < 0.2 * gaps[0]  # first order in the ramp's length
+
+
+def test_the_time_ramp_converges_as_its_slices_shrink(monkeypatch):
+    """The supply held over slices of RAMP_SLICE_S: halving them moves the state after a 2 s ramp by ~1e-6."""
+    import flapmech.solvers.drivetrain.startup as startup
+
+    train = _train(None)
+    got = {}
+    for slice_s in (1e-3, 2.5e-4):
+        monkeypatch.setattr(startup, "RAMP_SLICE_S", slice_s)
+        x, s, n = startup.ramped_from_rest(train, Ramp(2.0), _at_rest(), (0, 0))
+        got[slice_s] = x
+    rel = np.max(np.abs(got[1e-3] - got[2.5e-4]) / np.maximum(np.abs(got[2.5e-4]), 1.0))
+    assert rel < 1e-5
+    assert 8.0 < got[1e-3][0] / (2 * np.pi) < 11.0  # near the wings' resonance when the ramp ends
+
+
+def test_the_throttle_ramp_on_the_cell_is_the_driver_at_each_throttle():
+    """What the motor sees part way up the ramp is the driver's (V, R) at that throttle: d V_oc behind
+    J(d) R_i + R_on (``vehicle.cell_supply``), the motor's own resistance added."""
+    from flapmech.solvers.drivetrain.startup import ramp_supply
+    from flapmech.vehicle import cell_supply, default_vehicle, vehicle_at
+
+    v = default_vehicle().replace(driver=dict(on_resistance_ohm=0.05))
+    for soc, d in ((1.0, 1.0), (0.4, 0.7)):
+        train = _train(vehicle_at(v, soc, d))
+        ramp = vehicle_start(v.replace(startup=dict(mode="ramp")), d)
+        r_m = train.motor.resistance_ohm
+        for u in (0.0, 0.3, 1.0):
+            V, R = ramp_supply(train, ramp, u)
+            want = cell_supply(v, soc, u * d)
+            assert V == pytest.approx(want[0], rel=1e-12, abs=1e-15)
+            assert R == pytest.approx(want[1] + r_m, rel=1e-12)
+        assert ramp_supply(train, ramp, 1.0) == (train.motor.voltage_V, train.motor.total_resistance_ohm)
+
+
+@pytest.fixture(scope="module")
+def half_charge():
+    from flapmech.vehicle import default_vehicle, vehicle_at
+
+    v = default_vehicle()
+    parts = vehicle_at(v, 0.5, 1.0)
+    return {mode: drivetrain_steady_state(parts, start=vehicle_start(v, 1.0, mode)) for mode in ("rest", "ramp")}
+
+
+def test_on_the_cell_a_soft_start_reaches_the_resonant_branch_where_rest_does_not(half_charge):
+    """The default vehicle at state of charge 0.5 (3.82 V) and full throttle: switched on at once it
+    runs off to the fast point; its 2 s throttle ramp brings it onto the resonant branch."""
+    rest, ramp = half_charge["rest"], half_charge["ramp"]
+    assert rest.converged and ramp.converged and rest.stable and ramp.stable
+    assert rest.mean_crank_speed_hz > 19.0 and ramp.mean_crank_speed_hz < 11.0
+    assert ramp.total_lift_N > 10 * rest.total_lift_N
+    assert ramp.left.flap_amplitude_deg > 60.0 > 20.0 > rest.left.flap_amplitude_deg
 
 
 def test_warm_start_reproduces_and_json_contract(resonant):

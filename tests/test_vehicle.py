@@ -14,7 +14,7 @@ from flapmech.actuator.motor import load_motor
 from flapmech.cli import main
 from flapmech.design import default_design, load_design, save_design
 from flapmech.errors import InputError
-from flapmech.solvers.drivetrain import Resonant, drivetrain_steady_state
+from flapmech.solvers.drivetrain import Ramp, drivetrain_steady_state, vehicle_start
 from flapmech.vehicle import (FLYWHEEL_MATERIALS, SECTIONS, Flywheel, Vehicle, default_vehicle, load_vehicle,
                               save_vehicle, vehicle_from_dict, vehicle_to_toml)
 
@@ -33,7 +33,8 @@ radius_m = "5 mm"
 thickness_m = "2 mm"
 material = "brass"
 [startup]
-mode = "resonant"
+mode = "ramp"
+ramp_s = "1 s"
 """
 
 
@@ -51,7 +52,7 @@ def test_default_vehicle_is_the_default_design_on_the_kp00_and_the_synthesized_l
     design, motor, linkage, fw = v.parts()
     assert motor == load_motor("kp00")
     assert fw == 0.0 and v.flywheel_mass_kg == 0.0
-    assert v.startup.mode == "resonant"
+    assert v.startup.mode == "rest" and v.startup.ramp_s == 2.0  # switched on as the paper's vehicle would be
     synth = synthesize_double_fourbar()
     # the synthesis is an iterative optimum: its last digits follow the CPU's floating-point kernels
     for got, want in ((linkage.left, synth.left), (linkage.right, synth.right)):
@@ -72,7 +73,7 @@ def test_default_vehicle_is_the_default_design_on_the_kp00_and_the_synthesized_l
 def test_round_trip_is_exact(tmp_path, custom):
     for v in (default_vehicle(), load_vehicle(custom),
               load_vehicle(custom).replace(flywheel=Flywheel(inertia_kg_m2=3.3e-9),
-                                           startup=dict(mode="ramp", ramp_revolutions=150),
+                                           startup=dict(mode="rest", ramp_s=0.75),
                                            linkage=dict(right_coupler_m=0.0401, left_coupler_m=0.0401,
                                                         right_crank_phase_rad=1.0 / 3.0))):
         p = save_vehicle(v, tmp_path / "v.toml")
@@ -89,7 +90,8 @@ def test_partial_file_takes_the_defaults(custom):
     assert v.name == "custom"
     assert v.wing.span_m == pytest.approx(0.15) and v.wing.chord_m == d.wing.chord_m
     assert v.springs == d.springs and v.linkage == d.linkage
-    assert v.startup.ramp_revolutions == 200
+    assert v.startup.mode == "ramp" and v.startup.ramp_s == 1.0
+    assert vehicle_from_dict({"startup": {"mode": "ramp"}}).startup.ramp_s == d.startup.ramp_s
     assert "wing.span_m" in v.keys_from_file and "wing.chord_m" not in v.keys_from_file
     motor = v.parts().motor
     kp00 = load_motor("kp00")
@@ -141,7 +143,10 @@ BAD = [
     ('[motor]\ngear_ratio = 0\n', "motor.gear_ratio", "allowed"),
     ('[motor]\nvoltage_V = 3\n', "motor.voltage_V", "unknown key"),
     ('[startup]\nmode = "fast"\n', "startup.mode", "'rest'"),
-    ('[startup]\nramp_revolutions = 2.5\n', "startup.ramp_revolutions", "allowed"),
+    ('[startup]\nramp_s = "0 s"\n', "startup.ramp_s", "allowed"),
+    ('[startup]\nramp_s = "2 mm"\n', "startup.ramp_s", "s"),
+    ('[startup]\nramp_revolutions = 200\n', "startup.ramp_revolutions", "unknown key"),
+    ('[startup]\nmode = "resonant"\n', "startup.mode", "solver seed"),
     ('[linkage]\nright_crank_m = "30 mm"\n', "linkage.right_crank_m", "crank-rocker"),
     ('[linkage]\nleft_branch = "sideways"\n', "linkage.left_branch", "'crossed'"),
     ('[linkage]\nleft_crank_pivot_x_m = "1 mm"\n', "linkage.left_crank_pivot_x_m", "coincide"),
@@ -177,7 +182,7 @@ def test_cli_show_export_validate(tmp_path, capsys, custom):
     assert main(["vehicle", "show", str(custom), "--json"]) == 0
     cap = capsys.readouterr()
     shown = json.loads(cap.out)
-    assert "gives 9 of" in cap.err
+    assert "gives 10 of" in cap.err
     assert shown["keys_from_file"] == sorted(load_vehicle(custom).keys_from_file)
     assert shown["derived"]["flywheel_mass_kg"] == pytest.approx(8500.0 * math.pi * 0.005 ** 2 * 0.002)
     assert shown["derived"]["linkage_amplitude_deg"] == pytest.approx(30.0, abs=1e-6)
@@ -208,7 +213,8 @@ def drivetrain_pair(custom):
     buf = io.StringIO()
     with contextlib.redirect_stdout(buf):
         assert main(["drivetrain", str(custom), "--json"]) == 0
-    direct = flapmech.drivetrain_steady_state(load_vehicle(custom).parts(), start=Resonant())
+    v = load_vehicle(custom)
+    direct = flapmech.drivetrain_steady_state(v.parts(), start=Ramp(v.startup.ramp_s))
     return json.loads(buf.getvalue()), direct
 
 
@@ -228,7 +234,8 @@ def test_drivetrain_options_with_a_vehicle(custom, capsys, drivetrain_pair):
     # --flywheel replaces the vehicle's; the rest of the vehicle (its supply, gear ratio) stays
     assert main(["drivetrain", str(custom), "--json", "--flywheel", "0"]) == 0
     bare = json.loads(capsys.readouterr().out)
-    direct = flapmech.drivetrain_steady_state(load_vehicle(custom).parts()._replace(flywheel_inertia_kg_m2=0.0))
+    v = load_vehicle(custom)
+    direct = flapmech.drivetrain_steady_state(v.parts()._replace(flywheel_inertia_kg_m2=0.0), start=vehicle_start(v))
     assert bare["flywheel_inertia_kg_m2"] == 0.0
     assert bare["total_lift_N"] == pytest.approx(direct.total_lift_N, rel=0, abs=1e-9)
     assert bare["speed_ripple"] > 2 * drivetrain_pair[0]["speed_ripple"]  # the flywheel smoothed the crank
@@ -248,3 +255,86 @@ def test_steady_on_a_vehicle_file_uses_its_wing(custom, tmp_path, capsys):
     assert results[0] == results[1]
     default_lift = flapmech.steady_state(default_design()).mean_lift_N
     assert results[0]["mean_lift_N"] != pytest.approx(default_lift, rel=1e-6)  # the 150 mm wing, not the default
+
+
+def test_resonant_is_refused_as_a_way_to_switch_a_vehicle_on():
+    with pytest.raises(InputError, match="--start resonant") as err:
+        default_vehicle().replace(startup=dict(mode="resonant"))
+    assert "\n" not in str(err.value)
+    with pytest.raises(InputError, match="startup.mode"):
+        vehicle_from_dict({"startup": {"mode": "resonant"}})
+
+
+@pytest.fixture(scope="module")
+def on_the_cell(custom):
+    """`flapmech drivetrain VEHICLE --state-of-charge 0.5 --json` of the custom vehicle."""
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        assert main(["drivetrain", str(custom), "--state-of-charge", "0.5", "--json"]) == 0
+    return json.loads(buf.getvalue())
+
+
+def test_drivetrain_json_on_the_cell_says_how_it_was_switched_on_and_whether_it_flies(custom, on_the_cell):
+    from flapmech.vehicle import cell_supply
+
+    v = load_vehicle(custom)
+    d = on_the_cell
+    assert d["startup"] == {"mode": "ramp", "ramp_s": 1.0} and d["start"] == "ramp"
+    assert d["state_of_charge"] == 0.5 and d["throttle"] == 1.0
+    # the motor sees the cell's open-circuit voltage at full throttle behind R_m + R_i + R_on + wiring
+    b = v.battery
+    assert d["drive"]["voltage_V"] == pytest.approx(b.open_circuit_voltage_V(0.5), rel=1e-12)
+    assert d["open_circuit_voltage_V"] == pytest.approx(b.open_circuit_voltage_V(0.5), rel=1e-12)
+    kp00 = load_motor("kp00")
+    assert d["drive"]["resistance_ohm"] == pytest.approx(
+        kp00.resistance_ohm + b.internal_resistance_ohm + v.driver.on_resistance_ohm + 0.2, rel=1e-12)
+    assert cell_supply(v, 0.5).voltage_V == pytest.approx(d["drive"]["voltage_V"], rel=1e-15)
+    # lift / weight from the JSON's own numbers, and the weight from its parts: the cell, the brass
+    # disc (rho pi r^2 t) and the mission's motor, gearbox and control are lines of it
+    assert d["lift_to_weight"] == pytest.approx(d["total_lift_N"] / d["vehicle_weight_N"], rel=1e-12)
+    assert d["flies"] == (d["lift_to_weight"] > 1.0 and d["stable"])
+    assert d["verdict"].startswith("flies" if d["flies"] else "does not fly")
+    from flapmech.cli.flight_cmd import built_budget
+    from flapmech.optimize.mission import default_mission
+
+    budget = built_budget(v, drivetrain_steady_state(v.parts_at(0.5), start=vehicle_start(v, 1.0)))
+    lines = {i.part: i.mass_kg for i in budget.items}
+    assert lines["battery"] == b.mass_kg
+    assert lines["flywheel"] == pytest.approx(8500.0 * math.pi * 0.005 ** 2 * 0.002, rel=1e-12)
+    m = default_mission().vehicle
+    assert (lines["motor"], lines["gearbox"], lines["control"]) == (m.motor_mass_kg, m.gearbox_mass_kg,
+                                                                   m.control_mass_kg)
+    assert d["vehicle_weight_N"] == pytest.approx(math.fsum(lines.values()) * v.environment.gravity_m_s2, rel=1e-12)
+
+
+def test_drivetrain_json_on_the_bench_supply_also_weighs_the_vehicle(drivetrain_pair):
+    payload, direct = drivetrain_pair
+    assert payload["startup"] == {"mode": "ramp", "ramp_s": 1.0}
+    assert "state_of_charge" not in payload
+    assert payload["lift_to_weight"] == pytest.approx(payload["total_lift_N"] / payload["vehicle_weight_N"],
+                                                      rel=1e-12)
+
+
+def test_vehicle_show_prints_units_the_built_weight_and_a_verdict(custom, capsys, monkeypatch):
+    monkeypatch.setenv("COLUMNS", "200")  # one table row a line
+    assert main(["vehicle", "show", str(custom), "--json"]) == 0
+    fly = json.loads(capsys.readouterr().out)["does_it_fly"]
+    assert fly["startup"] == {"mode": "ramp", "ramp_s": 1.0}
+    parts = {i["part"]: i["mass_kg"] for i in fly["mass_budget"]}
+    assert {"battery", "flywheel", "motor", "wing spar"} <= set(parts)
+    assert fly["vehicle_weight_N"] == pytest.approx(math.fsum(parts.values()) * 9.81, rel=1e-12)
+    assert fly["lift_to_weight"] == pytest.approx(fly["total_lift_N"] / fly["vehicle_weight_N"], rel=1e-12)
+    assert main(["vehicle", "show", str(custom)]) == 0
+    out = capsys.readouterr().out
+    rows = {line.split("│")[1].strip(): line.split("│")[2].strip() for line in out.splitlines()
+            if line.count("│") >= 4}
+    assert rows["wing.span_m"] == "150 mm"
+    assert rows["supply.voltage_V"] == "3.1 V" and rows["supply.series_resistance_ohm"] == "0.2 ohm"
+    assert rows["flywheel.radius_m"] == "5 mm" and rows["startup.ramp_s"] == "1 s"
+    assert rows["battery.mass_kg"].endswith(" g") and rows["linkage.right_crank_phase_rad"].endswith(" deg")
+    assert rows["built weight"].endswith(" gf") and " N = " in rows["built weight"]
+    verdict = out.strip().splitlines()[-1]
+    assert verdict.startswith("custom: flies" if fly["flies"] else "custom: does not fly"), verdict

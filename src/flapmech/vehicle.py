@@ -8,7 +8,8 @@ A :class:`Vehicle` is a design (its sections ``environment``, ``wing``, ``spring
 * ``[flywheel]``: on the motor shaft, an inertia or a solid disc (radius, thickness, material);
   none is allowed;
 * ``[linkage]``: the double four-bar's geometry, both sides written out;
-* ``[startup]``: how the vehicle is switched on (which operating point it reaches);
+* ``[startup]``: how the vehicle is switched on from rest, at full supply or by a linear ramp of
+  it (which operating point it reaches);
 * ``[driver]``: the averaged PWM motor driver between the cell and the motor
   (:class:`flapmech.actuator.battery.PwmDriver`);
 * ``[battery]``: the cell, a ``preset`` (default the one-cell LiPo
@@ -55,8 +56,11 @@ from flapmech.spec import TEXT, Section, section_from_dict, spec
 FLYWHEEL_MATERIALS: Mapping[str, float] = MappingProxyType({"steel": 7850.0, "brass": 8500.0, "tungsten": 19250.0})
 
 BRANCHES = ("open", "crossed")
-#: How a vehicle is switched on, the operating points its drive train's solver starts from.
-STARTS = ("resonant", "rest", "ramp")
+#: How a vehicle is switched on: at full supply (full throttle on the cell), or by a linear ramp of it.
+STARTS = ("rest", "ramp")
+#: The soft start's duration (s): the default vehicle's resonant orbit is reached from rest by a
+#: ramp of 0.5 s or longer at 3.3 V and at a full cell (docs/vehicle.md, "Switching it on"); four times that.
+DEFAULT_RAMP_S = 2.0
 SIDES = ("right", "left")
 
 
@@ -196,11 +200,18 @@ class Linkage(Section):
 
 @dataclass(frozen=True)
 class Startup(Section):
-    """How the vehicle is switched on: which periodic operating point it reaches."""
+    """How the vehicle is switched on, from rest: which periodic operating point it reaches."""
 
-    mode: str = spec("", choices=STARTS, default="resonant",
-                     doc="resonant: the wings' resonance; rest: switched on at full voltage; ramp: voltage raised from 0")
-    ramp_revolutions: int = spec("1", 1, 1e6, integer=True, default=200, doc="revolutions of the voltage ramp (ramp)")
+    mode: str = spec("", choices=STARTS, default="rest",
+                     doc="rest: switched on at full supply (full throttle on the cell); ramp: supply (throttle) "
+                         "raised linearly from 0 to full over ramp_s")
+    ramp_s: float = spec("s", 0, 600, lo_open=True, default=DEFAULT_RAMP_S, doc="duration of the linear ramp (ramp)")
+
+    def __post_init__(self):
+        if self.mode == "resonant":
+            raise InputError("'resonant' is a solver seed, not a way to switch a vehicle on: use 'rest' or 'ramp' "
+                             "here and --start resonant on the command line", key="mode")
+        super().__post_init__()
 
 
 DRIVE_SECTIONS: Mapping[str, type] = MappingProxyType(
@@ -452,7 +463,7 @@ def save_vehicle(vehicle: Vehicle, path) -> Path:
 
 def default_vehicle() -> Vehicle:
     """The embedded default (data/default_vehicle.toml): the default design on the KP-00 at its
-    own voltage, no flywheel, the synthesized 30 deg double four-bar, the resonant start-up, the
+    own voltage, no flywheel, the synthesized 30 deg double four-bar, switched on from rest, the
     default one-cell LiPo behind a driver of the default fields."""
     return _default_vehicle()
 

@@ -38,8 +38,8 @@ def drivetrain_command(
     design: Annotated[Optional[Path], typer.Argument(
         metavar="[DESIGN|VEHICLE]", show_default=False,
         help="Design TOML file of one wing (both wings are mirror images), or a vehicle file (`flapmech "
-             "vehicle`), whose motor, supply, flywheel, linkage and start-up are then used. Default: the "
-             "embedded paper vehicle. The drive amplitude is replaced by the linkage's rocker amplitude; the "
+             "vehicle`), whose motor, supply, flywheel, linkage and start-up are then used (a design file's wing "
+             "flies on the embedded default vehicle's). Default: the embedded paper vehicle. The drive amplitude is replaced by the linkage's rocker amplitude; the "
              "drive frequency is not used (the crank runs at whatever speed the motor settles at).")] = None,
     motor: Annotated[Optional[str], typer.Option(
         "--motor", metavar="PRESET|FILE",
@@ -65,21 +65,22 @@ def drivetrain_command(
         help="Also write crank speed, motor current and both wings' flapping angle over one period "
              "against crank angle to this image file. Default: no figure.")] = None,
     start: Annotated[Optional[str], typer.Option(
-        "--start", metavar="resonant|rest|ramp",
-        help="Which operating point to seek (the default vehicle has two stable ones at 3.3 V): 'resonant', "
-             "near the wings' resonance from the constant-speed estimate; 'rest', where the vehicle settles "
-             "when switched on from rest at full voltage; 'ramp', where it settles when the voltage is raised "
-             "slowly from 0 (in 200 steps, one per revolution, or a vehicle file's ramp_revolutions). Default: "
-             "resonant, or a vehicle file's [startup] mode.")] = None,
+        "--start", metavar="rest|ramp|resonant",
+        help="Which operating point to seek (the default vehicle has two stable ones at 3.3 V): 'rest', where "
+             "the vehicle settles when switched on from rest at full supply (full throttle on the cell); 'ramp', "
+             "where it settles when the supply (the throttle) is raised linearly from 0 over the vehicle's "
+             "[startup] ramp_s (2 s for the default); 'resonant', the solver's seed near the wings' resonance "
+             "(not a way to switch a vehicle on). Default: the vehicle's [startup] mode (rest for the default "
+             "vehicle and a design file).")] = None,
     state_of_charge: Annotated[Optional[float], typer.Option(
         "--state-of-charge", metavar="S", parser=quantity("1", "--state-of-charge"),
         help="Fly on the vehicle's [battery] through its [driver] at this state of charge, in [0, 1] (1 full), "
              "instead of the [supply]: the motor sees the throttle times the cell's open-circuit voltage behind "
-             "the driver's resistance. Adds the built weight, lift / weight and whether it flies. Default: the "
-             "[supply].")] = None,
+             "the driver's resistance. Default: the [supply] (1 with --throttle).")] = None,
     throttle: Annotated[Optional[float], typer.Option(
         "--throttle", metavar="D", parser=quantity("1", "--throttle"),
-        help="The driver's throttle (PWM duty cycle), in (0, 1]; with --state-of-charge. Default: 1.")] = None,
+        help="The driver's throttle (PWM duty cycle) on the cell, in (0, 1]; a ramp start raises it from 0 to "
+             "D. Default: 1 with --state-of-charge.")] = None,
 ) -> None:
     """Periodic steady state of the coupled drive train (see ``_HELP``)."""
     from flapmech.solvers.drivetrain import compare_with_ideal_drive, drivetrain_steady_state, size_flywheel
@@ -92,21 +93,19 @@ def drivetrain_command(
     if vehicle is not None and motor is not None:
         raise InputError(f"{design} is a vehicle file and names its motor ([motor], [supply]); change it there",
                          key="--motor")
-    strategy = _start(start, vehicle)
     if flywheel is not None and ripple_target is not None:
         raise InputError("give either --flywheel or --ripple-target, not both", key="--ripple-target")
-    if throttle is not None and state_of_charge is None:
-        raise InputError("the throttle sets the driver between the cell and the motor: give --state-of-charge too",
-                         key="--throttle")
     if plot is not None:
         check_output_file(plot, "--plot", FIGURE_SUFFIXES)
     parts = _parts(design, vehicle, motor)
-    cell = None
-    if state_of_charge is not None:
-        cell = _cell_vehicle(design, vehicle, motor)
-        soc = check_range(state_of_charge, "--state-of-charge", 0.0, 1.0)
+    whole = _cell_vehicle(design, vehicle, motor)  # the vehicle the parts belong to: its start-up, cell, weight
+    on_cell = state_of_charge is not None or throttle is not None
+    soc = d = None
+    if on_cell:
+        soc = check_range(1.0 if state_of_charge is None else state_of_charge, "--state-of-charge", 0.0, 1.0)
         d = check_range(1.0 if throttle is None else throttle, "--throttle", 0.0, 1.0, lo_open=True)
-        parts = cell.parts_at(soc, d)._replace(flywheel_inertia_kg_m2=parts.flywheel_inertia_kg_m2)
+        parts = whole.parts_at(soc, d)._replace(flywheel_inertia_kg_m2=parts.flywheel_inertia_kg_m2)
+    strategy = _start(start, whole, d)
     compile_notice()
     sizing = None
     if ripple_target is not None:
@@ -122,7 +121,7 @@ def drivetrain_command(
             f"the periodic solve stopped at residual {result.residual:.2e} after {result.iterations} iterations; "
             "try a flywheel (--flywheel), or --json to see the unconverged numbers")
     ideal = compare_with_ideal_drive(result=result)
-    flight = None if cell is None else _on_the_cell(cell, result, soc, d)
+    flight = _does_it_fly(whole, result, soc, d)
     if plot is not None:
         save_figure(result.plot(), plot, "--plot", dpi=150)
     if as_json:
@@ -138,11 +137,11 @@ def drivetrain_command(
             payload["converged"] = bool(result.converged and sizing.converged)
         if plot is not None:
             payload["plot"] = str(plot)
-        if flight is not None:
-            payload.update(flight)
+        payload["startup"] = dict(mode=whole.startup.mode, ramp_s=whole.startup.ramp_s)
+        payload.update(flight)
         emit_json(payload)
         return
-    _print_table(parts.design, parts.motor, result, ideal, sizing, plot, flight)
+    _print_table(parts.design, parts.motor, result, ideal, sizing, plot, flight, _start_text(strategy))
 
 
 def _cell_vehicle(path, vehicle, motor: str | None):
@@ -160,53 +159,68 @@ def _cell_vehicle(path, vehicle, motor: str | None):
     return v if motor is None else v.replace(motor=dict(preset=motor))
 
 
-def _on_the_cell(vehicle, result, soc: float, throttle: float) -> dict:
-    """What the cell does at the operating point ``result`` and whether the vehicle flies there (SI)."""
+def _does_it_fly(vehicle, result, soc: float | None, throttle: float | None) -> dict:
+    """The built weight at the operating point ``result``, lift / weight and the verdict (SI), and
+    on the cell (``soc`` not None) what the cell does there."""
     from flapmech.cli.flight_cmd import built_weight_N, verdict_line
 
-    battery = vehicle.battery
     weight = built_weight_N(vehicle, result) if result.converged else float("nan")
     lift = result.total_lift_N
-    ratio = lift / weight
-    flies = bool(ratio > 1.0 and result.converged and result.stable)
-    return dict(state_of_charge=soc, throttle=throttle,
-                open_circuit_voltage_V=battery.open_circuit_voltage_V(soc),
-                cell_current_A=vehicle.driver.cell_current_A(throttle, result.mean_current_A),
-                vehicle_weight_N=weight, lift_to_weight=ratio, flies=flies,
-                verdict=verdict_line(lift, weight, bool(result.converged), bool(result.stable)))
+    out = dict(vehicle_weight_N=weight, lift_to_weight=lift / weight,
+               flies=bool(lift > weight and result.converged and result.stable),
+               verdict=verdict_line(lift, weight, bool(result.converged), bool(result.stable)))
+    if soc is not None:
+        out = dict(state_of_charge=soc, throttle=throttle,
+                   open_circuit_voltage_V=vehicle.battery.open_circuit_voltage_V(soc),
+                   cell_current_A=vehicle.driver.cell_current_A(throttle, result.mean_current_A), **out)
+    return out
 
 
-def _start(mode: str | None, vehicle):
-    """The start ``--start`` names (a vehicle file's ramp revolutions with 'ramp'), else the vehicle
-    file's ``[startup]``, else the resonant one."""
-    from flapmech.solvers.drivetrain import Ramp, start_from
+def _start(mode: str | None, vehicle, throttle: float | None):
+    """The start ``--start`` names, else the ``vehicle``'s ``[startup]``: on the bench supply, or on
+    the cell up to ``throttle`` (a ramp over the vehicle's ``ramp_s`` either way)."""
+    from flapmech.solvers.drivetrain import Resonant, vehicle_start
+    from flapmech.vehicle import STARTS
 
-    if vehicle is not None:
-        mode = vehicle.startup.mode if mode is None else mode
-    ramp = Ramp().revolutions if vehicle is None else vehicle.startup.ramp_revolutions
-    try:
-        return start_from("resonant" if mode is None else mode, ramp)
-    except InputError as err:
-        raise InputError(err.message, key="--start") from None
+    if mode is None:
+        return vehicle_start(vehicle, throttle)
+    if mode == "resonant":
+        return Resonant()
+    if mode not in STARTS:
+        raise InputError(f"must be one of {', '.join(STARTS)} or resonant (the solver's seed), got {mode!r}",
+                         key="--start")
+    return vehicle_start(vehicle, throttle, mode)
 
 
 def _parts(path, vehicle, motor: str | None):
-    """The parts to drive: a vehicle file's (with a note on keys left to the defaults), or a design
-    file's wing (the embedded default design without a file) on ``--motor`` (default kp00)."""
+    """The parts to drive: a vehicle file's (with a note on keys left to the defaults), the embedded
+    default vehicle's without a file or ``--motor``, else a design file's wing (the embedded default
+    design without a file) on ``--motor`` (default kp00)."""
     from flapmech.actuator.motor import load_motor
     from flapmech.cli.app import _note_partial
     from flapmech.design import default_design, load_design
-    from flapmech.vehicle import VehicleParts
+    from flapmech.vehicle import VehicleParts, default_vehicle
 
     if vehicle is not None:
         _note_partial(vehicle, path, "vehicle", "vehicle show")
         return vehicle.parts()
+    if path is None and motor is None:
+        return default_vehicle().parts()
     wing = default_design() if path is None else load_design(path)
-    _note_partial(wing, path, "design", "design show")
+    if path is not None:
+        _note_partial(wing, path, "design", "design show")
     return VehicleParts(wing, load_motor(motor or "kp00"))
 
 
-def _print_table(wing, model, res, ideal, sizing, plot, flight=None) -> None:
+def _start_text(start) -> str:
+    """How the start reads in the table's last lines."""
+    ramp_s = getattr(start, "ramp_s", None)
+    if start.label == "resonant":
+        return "resonant' seed (the solver's, not a switch-on"
+    return start.label if ramp_s is None else f"{start.label}' ({ramp_s:g} s"
+
+
+def _print_table(wing, model, res, ideal, sizing, plot, flight, start_text) -> None:
     from rich.console import Console
     from rich.table import Table
 
@@ -238,16 +252,18 @@ def _print_table(wing, model, res, ideal, sizing, plot, flight=None) -> None:
         ("shooting residual", f"{res.residual:.1e}", "", ""),
         ("stable (max |Floquet multiplier|)", f"{'yes' if res.stable else 'NO'} ({res.floquet_max_abs:.3g})", "", ""),
     ]
-    if flight is not None:
+    if "state_of_charge" in flight:
         rows += [
             ("on the cell: state of charge / throttle", f"{flight['state_of_charge']:.3g} / {flight['throttle']:.3g}",
              "", ""),
             ("  open-circuit voltage", f"{flight['open_circuit_voltage_V']:.4g}", "", "V"),
             ("  cell current", f"{flight['cell_current_A']:.3g}", "", "A"),
-            ("built weight", f"{1e3 * flight['vehicle_weight_N']:.4g}", "", "mN"),
-            ("lift / weight", f"{flight['lift_to_weight']:.3g}", "", ""),
-            ("verdict", flight["verdict"], "", ""),
         ]
+    rows += [
+        ("built weight", f"{1e3 * flight['vehicle_weight_N']:.4g}", "", "mN"),
+        ("lift / weight", f"{flight['lift_to_weight']:.3g}", "", ""),
+        ("verdict", flight["verdict"], "", ""),
+    ]
     for row in rows:
         table.add_row(*row)
     console = Console(file=sys.stdout)
@@ -255,7 +271,7 @@ def _print_table(wing, model, res, ideal, sizing, plot, flight=None) -> None:
     if sizing is not None:
         console.print(f"flywheel sized for {100 * sizing.ripple_target:.3g} % ripple in "
                       f"{len(sizing.evaluations)} solves")
-    console.print(f"operating point sought from the '{res.start}' start; "
+    console.print(f"operating point sought from the '{start_text}' start; "
                   f"solved in {res.solve_time_s:.2f} s ({res.revolutions} revolutions); "
                   f"ideal drive: {ideal.ideal_method}")
     if plot is not None:

@@ -64,7 +64,7 @@ def envelope_command(
     from flapmech.cli.vehicle_cmd import resolve_vehicle
     from flapmech.errors import ConvergenceError, check_range
     from flapmech.files import check_output_file, save_figure
-    from flapmech.solvers.drivetrain import drivetrain_steady_state
+    from flapmech.solvers.drivetrain import drivetrain_steady_state, vehicle_start
     from flapmech.solvers.drivetrain.envelope import envelope
     from flapmech.vehicle import vehicle_at
 
@@ -76,7 +76,7 @@ def envelope_command(
     m = resolve_mission(mission)
     compile_notice()
     t0 = time.perf_counter()
-    full = drivetrain_steady_state(vehicle_at(v, 1.0, 1.0))  # the start its [startup] names
+    full = drivetrain_steady_state(vehicle_at(v, 1.0, 1.0), start=vehicle_start(v, 1.0))
     if not full.converged:
         raise ConvergenceError(f"at full charge and full throttle no periodic operating point ({full.message})")
     weight = built_weight_N(v, full, m)

@@ -76,7 +76,7 @@ def flight_command(
     from flapmech.cli.vehicle_cmd import resolve_vehicle
     from flapmech.errors import ConvergenceError, check_range
     from flapmech.files import check_output_file, save_figure
-    from flapmech.solvers.drivetrain import drivetrain_steady_state, start_from
+    from flapmech.solvers.drivetrain import drivetrain_steady_state, vehicle_start
     from flapmech.solvers.drivetrain.flight import hover_flight
     from flapmech.vehicle import vehicle_at
 
@@ -86,8 +86,7 @@ def flight_command(
     v = resolve_vehicle(vehicle)
     m = resolve_mission(mission)
     compile_notice()
-    start = start_from(v.startup.mode, v.startup.ramp_revolutions)
-    full = drivetrain_steady_state(vehicle_at(v, 1.0, 1.0), start=start)
+    full = drivetrain_steady_state(vehicle_at(v, 1.0, 1.0), start=vehicle_start(v, 1.0))
     if not full.converged:
         raise ConvergenceError(f"at full charge and full throttle no periodic operating point ({full.message})")
     weight = built_weight_N(v, full, m)

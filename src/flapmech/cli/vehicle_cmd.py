@@ -30,6 +30,14 @@ def resolve_vehicle(path):
     return v
 
 
+#: (SI unit, unit shown) of the derived quantities (:func:`_derived`) in the table.
+_DERIVED_UNITS = {"voltage_V": ("V", "V"), "total_resistance_ohm": ("ohm", "ohm"),
+                  "motor_gearbox_mass_kg": ("kg", "g"), "flywheel_inertia_kg_m2": ("kg*m**2", "kg*m**2"),
+                  "flywheel_mass_kg": ("kg", "g"), "crank_inertia_kg_m2": ("kg*m**2", "kg*m**2"),
+                  "linkage_amplitude_deg": ("deg", "deg"), "linkage_symmetry_error_deg": ("deg", "deg"),
+                  "transmission_angle_min_deg": ("deg", "deg"), "transmission_angle_max_deg": ("deg", "deg")}
+
+
 def _derived(v) -> dict:
     """What a vehicle's parts come to (SI; angles in deg where the key says so)."""
     _, motor, linkage, fw = v.parts()
@@ -52,43 +60,107 @@ def _derived(v) -> dict:
     }
 
 
-def _shown(key: str, val) -> str:
-    """A value as the table prints it: floats to 6 digits, the cell's table and its sources in brief."""
+def does_it_fly(v) -> dict:
+    """Whether the vehicle leaves the ground (SI): switched on by its ``[startup]`` on a full cell at
+    full throttle (one drive-train solve), its built mass budget sized for that operating point
+    (every part, the flywheel and the ``[battery]`` cell included: ``flight_cmd.built_budget``),
+    the total lift over the weight and the verdict line."""
+    from flapmech.cli.flight_cmd import built_budget, verdict_line
+    from flapmech.errors import ConvergenceError
+    from flapmech.solvers.drivetrain import drivetrain_steady_state, vehicle_start
+    from flapmech.vehicle import vehicle_at
+
+    start = vehicle_start(v, 1.0)
+    out = dict(state_of_charge=1.0, throttle=1.0, startup=dict(mode=v.startup.mode, ramp_s=v.startup.ramp_s),
+               mass_budget=None, vehicle_weight_N=math.nan, mean_crank_speed_hz=math.nan, total_lift_N=math.nan,
+               lift_to_weight=math.nan, converged=False, stable=False, flies=False)
+    try:
+        steady = drivetrain_steady_state(vehicle_at(v, 1.0, 1.0), start=start)
+    except ConvergenceError as err:
+        return dict(out, verdict=f"does not fly: the crank does not turn ({err})")
+    out.update(mean_crank_speed_hz=steady.mean_crank_speed_hz, total_lift_N=steady.total_lift_N,
+               converged=bool(steady.converged), stable=bool(steady.stable))
+    if steady.converged:
+        budget = built_budget(v, steady)
+        weight = budget.weight_N(v.environment.gravity_m_s2)
+        out.update(mass_budget=[dict(part=i.part, material=i.material, mass_kg=i.mass_kg) for i in budget.items],
+                   vehicle_weight_N=weight, lift_to_weight=steady.total_lift_N / weight,
+                   flies=bool(steady.total_lift_N > weight and steady.stable))
+    out["verdict"] = verdict_line(steady.total_lift_N, out["vehicle_weight_N"], out["converged"], out["stable"])
+    return out
+
+
+def _shown(key: str, val, meta=None) -> str:
+    """A value as the table prints it: in its file unit (mm, deg, g, ...), the cell's table and its
+    sources in brief."""
+    from flapmech.cli.model_cmd import _with_unit
+    from flapmech.spec import to_display
+
     if key == "battery.ocv_table":
         return f"{len(val)} points, {val[0][1]:.6g} V empty to {val[-1][1]:.6g} V full"
     if key == "battery.source" and len(val) > 40:
         return val[:37].rstrip() + "..."
-    return f"{val:.6g}" if isinstance(val, float) else str(val)
+    if meta is None or not isinstance(val, float):
+        return f"{val:.6g}" if isinstance(val, float) else str(val)
+    return _with_unit(val, meta, to_display)
+
+
+def _field_meta(obj, name: str):
+    from dataclasses import fields
+
+    return next(f.metadata for f in fields(obj) if f.name == name)
 
 
 @vehicle_app.command("show")
 def vehicle_show(vehicle: Optional[Path] = VEHICLE_ARG,
                  json_out: bool = typer.Option(False, "--json", help=(
                      "Print the vehicle (SI), keys_from_file (the keys the file gave; null for the embedded "
-                     "default) and what its parts come to (motor, flywheel, linkage) as JSON."))):
-    """Print a vehicle's keys (marking those the file gave) and its motor, flywheel and linkage as built."""
+                     "default), what its parts come to (motor, flywheel, linkage) and does_it_fly (switched on "
+                     "by its [startup] on a full cell: mass_budget, vehicle_weight_N, total_lift_N, "
+                     "lift_to_weight, flies, verdict) as JSON."))):
+    """Print a vehicle's keys in their file units (marking those the file gave), its motor, flywheel and
+    linkage as built, its built weight and whether it flies on a full cell."""
+    from flapmech.cli.app import compile_notice
+    from flapmech.solvers.drivetrain.envelope import GF_N
+
     v = resolve_vehicle(vehicle)
     derived = _derived(v)
     given = v.keys_from_file
+    compile_notice()
+    flight = does_it_fly(v)
     if json_out:
         emit_json(dict(name=v.name, vehicle=v.to_dict(), keys_from_file=None if given is None else sorted(given),
-                       derived=derived))
+                       derived=derived, does_it_fly=flight))
         return
     from rich.console import Console
     from rich.table import Table
 
     tab = Table(title=f"vehicle {v.name}" + ("" if given is None else f" ({vehicle})"))
-    tab.add_column("key")
-    tab.add_column("value (SI)", justify="right")
+    tab.add_column("key (vehicle export says what each means)")
+    tab.add_column("value", justify="right")
     tab.add_column("from")
     for key in all_keys(v):
         sec, name = key.split(".")
-        val = getattr(getattr(v, sec), name)
+        part = getattr(v, sec)
+        val = getattr(part, name)
         src = "embedded default" if given is None else ("file" if key in given else "default")
-        tab.add_row(key, _shown(key, val), src)
+        tab.add_row(key, _shown(key, val, _field_meta(part, name)), src)
     for k, val in derived.items():
-        tab.add_row(k, f"{val:.6g}" if isinstance(val, float) else str(val), "derived")
-    Console().print(tab)
+        unit = _DERIVED_UNITS.get(k)
+        meta = None if unit is None else {"unit": unit[0], "toml_unit": unit[1]}
+        tab.add_row(k, _shown(k, val, meta), "derived")
+    mode = v.startup.mode + ("" if v.startup.mode == "rest" else f" over {v.startup.ramp_s:g} s")
+    src = f"switched on ({mode}) on a full cell"
+    for item in flight["mass_budget"] or ():
+        tab.add_row(f"mass: {item['part']}", f"{1e3 * item['mass_kg']:.4g} g", "built")
+    w = flight["vehicle_weight_N"]
+    tab.add_row("built weight", f"{w:.4g} N = {w / GF_N:.4g} gf", "built")
+    tab.add_row("total lift", f"{flight['total_lift_N']:.4g} N = {flight['total_lift_N'] / GF_N:.4g} gf "
+                f"at {flight['mean_crank_speed_hz']:.4g} Hz", src)
+    tab.add_row("lift / weight", f"{flight['lift_to_weight']:.3g}", src)
+    console = Console()
+    console.print(tab)
+    console.print(f"{v.name}: {flight['verdict']} ({src})", soft_wrap=True)
 
 
 @vehicle_app.command("export")

@@ -154,7 +154,7 @@ def _template(mission: Mission):
     mode = "rest" if mission.codesign.startup == "rest" else "ramp"
     return default_vehicle().replace(motor=dict(preset=mission.actuator.motor, gear_ratio=None),
                                      supply=dict(voltage_V=mission.actuator.voltage_V),
-                                     startup=dict(mode=mode, ramp_revolutions=mission.codesign.ramp_revolutions))
+                                     startup=dict(mode=mode))
 
 
 def linkage_fields(linkage) -> dict:
@@ -291,7 +291,7 @@ def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, sta
                                requirements=dict(linkage=min(margin, -1e-3)))
     if start is None:
         start = "rest" if m.codesign.startup == "rest" else "resonant"
-    st = solve_vehicle(veh, start_from(start, veh.startup.ramp_revolutions) if warm is None else Warm(warm))
+    st = solve_vehicle(veh, start_from(start, veh.startup.ramp_s) if warm is None else Warm(warm))
     if st is None or not st.converged:
         why = "the crank stalls" if st is None else f"no periodic operating point ({st.message})"
         return CoupledAnalysis(values, veh, False, why, steady=st, requirements=dict(linkage=margin))

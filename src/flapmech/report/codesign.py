@@ -218,7 +218,7 @@ def compare_ideal_and_codesigned(ideal_vehicle, codesigned_vehicle, *, mission=N
             raise InputError(f"must be a Vehicle, got {type(v).__name__}", key=name)
     vehicles = {"ideal": ideal_vehicle, "codesigned": codesigned_vehicle}
     steady = {key: drivetrain_steady_state(vehicles[which],
-                                           start=start_from(start, vehicles[which].startup.ramp_revolutions),
+                                           start=start_from(start, vehicles[which].startup.ramp_s),
                                            method=DriveTrainShooting(samples=samples))
               for key, start, which, _ in CASES}
     sized_at = {"ideal": "ideal_resonant", "codesigned": "codesigned_from_rest"}

@@ -3,7 +3,7 @@
 - ``section.py``: the section map: one revolution of the hybrid integrator from the section
   theta_1 = 0 back to it, with its variational equations (``Train``, ``TrainMap``);
 - ``startup.py``: where a solve starts (``Rest``, ``Ramp``, ``Resonant``, ``Warm``) and the states
-  those starts give (from rest, after a voltage ramp, the resonant seed, the constant-speed guess);
+  those starts give (from rest, after a ramp of the supply in time, the resonant seed, the constant-speed guess);
 - ``solve.py``: the periodic orbit by Newton on the section map, warm starts, the result
   (``drivetrain_steady_state``, its settings ``DriveTrainShooting``);
 - ``results.py``: the result objects; ``ideal.py``: the comparison with the paper's ideal drive;
@@ -16,7 +16,7 @@
 """
 
 from flapmech.solvers.drivetrain.results import DriveTrainSteadyState, WingCycle
-from flapmech.solvers.drivetrain.startup import Ramp, Resonant, Rest, Warm, start_from
+from flapmech.solvers.drivetrain.startup import Ramp, Resonant, Rest, Warm, start_from, vehicle_start
 from flapmech.solvers.drivetrain.solve import DriveTrainShooting, drivetrain_steady_state
 from flapmech.solvers.drivetrain.ideal import IdealDriveComparison, compare_with_ideal_drive
 from flapmech.solvers.drivetrain.flywheel import FlywheelSizing, size_flywheel
@@ -28,4 +28,4 @@ __all__ = ["DriveTrainContinuation", "DriveTrainShooting", "DriveTrainSteadyStat
            "FlywheelSizing", "HoverFlight", "IdealDriveComparison", "Ramp", "Resonant", "Rest", "ThrottleEnvelope",
            "Warm", "WingCycle",
            "compare_with_ideal_drive", "drivetrain_continuation", "drivetrain_steady_state", "envelope", "hover_flight",
-           "size_flywheel", "start_from"]
+           "size_flywheel", "start_from", "vehicle_start"]

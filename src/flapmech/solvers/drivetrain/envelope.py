@@ -313,7 +313,7 @@ def _at_charge(vehicle: Vehicle, weight_N: float, soc: float, lo: float, method:
                progress) -> ChargeEnvelope:
     """The envelope at state of charge ``soc`` (the module docstring)."""
     v_oc = float(vehicle.battery.open_circuit_voltage_V(soc))
-    startup = vehicle_start(vehicle)
+    startup = vehicle_start(vehicle, 1.0)
     try:
         first = drivetrain_steady_state(vehicle_at(vehicle, soc, 1.0), start=startup)
     except ConvergenceError as err:

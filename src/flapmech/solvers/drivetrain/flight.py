@@ -26,7 +26,7 @@ from flapmech.results import Result, draw_panels, jsonable
 from flapmech.roots import illinois
 from flapmech.solvers.drivetrain.results import DriveTrainSteadyState
 from flapmech.solvers.drivetrain.solve import DriveTrainShooting, drivetrain_steady_state
-from flapmech.solvers.drivetrain.startup import Warm, start_from
+from flapmech.solvers.drivetrain.startup import Warm, vehicle_start
 from flapmech.vehicle import Vehicle, vehicle_at
 
 #: The lift's tolerance of the throttle's root, a fraction of the weight.
@@ -282,9 +282,9 @@ def hover_flight(vehicle: Vehicle, weight_N: float, *, samples: int = 12, initia
     samples = int(check_range(samples, "samples", 10, 10000))
     battery = vehicle.battery
     if initial is None:
-        start = start_from(vehicle.startup.mode, vehicle.startup.ramp_revolutions)
         try:
-            initial = drivetrain_steady_state(vehicle_at(vehicle, 1.0, 1.0), start=start, method=method)
+            initial = drivetrain_steady_state(vehicle_at(vehicle, 1.0, 1.0), start=vehicle_start(vehicle, 1.0),
+                                              method=method)
         except ConvergenceError as err:
             initial = None
             first_failure = f"at full charge and full throttle the crank does not turn ({err})"

@@ -6,7 +6,7 @@ periodic-orbit Newton (``solvers/newton.py``) finds it from where a start (:mod:
 it, and the result is assembled from the converged orbit. The entry point takes a vehicle (or its
 parts), a start strategy and a method (:class:`DriveTrainShooting`, the numerical settings):
 
-    drivetrain_steady_state(vehicle, start=Rest() | Ramp(revolutions=200) | Resonant() | Warm(initial),
+    drivetrain_steady_state(vehicle, start=Rest() | Ramp(ramp_s=2.0) | Resonant() | Warm(initial),
                             method=DriveTrainShooting(rtol=1e-7))
 
 With the voltage column of the map's derivative (the supply voltage rides along as a constant
@@ -37,7 +37,7 @@ from flapmech.solvers.drivetrain.section import (SECTION_UNKNOWNS, Train, TrainM
                                                  next_state, robust_section)
 from flapmech.solvers.drivetrain.startup import (START_TYPES, Rest, Ramp, Resonant, Start, Warm,
                                                  constant_speed_start, resonant_seed, settle, settled_from_rest,
-                                                 start_from, wing_resonance_hz)
+                                                 vehicle_start, wing_resonance_hz)
 from flapmech.solvers.newton import Newton, newton
 from flapmech.vehicle import Vehicle, VehicleParts
 
@@ -126,17 +126,10 @@ def vehicle_parts(vehicle: Vehicle | VehicleParts | None) -> VehicleParts:
     return VehicleParts(design, motor, linkage, fw)
 
 
-def vehicle_start(vehicle) -> Rest | Ramp | Resonant:
-    """The start a :class:`~flapmech.vehicle.Vehicle`'s ``[startup]`` names; :class:`Resonant` for parts."""
-    if isinstance(vehicle, Vehicle):
-        return start_from(vehicle.startup.mode, vehicle.startup.ramp_revolutions)
-    return Resonant()
-
-
 def check_start(start) -> Start:
     """``start`` itself if it is a start strategy, else an InputError keyed ``start``."""
     if not isinstance(start, START_TYPES):
-        raise InputError(f"must be Rest(), Ramp(revolutions), Resonant(...) or Warm(initial), got "
+        raise InputError(f"must be Rest(), Ramp(ramp_s), Resonant(...) or Warm(initial), got "
                          f"{type(start).__name__}", key="start")
     return start
 
@@ -281,9 +274,11 @@ def drivetrain_steady_state(vehicle: Vehicle | VehicleParts | None = None, start
         speed constant at the speed where the mean torques balance; a finite one adds n^2 I_fw to
         I_1 (Eq. 26).
     start : Rest, Ramp, Resonant or Warm, optional
-        Which operating point to seek (:mod:`flapmech.solvers.drivetrain.startup`): near the wings'
-        resonance, where a start from rest at full voltage or a slow voltage ramp settles, or from
-        a solved state. Default: the vehicle's ``[startup]``, else ``Resonant()``.
+        Which operating point to seek (:mod:`flapmech.solvers.drivetrain.startup`): where a start
+        from rest at full supply or a linear ramp of the supply in time settles, near the wings'
+        resonance (the solver's seed), or from a solved state. Default: a Vehicle's ``[startup]``
+        on its bench supply (:func:`~flapmech.solvers.drivetrain.startup.vehicle_start`), else
+        ``Resonant()``.
     method : DriveTrainShooting, optional
         The numerical settings (default ``DriveTrainShooting()``).
 
@@ -302,7 +297,10 @@ def drivetrain_steady_state(vehicle: Vehicle | VehicleParts | None = None, start
     """
     t_start = time.perf_counter()
     parts = vehicle_parts(vehicle)
-    start = vehicle_start(vehicle) if start is None else check_start(start)
+    if start is None:
+        start = vehicle_start(vehicle) if isinstance(vehicle, Vehicle) else Resonant()
+    else:
+        start = check_start(start)
     method = check_method(method)
     design, motor, linkage, fw = parts
     if motor.crank_inertia_with_flywheel_kg_m2(fw) <= 0.0:

@@ -4,18 +4,22 @@ The default vehicle has two stable operating points at 3.3 V (docs/paper-discrep
 constant-speed assumption); the start says which one is sought. Each is a small frozen object,
 validated when it is made:
 
-- :class:`Resonant`: the orbit nearest the wings' flapping resonance (:func:`wing_resonance_hz`):
-  the wings on the ideal drive there by one-harmonic balance, ``SEED_REVOLUTIONS`` revolutions of
-  the coupled model, then Newton; kept when it lands within 25 % of the resonance, else the
-  constant-speed estimate (the lowest crank speed where the motor's output power, Eq. 30, falls to
-  what both wings absorb on the ideal drive) is the seed;
-- :class:`Rest`: switched on from rest at full voltage, integrated revolution by revolution until it
-  settles, then Newton from there;
-- :class:`Ramp`: the supply voltage raised from 0 in equal steps, one per revolution, over
-  ``revolutions`` revolutions (a slow ramp), then as :class:`Rest`;
+- :class:`Rest`: switched on from rest at full supply (full throttle on the cell), integrated
+  revolution by revolution until it settles, then Newton from there;
+- :class:`Ramp`: switched on from rest with the supply raised linearly in time, d(t) = min(1,
+  t / ramp_s) of the full supply (a soft start; on the cell, the throttle raised from 0 to its
+  target through the driver, :func:`ramp_supply`), integrated by the one hybrid integrator up to
+  ``ramp_s`` and on to the next section, then as :class:`Rest`;
+- :class:`Resonant`: a solver's seed, not a way to switch a vehicle on: the orbit nearest the
+  wings' flapping resonance (:func:`wing_resonance_hz`): the wings on the ideal drive there by
+  one-harmonic balance, ``SEED_REVOLUTIONS`` revolutions of the coupled model, then Newton; kept
+  when it lands within 25 % of the resonance, else the constant-speed estimate (the lowest crank
+  speed where the motor's output power, Eq. 30, falls to what both wings absorb on the ideal
+  drive) is the seed;
 - :class:`Warm`: from an already solved state (a continuation step, another flywheel).
 
-A vehicle's ``[startup]`` section names one of the first three (:func:`start_from`).
+A vehicle's ``[startup]`` section names one of the first two (:func:`vehicle_start`); any of the
+first three is named by :func:`start_from` (``--start``).
 """
 
 from __future__ import annotations
@@ -26,38 +30,57 @@ from typing import ClassVar, Union
 
 import numpy as np
 
-from flapmech.actuator.drivetrain.kinematics import TWO_PI, lever_kinematics
+from flapmech.actuator.battery import PwmDriver
+from flapmech.actuator.drivetrain.kinematics import LK_STOP, TWO_PI, lever_kinematics
+from flapmech.actuator.drivetrain.model import MINV_I1, MR_OHM, MV, SUPPLY_V, TH1, W1
 from flapmech.design import Design
 from flapmech.dynamics.model import KF1, Oscillator, flap_inertia_at_lock
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import ConvergenceError, InputError, check_range
+from flapmech.hybrid.integrator import STATUS_NO_STOP, STATUS_OK, STATUS_TEXT, integrate
+from flapmech.hybrid.systems import TRAIN
 from flapmech.roots import illinois
 from flapmech.solvers.drivetrain.results import DriveTrainSteadyState
-from flapmech.solvers.drivetrain.section import Train, next_state
-from flapmech.vehicle import STARTS
+from flapmech.solvers.drivetrain.section import SECTION_UNKNOWNS, Train, next_state
+from flapmech.vehicle import DEFAULT_RAMP_S, STARTS, Vehicle
 
 SEED_REVOLUTIONS = 3  # revolutions marched from the one-harmonic seed before Newton
 
 
 @dataclass(frozen=True)
 class Rest:
-    """Switched on from rest at full voltage: the crank at theta_1 = 0, the wings still."""
+    """Switched on from rest at full supply: the crank at theta_1 = 0, the wings still."""
 
     label: ClassVar[str] = "rest"
 
 
 @dataclass(frozen=True)
 class Ramp:
-    """The supply voltage raised from V / revolutions to V in equal steps, one per revolution, from rest.
+    """Switched on from rest with the supply raised linearly in time over ``ramp_s`` (a soft start).
 
-    revolutions : revolutions of the ramp, in [1, 1e6].
+    ramp_s : duration of the ramp (s), in (0, 600].
+    throttle : the driver's target throttle d (in (0, 1]) the ramp ends at, on a cell.
+    internal_resistance_ohm : the cell's internal resistance R_i (ohm, >= 0) behind ``driver``.
+    driver : the :class:`~flapmech.actuator.battery.PwmDriver` between the cell and the motor; None
+        (the default): a bench supply, whose voltage rises while its series resistance stays.
+
+    At time t the throttle is u d with u = min(1, t / ramp_s): the motor sees u V behind
+    R + (J(u d) - J(d)) R_i (:func:`ramp_supply`), V and R what it sees at the end of the ramp.
     """
 
-    revolutions: int = 200
+    ramp_s: float = DEFAULT_RAMP_S
+    throttle: float = 1.0
+    internal_resistance_ohm: float = 0.0
+    driver: PwmDriver | None = None
     label: ClassVar[str] = "ramp"
 
     def __post_init__(self):
-        object.__setattr__(self, "revolutions", int(check_range(self.revolutions, "revolutions", 1, 1e6)))
+        object.__setattr__(self, "ramp_s", check_range(self.ramp_s, "ramp_s", 0.0, 600.0, lo_open=True, unit="s"))
+        object.__setattr__(self, "throttle", check_range(self.throttle, "throttle", 0.0, 1.0, lo_open=True))
+        object.__setattr__(self, "internal_resistance_ohm",
+                           check_range(self.internal_resistance_ohm, "internal_resistance_ohm", 0.0, unit="ohm"))
+        if self.driver is not None and not isinstance(self.driver, PwmDriver):
+            raise InputError(f"must be a PwmDriver or None, got {type(self.driver).__name__}", key="driver")
 
 
 @dataclass(frozen=True)
@@ -123,34 +146,48 @@ Start = Union[Rest, Ramp, Resonant, Warm]
 START_TYPES = (Rest, Ramp, Resonant, Warm)
 
 
-def start_from(mode: str, ramp_revolutions: int = 200) -> Rest | Ramp | Resonant:
-    """The start a ``[startup]`` section names: ``mode`` "resonant", "rest" or "ramp" (with
-    ``ramp_revolutions`` revolutions)."""
+def start_from(mode: str, ramp_s: float = DEFAULT_RAMP_S) -> Rest | Ramp | Resonant:
+    """The start ``mode`` names: "rest", "ramp" (over ``ramp_s`` seconds, on a bench supply) or the
+    solver's seed "resonant" (``--start``)."""
     if mode == "resonant":
         return Resonant()
     if mode == "rest":
         return Rest()
     if mode == "ramp":
-        return Ramp(ramp_revolutions)
-    raise InputError(f"must be one of {', '.join(STARTS)}, got {mode!r}", key="start")
+        return Ramp(ramp_s)
+    raise InputError(f"must be one of {', '.join(('resonant',) + STARTS)}, got {mode!r}", key="start")
+
+
+def vehicle_start(vehicle: Vehicle, throttle: float | None = None, mode: str | None = None) -> Rest | Ramp:
+    """How ``vehicle``'s ``[startup]`` switches it on: on its bench ``[supply]`` (``throttle`` None),
+    or on its cell through its driver up to ``throttle`` (the parts :func:`flapmech.vehicle.vehicle_at`
+    gives at that throttle). ``mode`` ("rest" or "ramp") replaces the section's; its ``ramp_s`` stays."""
+    if not isinstance(vehicle, Vehicle):
+        raise InputError(f"must be a Vehicle, got {type(vehicle).__name__}", key="vehicle")
+    mode = vehicle.startup.mode if mode is None else mode
+    if mode not in STARTS:
+        raise InputError(f"must be one of {', '.join(STARTS)}, got {mode!r}", key="mode")
+    if mode == "rest":
+        return Rest()
+    if throttle is None:
+        return Ramp(vehicle.startup.ramp_s)
+    return Ramp(vehicle.startup.ramp_s, throttle, vehicle.battery.internal_resistance_ohm, vehicle.driver)
 
 
 # ------------------------------------------------------------------------------ from rest, a ramp
 
-def settle(train: Train, x, s, revolutions: int, *, ramp_revolutions: int = 0, rtol: float = 1e-6,
-           change_tol: float = 1e-5):
+#: The ramp's supply is held over slices of at most this (s), each at the ramp's value at its middle:
+#: the motor has no inductance, so a slice is a step of d V / n in the current, n >= 1000 per second
+#: of ramp (halving the slice moves the settled orbit by < 1e-6, tests/test_drivetrain_operating_points.py).
+RAMP_SLICE_S = 1e-3
+
+
+def settle(train: Train, x, s, revolutions: int, *, rtol: float = 1e-6, change_tol: float = 1e-5):
     """March the train revolution by revolution from section state ``x``; stop once it settles.
 
-    With ``ramp_revolutions`` the supply voltage rises in equal steps from V / ramp_revolutions
-    to V, one step per revolution, first. Returns (x, s, revolutions integrated).
+    Returns (x, s, revolutions integrated).
     """
-    V = train.motor.voltage_V
     n = 0
-    for k in range(ramp_revolutions):
-        tr = train.with_voltage(V * (k + 1) / ramp_revolutions)
-        rev = tr.revolution(x, s, rtol=rtol)
-        x, s = next_state(tr, x, rev), rev.s_end
-        n += 1
     for _ in range(revolutions):
         rev = train.revolution(x, s, rtol=rtol)
         x_new = next_state(train, x, rev)
@@ -162,14 +199,83 @@ def settle(train: Train, x, s, revolutions: int, *, ramp_revolutions: int = 0, r
     return x, s, n
 
 
+def ramp_supply(train: Train, ramp: Ramp, fraction: float) -> tuple[float, float]:
+    """(V, R): the supply voltage (V) and the total resistance of Eq. (28) (ohm, the motor's own
+    included) at ``fraction`` u in [0, 1] of ``ramp``.
+
+    V = u V_end; R = R_end + (J(u d) - J(d)) R_i, with V_end, R_end the ``train``'s motor's (the
+    end of the ramp), d the ramp's throttle and J the driver's resistance factor
+    (:meth:`PwmDriver.resistance_factor`: the cell's internal resistance appears as J(d) R_i,
+    d^2 R_i behind a smoothing bus capacitor); a bench supply (no driver) keeps R_end.
+    """
+    m = train.motor
+    r = m.total_resistance_ohm
+    if ramp.driver is not None:
+        d, r_i = ramp.throttle, ramp.internal_resistance_ohm
+        r += (ramp.driver.resistance_factor(fraction * d, r_i) - ramp.driver.resistance_factor(d, r_i)) * r_i
+    return fraction * m.voltage_V, r
+
+
+def _integrate_for(train: Train, P, y, sv, t0: float, t1: float, rtol: float):
+    """y at t1 from y at t0 (``sv`` updated in place) with parameters ``P``; ConvergenceError on failure."""
+    w_ref = max(abs(float(y[W1])), 1.0)
+    h = min(t1 - t0, TWO_PI / w_ref / 200.0)
+    empty = np.zeros(0)
+    none = np.zeros(0, dtype=np.int64)
+    y_end, t_end, status, *_ = integrate(
+        TRAIN, P, y, sv, float(t0), float(t1), float(rtol), train.atol(w_ref, rtol), h, TWO_PI / w_ref / 40.0,
+        empty, np.zeros((0, y.size)), np.zeros((0, 2), dtype=np.int64), empty, none, none, 5_000_000,
+        float(train.capture), False, np.zeros((0, 0)), train.kinks)
+    if status not in (STATUS_OK, STATUS_NO_STOP):
+        raise ConvergenceError(f"drive train: the integration of the start-up ramp failed "
+                               f"({STATUS_TEXT.get(int(status), 'unknown')} at t = {t_end:.4g} s)")
+    return y_end, int(status), float(t_end)
+
+
+def ramped_from_rest(train: Train, ramp: Ramp, x, s, rtol: float = 1e-6):
+    """(x, s, revolutions) at the first section theta_1 = 0 (mod 2 pi) after ``ramp`` from (x, s).
+
+    The supply follows the ramp (:func:`ramp_supply`) in time, held over slices of at most
+    ``RAMP_SLICE_S`` at its value in the middle of each, integrated by the one hybrid integrator
+    without a section to stop at; then at the full supply on to the next section. A crank held at
+    constant speed (an infinite flywheel) is not ramped: its speed does not follow the supply.
+    """
+    if train.mp[MINV_I1] == 0.0:
+        return np.asarray(x, dtype=float), tuple(s), 0
+    n = max(1, math.ceil(ramp.ramp_s / RAMP_SLICE_S - 1e-9))
+    dt = ramp.ramp_s / n
+    y = train.start_state(x)
+    sv = np.array(s, dtype=np.int64)
+    lk = train.lk.copy()
+    lk[LK_STOP] = math.inf  # no section during the ramp
+    for k in range(n):
+        mp = train.mp.copy()
+        mp[MV], mp[MR_OHM] = ramp_supply(train, ramp, (k + 0.5) / n)
+        y[SUPPLY_V] = mp[MV]
+        y, _, _ = _integrate_for(train, train.P[:4] + (mp, lk), y, sv, k * dt, (k + 1) * dt, rtol)
+    turns = math.floor(y[TH1] / TWO_PI)
+    lk = train.lk.copy()
+    lk[LK_STOP] = TWO_PI * (turns + 1)  # on to the next section at the full supply
+    y[SUPPLY_V] = train.mp[MV]
+    y, status, t_end = _integrate_for(train, train.P[:5] + (lk,), y, sv, ramp.ramp_s, ramp.ramp_s + 60.0, rtol)
+    if status != STATUS_OK:
+        raise ConvergenceError(f"drive train: after the start-up ramp the crank did not reach the section "
+                               f"within {t_end - ramp.ramp_s:.3g} s (it stalls)")
+    return y[SECTION_UNKNOWNS].copy(), (int(sv[0]), int(sv[1])), turns + 1
+
+
 def settled_from_rest(train: Train, start: Rest | Ramp, settle_revolutions: int):
     """(x, s, revolutions) where a start from rest (after the ramp of a :class:`Ramp`) settles
     within ``settle_revolutions``."""
     # the crank at theta_1 = 0 with a small speed (the section needs omega > 0), the wings still
     x = np.zeros(9)
     x[0] = 1e-3
-    return settle(train, x, (0, 0), settle_revolutions,
-                  ramp_revolutions=start.revolutions if isinstance(start, Ramp) else 0)
+    s = (0, 0)
+    n = 0
+    if isinstance(start, Ramp):
+        x, s, n = ramped_from_rest(train, start, x, s)
+    x, s, m = settle(train, x, s, settle_revolutions)
+    return x, s, n + m
 
 
 # --------------------------------------------------------------------------- near the resonance
