@@ -297,7 +297,7 @@ def test_drivetrain_json_on_the_cell_says_how_it_was_switched_on_and_whether_it_
     assert d["lift_to_weight"] == pytest.approx(d["total_lift_N"] / d["vehicle_weight_N"], rel=1e-12)
     assert d["flies"] == (d["lift_to_weight"] > 1.0 and d["stable"])
     assert d["verdict"].startswith("flies" if d["flies"] else "does not fly")
-    from flapmech.cli.flight_cmd import built_budget
+    from flapmech.cli.vehicle_cmd import built_budget
     from flapmech.optimize.mission import default_mission
 
     budget = built_budget(v, drivetrain_steady_state(v.parts_at(0.5), start=vehicle_start(v, 1.0)))

@@ -162,7 +162,7 @@ def _cell_vehicle(path, vehicle, motor: str | None):
 def _does_it_fly(vehicle, result, soc: float | None, throttle: float | None) -> dict:
     """The built weight at the operating point ``result``, lift / weight and the verdict (SI), and
     on the cell (``soc`` not None) what the cell does there."""
-    from flapmech.cli.flight_cmd import built_weight_N, verdict_line
+    from flapmech.cli.vehicle_cmd import built_weight_N, verdict_line
 
     weight = built_weight_N(vehicle, result) if result.converged else float("nan")
     lift = result.total_lift_N

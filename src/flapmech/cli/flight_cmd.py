@@ -9,6 +9,7 @@ import typer
 
 from flapmech.cli.app import app, emit_json
 from flapmech.cli.options import CellMissionOption
+from flapmech.cli.vehicle_cmd import built_budget, built_weight_N, resolve_vehicle, verdict_line  # noqa: F401
 
 _HELP = (
     "Hovering flight from full charge to cutoff on the vehicle's [battery] through its [driver]: at each "
@@ -19,35 +20,6 @@ _HELP = (
     "to the cell's cutoff, or where the cell is empty. Exit status 1, with one line saying where and why, "
     "when the vehicle cannot hover at some state of charge."
 )
-
-
-def built_weight_N(vehicle, steady, mission=None) -> float:
-    """The vehicle's weight (N) as built: :func:`flapmech.report.codesign.vehicle_mass_budget` (the
-    parts sized for ``steady``, the mission's motor, gearbox and control, the flywheel) with its
-    battery line the vehicle's ``[battery]`` cell instead of the mission's."""
-    return built_budget(vehicle, steady, mission).weight_N(vehicle.environment.gravity_m_s2)
-
-
-def built_budget(vehicle, steady, mission=None):
-    """The :class:`~flapmech.build.mass.MassBudget` of :func:`built_weight_N`."""
-    from flapmech.build.mass import MassBudget, MassItem
-    from flapmech.report.codesign import vehicle_mass_budget
-
-    budget, _ = vehicle_mass_budget(vehicle, steady, mission)
-    cell = MassItem("battery", vehicle.battery.name, 1, vehicle.battery.mass_kg, "vehicle")
-    return MassBudget(budget.name, tuple(cell if i.part == "battery" else i for i in budget.items))
-
-
-def verdict_line(lift_N: float, weight_N: float, converged: bool, stable: bool) -> str:
-    """"flies: lift 1.29 x weight", or "does not fly: ..." with the reason."""
-    ratio = lift_N / weight_N
-    if not converged:
-        return "does not fly: no periodic operating point"
-    if not stable:
-        return f"does not fly: the operating point is unstable (lift {ratio:.3g} x weight)"
-    if ratio <= 1.0:
-        return f"does not fly: lift {ratio:.3g} x weight"
-    return f"flies: lift {ratio:.3g} x weight"
 
 
 @app.command("flight", help=_HELP)
@@ -73,7 +45,6 @@ def flight_command(
     """Hovering flight from full charge to cutoff (see ``_HELP``)."""
     from flapmech.cli.app import compile_notice, resolve_mission
     from flapmech.cli.model_cmd import FIGURE_SUFFIXES
-    from flapmech.cli.vehicle_cmd import resolve_vehicle
     from flapmech.errors import ConvergenceError, check_range
     from flapmech.files import check_output_file, save_figure
     from flapmech.solvers.drivetrain import drivetrain_steady_state, vehicle_start

@@ -60,12 +60,40 @@ def _derived(v) -> dict:
     }
 
 
+def built_weight_N(vehicle, steady, mission=None) -> float:
+    """The vehicle's weight (N) as built: :func:`flapmech.report.codesign.vehicle_mass_budget` (the
+    parts sized for ``steady``, the mission's motor, gearbox and control, the flywheel) with its
+    battery line the vehicle's ``[battery]`` cell instead of the mission's."""
+    return built_budget(vehicle, steady, mission).weight_N(vehicle.environment.gravity_m_s2)
+
+
+def built_budget(vehicle, steady, mission=None):
+    """The :class:`~flapmech.build.mass.MassBudget` of :func:`built_weight_N`."""
+    from flapmech.build.mass import MassBudget, MassItem
+    from flapmech.report.codesign import vehicle_mass_budget
+
+    budget, _ = vehicle_mass_budget(vehicle, steady, mission)
+    cell = MassItem("battery", vehicle.battery.name, 1, vehicle.battery.mass_kg, "vehicle")
+    return MassBudget(budget.name, tuple(cell if i.part == "battery" else i for i in budget.items))
+
+
+def verdict_line(lift_N: float, weight_N: float, converged: bool, stable: bool) -> str:
+    """"flies: lift 1.29 x weight", or "does not fly: ..." with the reason."""
+    ratio = lift_N / weight_N
+    if not converged:
+        return "does not fly: no periodic operating point"
+    if not stable:
+        return f"does not fly: the operating point is unstable (lift {ratio:.3g} x weight)"
+    if ratio <= 1.0:
+        return f"does not fly: lift {ratio:.3g} x weight"
+    return f"flies: lift {ratio:.3g} x weight"
+
+
 def does_it_fly(v) -> dict:
     """Whether the vehicle leaves the ground (SI): switched on by its ``[startup]`` on a full cell at
     full throttle (one drive-train solve), its built mass budget sized for that operating point
-    (every part, the flywheel and the ``[battery]`` cell included: ``flight_cmd.built_budget``),
+    (every part, the flywheel and the ``[battery]`` cell included: :func:`built_budget`),
     the total lift over the weight and the verdict line."""
-    from flapmech.cli.flight_cmd import built_budget, verdict_line
     from flapmech.errors import ConvergenceError
     from flapmech.solvers.drivetrain import drivetrain_steady_state, vehicle_start
     from flapmech.vehicle import vehicle_at
