@@ -28,7 +28,12 @@ from flapmech.report.html import get_nested
 # A cell of narrow voltage span on which the default vehicle, started at its resonance, hovers
 # a light weight on its stable resonant branch all the way down.
 FLAT_CELL = dict(internal_resistance_ohm=0.02, cutoff_voltage_V=3.25, ocv_table=((0.0, 3.3), (1.0, 3.45)))
+# ... on which the default vehicle hovers when switched on softly (the 2 s throttle ramp): from rest
+# it runs off to the fast branch, which does not lift its weight.
+SOFT_START = dict(mode="ramp")
 FLAT_CELL_TOML = """name = "flat-cell"
+[startup]
+mode = "ramp"
 [battery]
 internal_resistance_ohm = 0.02
 cutoff_voltage_V = 3.25

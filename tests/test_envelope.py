@@ -11,7 +11,7 @@ from flapmech.errors import InputError
 from flapmech.solvers.drivetrain import Resonant, Rest, drivetrain_continuation, drivetrain_steady_state
 from flapmech.solvers.drivetrain.envelope import ThrottleEnvelope, envelope
 from flapmech.vehicle import default_vehicle, vehicle_at
-from helpers import FLAT_CELL, FLAT_CELL_TOML, LIGHT_MISSION, assert_one_line_error
+from helpers import FLAT_CELL, FLAT_CELL_TOML, LIGHT_MISSION, SOFT_START, assert_one_line_error
 
 WEIGHT_N = 0.15
 SOCS = (1.0, 0.0)
@@ -24,7 +24,7 @@ FOLD_TOL = 0.01
 
 @pytest.fixture(scope="module")
 def flat():
-    return default_vehicle().replace(battery=FLAT_CELL)
+    return default_vehicle().replace(battery=FLAT_CELL, startup=SOFT_START)
 
 
 @pytest.fixture(scope="module")
@@ -89,8 +89,9 @@ def test_the_hover_throttle_holds_the_weight_when_solved_there(flat, env, k):
     st = drivetrain_steady_state(vehicle_at(flat, charge.state_of_charge, charge.hover_throttle), start=Resonant())
     assert st.converged and st.stable
     assert st.total_lift_N == pytest.approx(WEIGHT_N, rel=1e-4)
+    # the start-up's orbit (the throttle ramp's) sought from the resonant seed: the same to Newton's tolerance
     full = drivetrain_steady_state(vehicle_at(flat, charge.state_of_charge, 1.0), start=Resonant())
-    assert charge.max_lift_to_weight == pytest.approx(full.total_lift_N / WEIGHT_N, rel=1e-9)
+    assert charge.max_lift_to_weight == pytest.approx(full.total_lift_N / WEIGHT_N, rel=1e-6)
 
 
 def test_the_envelope_is_a_result_with_json_per_state_of_charge(env):

@@ -10,14 +10,14 @@ from flapmech.cli import main
 from flapmech.errors import InputError
 from flapmech.solvers.drivetrain.flight import LIFT_RTOL, discharge_time_s, hover_flight
 from flapmech.vehicle import default_vehicle, load_vehicle, vehicle_at, vehicle_to_toml
-from helpers import FLAT_CELL, FLAT_CELL_TOML, LIGHT_MISSION
+from helpers import FLAT_CELL, FLAT_CELL_TOML, LIGHT_MISSION, SOFT_START
 
 HEAVY_MISSION = "[vehicle]\npayload_mass_kg = \"40 g\"\n"
 
 
 @pytest.fixture(scope="module")
 def flat_flight():
-    return hover_flight(default_vehicle().replace(battery=FLAT_CELL), 0.15, samples=10)
+    return hover_flight(default_vehicle().replace(battery=FLAT_CELL, startup=SOFT_START), 0.15, samples=10)
 
 
 @pytest.fixture(scope="module")
@@ -91,7 +91,7 @@ def test_lift_equals_weight_at_every_sample(flat_flight):
 
 
 def test_the_flight_ends_at_the_cutoff():
-    v = default_vehicle().replace(battery=dict(FLAT_CELL, cutoff_voltage_V=3.35))
+    v = default_vehicle().replace(battery=dict(FLAT_CELL, cutoff_voltage_V=3.35), startup=SOFT_START)
     f = hover_flight(v, 0.15, samples=10)
     assert f.feasible, f.message
     last = f.hover[-1]
