@@ -58,8 +58,9 @@ FLYWHEEL_MATERIALS: Mapping[str, float] = MappingProxyType({"steel": 7850.0, "br
 BRANCHES = ("open", "crossed")
 #: How a vehicle is switched on: at full supply (full throttle on the cell), or by a linear ramp of it.
 STARTS = ("rest", "ramp")
-#: The soft start's duration (s): the default vehicle's resonant orbit is reached from rest by a
-#: ramp of 0.5 s or longer at 3.3 V and at a full cell (docs/vehicle.md, "Switching it on"); four times that.
+#: The soft start's duration (s): at its 3.3 V bench supply the default vehicle reaches its resonant
+#: orbit from rest by a ramp of 0.35 s or longer, not by one of 0.3 s (docs/vehicle.md, "Switching it
+#: on"); some six times that, so that a vehicle near the default has a margin.
 DEFAULT_RAMP_S = 2.0
 SIDES = ("right", "left")
 

@@ -136,6 +136,9 @@ def step_steady_state(run) -> None:
                "against the lock, lift.", "one steady period: flapping, rotation and lift")
 
 
+_START_TEXT = {"resonant": "the solver's resonant seed finds", "rest": "switched on from rest"}
+
+
 def step_drive_train(run) -> None:
     """The coupled drive train (motor, crank, double four-bar, both wings): the operating points it
     settles at from a resonant guess and from rest, each against the ideal drive at its mean speed."""
@@ -148,7 +151,9 @@ def step_drive_train(run) -> None:
           "Here the KP-00's electrics, the crank's inertia and friction and the real double four-bar drive both "
           "wings, and the crank runs at whatever speed the torques settle it at; the ideal drive runs at that "
           "mean speed. A drive train can have more than one stable operating point: the one near the wings' "
-          "resonance and the one a start from rest reaches can differ (the Sommerfeld effect).")
+          "resonance and the one a start from rest reaches can differ (the Sommerfeld effect). A vehicle is "
+          "switched on from rest (the embedded default vehicle's start-up); the resonant column is the solver's "
+          "seed near the wings' resonance, the orbit a soft start (the voltage ramped up) reaches where it exists.")
     found = []
     for start in ("resonant", "rest"):
         res = drivetrain_steady_state(VehicleParts(d, run.motor()), start=start_from(start))
@@ -172,7 +177,7 @@ def step_drive_train(run) -> None:
         D = f"drive_train.{start}."
         ideal = compare_with_ideal_drive(result=res)
         amp = 0.5 * (res.left.flap_amplitude_deg + res.right.flap_amplitude_deg)
-        header += [f"from {start}", "ideal drive"]
+        header += ["resonant seed (solver)" if start == "resonant" else f"switched on from {start}", "ideal drive"]
         rows["f"] += [page.num(D + "mean_crank_speed_hz", res.mean_crank_speed_hz, "Hz"),
                       page.num(D + "ideal.frequency_hz", ideal.frequency_hz, "Hz")]
         rows["ripple"] += [page.num(D + "speed_ripple", res.speed_ripple, "%", scale=100), "0 %"]
@@ -190,5 +195,5 @@ def step_drive_train(run) -> None:
     start, res = found[0]
     png = run.save(res.plot(), "drive-train")
     sec.figure(png, f"Crank speed, motor current and both wings' flapping over one crank revolution of the coupled "
-               f"drive train (the operating point from the {start} start).",
+               f"drive train (the operating point {_START_TEXT[start]}).",
                "crank speed, current and flapping angle against crank angle")

@@ -177,8 +177,9 @@ def vehicle_start(vehicle: Vehicle, throttle: float | None = None, mode: str | N
 # ------------------------------------------------------------------------------ from rest, a ramp
 
 #: The ramp's supply is held over slices of at most this (s), each at the ramp's value at its middle:
-#: the motor has no inductance, so a slice is a step of d V / n in the current, n >= 1000 per second
-#: of ramp (halving the slice moves the settled orbit by < 1e-6, tests/test_drivetrain_operating_points.py).
+#: the supply steps by V / n between slices (n >= 1000 per second of ramp) and, without inductance,
+#: the motor's current with it; halving the slices moves the state after a 2 s ramp by ~1e-6
+#: (tests/test_drivetrain_operating_points.py).
 RAMP_SLICE_S = 1e-3
 
 
