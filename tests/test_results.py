@@ -21,7 +21,7 @@ import pytest
 import flapmech
 import flapmech.optimize
 from flapmech.results import RESULT_CLASSES, Result
-from helpers import FLAT_CELL
+from helpers import FLAT_CELL, SOFT_START
 
 _T, _RD = "translation", "rotational_damping"
 
@@ -84,9 +84,11 @@ FACTORIES = {
         steady=get("DriveTrainSteadyState")),
     "HoverFlight": lambda get, tmp: _import("flapmech.solvers.drivetrain.flight.hover_flight")(
         _import("flapmech.vehicle.default_vehicle")().replace(battery=dict(internal_resistance_ohm=0.02, cutoff_voltage_V=3.25,
-                                                        ocv_table=((0.0, 3.3), (1.0, 3.45)))), 0.15, samples=10),
+                                                        ocv_table=((0.0, 3.3), (1.0, 3.45))), startup=SOFT_START),
+        0.15, samples=10),
     "ThrottleEnvelope": lambda get, tmp: _import("flapmech.solvers.drivetrain.envelope.envelope")(
-        _import("flapmech.vehicle.default_vehicle")().replace(battery=FLAT_CELL), 0.15, states_of_charge=(1.0,),
+        _import("flapmech.vehicle.default_vehicle")().replace(battery=FLAT_CELL, startup=SOFT_START), 0.15,
+        states_of_charge=(1.0,),
         min_throttle=0.7),
 }
 
