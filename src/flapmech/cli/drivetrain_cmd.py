@@ -122,6 +122,9 @@ def drivetrain_command(
             "try a flywheel (--flywheel), or --json to see the unconverged numbers")
     ideal = compare_with_ideal_drive(result=result)
     flight = _does_it_fly(whole, result, soc, d)
+    if flywheel is not None or ripple_target is not None:  # an inertia: its mass is not known
+        option = "--flywheel" if flywheel is not None else "--ripple-target"
+        flight["verdict"] += f" (the {option} flywheel's mass not counted)"
     if plot is not None:
         save_figure(result.plot(), plot, "--plot", dpi=150)
     if as_json:
@@ -216,8 +219,8 @@ def _start_text(start) -> str:
     """How the start reads in the table's last lines."""
     ramp_s = getattr(start, "ramp_s", None)
     if start.label == "resonant":
-        return "resonant' seed (the solver's, not a switch-on"
-    return start.label if ramp_s is None else f"{start.label}' ({ramp_s:g} s"
+        return "solver's 'resonant' seed"
+    return f"'{start.label}' start" + ("" if ramp_s is None else f" ({ramp_s:g} s)")
 
 
 def _print_table(wing, model, res, ideal, sizing, plot, flight, start_text) -> None:
@@ -262,7 +265,6 @@ def _print_table(wing, model, res, ideal, sizing, plot, flight, start_text) -> N
     rows += [
         ("built weight", f"{1e3 * flight['vehicle_weight_N']:.4g}", "", "mN"),
         ("lift / weight", f"{flight['lift_to_weight']:.3g}", "", ""),
-        ("verdict", flight["verdict"], "", ""),
     ]
     for row in rows:
         table.add_row(*row)
@@ -271,7 +273,8 @@ def _print_table(wing, model, res, ideal, sizing, plot, flight, start_text) -> N
     if sizing is not None:
         console.print(f"flywheel sized for {100 * sizing.ripple_target:.3g} % ripple in "
                       f"{len(sizing.evaluations)} solves")
-    console.print(f"operating point sought from the '{start_text}' start; "
+    console.print(f"built weight {1e3 * flight['vehicle_weight_N']:.4g} mN: {flight['verdict']}", soft_wrap=True)
+    console.print(f"operating point sought from the {start_text}; "
                   f"solved in {res.solve_time_s:.2f} s ({res.revolutions} revolutions); "
                   f"ideal drive: {ideal.ideal_method}")
     if plot is not None:
