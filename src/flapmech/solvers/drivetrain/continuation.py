@@ -365,7 +365,7 @@ def drivetrain_continuation(vehicle: Vehicle | VehicleParts | None = None, *, pa
         leaves the range -- through as many folds as it meets.
     start : start strategy or a sequence of them
         The operating points to start from (``drivetrain_steady_state``'s ``start``: ``Resonant()``,
-        ``Rest()``, ``Ramp(revolutions)``, or their names): by default the resonant one and the one a
+        ``Rest()``, ``Ramp(ramp_s)``, or their names): by default the resonant one and the one a
         start from rest reaches; a start that reaches an operating point already traced is skipped.
     method : DriveTrainContinuation
     progress : callable, optional
