@@ -338,3 +338,15 @@ def test_vehicle_show_prints_units_the_built_weight_and_a_verdict(custom, capsys
     assert rows["built weight"].endswith(" gf") and " N = " in rows["built weight"]
     verdict = out.strip().splitlines()[-1]
     assert verdict.startswith("custom: flies" if fly["flies"] else "custom: does not fly"), verdict
+
+
+def test_a_throttle_alone_flies_on_a_full_cell(custom, capsys):
+    from flapmech.vehicle import cell_supply
+
+    v = load_vehicle(custom)
+    assert main(["drivetrain", str(custom), "--throttle", "0.9", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["state_of_charge"] == 1.0 and d["throttle"] == 0.9 and d["start"] == "ramp"
+    assert d["drive"]["voltage_V"] == pytest.approx(0.9 * v.battery.open_circuit_voltage_V(1.0), rel=1e-12)
+    assert d["drive"]["resistance_ohm"] == pytest.approx(
+        load_motor("kp00").resistance_ohm + cell_supply(v, 1.0, 0.9).series_resistance_ohm, rel=1e-12)
