@@ -1,5 +1,6 @@
 """Fixtures every test file may ask for by name; shared plain functions are in tests/helpers.py."""
 
+import flapmech  # noqa: F401  first: it pins the CPU-dispatching libraries before numpy loads
 import matplotlib
 import pytest
 

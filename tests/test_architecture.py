@@ -22,7 +22,7 @@ SRC = Path(__file__).resolve().parents[1] / "src" / "flapmech"
 
 LAYERS = {
     "files": ("errors", "units", "files", "spec", "document", "results", "roots", "style", "design",
-              "_kernel_cache"),
+              "_kernel_cache", "_portable"),
     "physics": ("aerodynamics", "wing", "dynamics", "actuator", "vehicle"),
     "kernel": ("hybrid",),
     "solvers": ("solvers",),

@@ -16,7 +16,11 @@ The layers, bottom to top (docs/model-reference.md, section 0):
 - applications: ``flapmech.optimize``, ``explore``, ``build``, ``report``, ``cli``, ``viz``.
 """
 
-from flapmech._kernel_cache import ensure_consistent as _ensure_kernel_cache
+from flapmech._portable import pin as _pin_cpu_dispatch
+
+_pin_cpu_dispatch()  # before numpy loads: the same last bits on every x86-64 CPU (flapmech._portable)
+
+from flapmech._kernel_cache import ensure_consistent as _ensure_kernel_cache  # noqa: E402
 
 _ensure_kernel_cache()  # before any compiled kernel is loaded from numba's cache
 

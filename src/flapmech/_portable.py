@@ -1,0 +1,83 @@
+"""The same floating-point answer on every x86-64 machine: pin the libraries that dispatch by CPU.
+
+Three things choose their machine code at run time from the CPU they find, and so change the
+last bits of a result from one machine to another (which an optimizer's path then amplifies):
+
+- OpenBLAS (numpy's and scipy's LAPACK: Newton's linear solves, SLSQP, the linkage synthesis)
+  picks a kernel per CPU family: ``Haswell`` on AVX2 machines, ``SkylakeX`` on AVX-512 ones, with
+  other blockings and fused multiply-adds;
+- numpy's ufuncs (``exp``, ``log``, ``sin``, ...) take AVX-512 code paths where the CPU has them;
+- numba compiles the kernels for the host CPU. It does so without fast-math (no reassociation,
+  no contraction into fused multiply-adds), which makes the compiled arithmetic the same for
+  every target: ``tests/test_portable.py`` checks it by compiling for a generic x86-64 CPU.
+
+:func:`pin` fixes the first two on a machine with AVX2 and FMA (every x86-64 server and laptop of
+the last decade): OpenBLAS's ``Haswell`` kernels and numpy's AVX2 paths, which every such CPU runs
+alike. It only sets environment variables the user has not set, and only helps before numpy is
+first imported (``import flapmech`` before numpy; the ``flapmech`` command always does): both
+libraries read them once, when they load. Child processes (the process pool, Dask workers)
+inherit them. Set ``FLAPMECH_NATIVE_BLAS=1`` to leave every library its own choice.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+
+# numpy's dispatch targets above AVX2 (numpy >= 2.0 names; unknown names are ignored)
+_NUMPY_ABOVE_AVX2 = "X86_V4 AVX512F AVX512CD AVX512_SKX AVX512_CLX AVX512_CNL AVX512_ICL AVX512_SPR"
+
+
+def _cpu_flags() -> set[str]:
+    try:
+        with open("/proc/cpuinfo", encoding="ascii", errors="ignore") as fh:
+            for line in fh:
+                if line.startswith("flags"):
+                    return set(line.split(":", 1)[1].split())
+    except OSError:
+        pass
+    return set()
+
+
+def pin() -> dict[str, str]:
+    """Set the CPU-independent library choices that the user has not set; return what was set.
+
+    Nothing is set off x86-64, without AVX2 and FMA (those CPUs keep their libraries' own
+    choices, and their last bits may differ), with ``FLAPMECH_NATIVE_BLAS=1``, or once numpy is
+    loaded (too late to take effect).
+    """
+    if os.environ.get("FLAPMECH_NATIVE_BLAS") == "1" or "numpy" in sys.modules:
+        return {}
+    if not {"avx2", "fma"} <= _cpu_flags():
+        return {}
+    wanted = {"OPENBLAS_CORETYPE": "Haswell", "NPY_DISABLE_CPU_FEATURES": _NUMPY_ABOVE_AVX2}
+    done = {}
+    for key, value in wanted.items():
+        if key not in os.environ:
+            os.environ[key] = value
+            done[key] = value
+    return done
+
+
+def blas_cores() -> dict[str, str]:
+    """The OpenBLAS kernel family numpy's and scipy's libraries run on (``{}`` if not found)."""
+    import ctypes
+    import glob
+
+    import numpy
+    import scipy
+
+    out = {}
+    for name, pattern, symbol in (
+            ("numpy", os.path.join(os.path.dirname(numpy.__file__), os.pardir, "numpy.libs", "libscipy_openblas*.so"),
+             "scipy_openblas_get_corename64_"),
+            ("scipy", os.path.join(os.path.dirname(scipy.__file__), os.pardir, "scipy.libs", "libscipy_openblas*.so"),
+             "scipy_openblas_get_corename")):
+        for path in glob.glob(pattern):
+            try:
+                fn = getattr(ctypes.CDLL(path), symbol)
+            except (OSError, AttributeError):
+                continue
+            fn.restype = ctypes.c_char_p
+            out[name] = fn().decode()
+    return out

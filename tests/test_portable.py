@@ -1,0 +1,55 @@
+"""One answer on every machine: the kernels' bits do not depend on the CPU they are compiled for,
+and the CPU-dispatching libraries are pinned (flapmech._portable)."""
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from flapmech import _portable
+
+HERE = Path(__file__).parent
+PINNABLE = {"avx2", "fma"} <= _portable._cpu_flags() and os.environ.get("FLAPMECH_NATIVE_BLAS") != "1"
+
+
+@pytest.mark.skipif(not PINNABLE, reason="not an x86-64 CPU with AVX2 and FMA, or FLAPMECH_NATIVE_BLAS=1")
+def test_the_test_process_runs_on_the_pinned_blas_kernels():
+    assert _portable.blas_cores() == {"numpy": "Haswell", "scipy": "Haswell"}
+
+
+@pytest.mark.skipif(not PINNABLE, reason="not an x86-64 CPU with AVX2 and FMA, or FLAPMECH_NATIVE_BLAS=1")
+def test_import_pins_only_what_the_user_left_unset_and_only_before_numpy():
+    keys = ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
+    clean = {k: v for k, v in os.environ.items() if k not in keys + ("FLAPMECH_NATIVE_BLAS",)}
+    show = f"import os, json; print(json.dumps([os.environ.get(k) for k in {keys!r}]))"
+
+    def after(imports: str, **env) -> list:
+        out = subprocess.run([sys.executable, "-c", f"{imports}; {show}"], capture_output=True, text=True,
+                             env={**clean, **env}, check=True, timeout=300)
+        return json.loads(out.stdout.strip().splitlines()[-1])
+
+    assert after("import flapmech") == ["Haswell", _portable._NUMPY_ABOVE_AVX2]
+    assert after("import flapmech", OPENBLAS_CORETYPE="Nehalem") == ["Nehalem", _portable._NUMPY_ABOVE_AVX2]
+    assert after("import numpy, flapmech") == [None, None]  # too late: numpy has read them
+    assert after("import flapmech", FLAPMECH_NATIVE_BLAS="1") == [None, None]
+    # and the libraries take it: they report the kernel they were told to use
+    out = subprocess.run([sys.executable, "-c", "import flapmech, json; print(json.dumps(flapmech._portable.blas_cores()))"],
+                         capture_output=True, text=True, env={**clean, "OPENBLAS_CORETYPE": "Nehalem"}, check=True)
+    assert json.loads(out.stdout.strip().splitlines()[-1]) == {"numpy": "Nehalem", "scipy": "Nehalem"}
+
+
+def test_kernels_compiled_for_a_generic_cpu_give_the_same_bits(tmp_path):
+    """The numbers the docs print come out of the compiled kernels; compiled for a generic x86-64
+    CPU (SSE2, no FMA, other vector widths) instead of this one, they must be bitwise the same."""
+    from portable_probe import probe
+
+    here = probe()
+    env = {**os.environ, "NUMBA_CPU_NAME": "generic", "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    out = subprocess.run([sys.executable, str(HERE / "portable_probe.py")], capture_output=True, text=True,
+                         env=env, timeout=900, check=True)
+    there = json.loads(out.stdout.strip().splitlines()[-1])
+    differ = {k: (here[k], there[k]) for k in here if here[k] != there[k]}
+    assert not differ, f"compiled for a generic CPU the kernels give other bits: {differ}"
