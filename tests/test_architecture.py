@@ -8,7 +8,7 @@ files         errors, units, files, spec, document, results, roots, style, desig
 physics       aerodynamics, wing, dynamics, actuator, vehicle (the parts and their equations)
 kernel        hybrid (the compiled integrator, its tableau, the systems it runs)
 solvers       solvers (simulation, shooting, continuation, the drive train's steady state)
-applications  optimize, explore, build, report, cli, viz, and the package's own namespace
+applications  optimize, explore, build, calibrate, report, cli, viz, and the package's own namespace
 """
 
 from __future__ import annotations
@@ -26,7 +26,7 @@ LAYERS = {
     "physics": ("aerodynamics", "wing", "dynamics", "actuator", "vehicle"),
     "kernel": ("hybrid",),
     "solvers": ("solvers",),
-    "applications": ("optimize", "explore", "build", "report", "cli", "viz", ""),
+    "applications": ("optimize", "explore", "build", "calibrate", "report", "cli", "viz", ""),
 }
 ORDER = list(LAYERS)
 

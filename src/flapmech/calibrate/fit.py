@@ -1,0 +1,353 @@
+"""Calibrate a design to measurements: weighted least squares on periodic steady states.
+
+The residual of a measured value y_i with standard uncertainty s_i is (model_i - y_i) / s_i,
+the model being the steady state (:func:`flapmech.steady_state`) at that row's frequency of the
+design with the fitted keys changed. The keys are scaled by their start values (x = value /
+start), so inertias of 1e-6 kg m^2 and stiffnesses of 1e-2 N m/rad take steps of the same size,
+and bounded by their fields' allowed ranges. Steady states are warm-started: at the first
+evaluation along the sorted frequencies, each from its neighbour's orbit; afterwards each
+frequency from its own orbit at the last parameters evaluated.
+
+At the optimum the weighted Jacobian J (central differences) gives the covariance
+(J^T J)^-1 of the scaled keys. It is taken as it is when every quantity came with its
+uncertainty (the stated uncertainties are trusted: a misfit shows as a reduced chi-square far
+from 1), and scaled by the residual variance chi^2 / (m - n) when any quantity took the default
+uncertainty (then only the relative weights were stated, not the noise level); the 95 % interval
+uses the normal quantile in the first case, Student's t with m - n degrees of freedom in the second.
+
+A key is reported not identifiable when (i) it takes part (|component| >= 0.1) in a direction of
+J whose singular value is below 1e-3 of the largest (the data change 1000 times less along it),
+(ii) its correlation with another key exceeds 0.99 in magnitude, or (iii) its standard error
+exceeds its value (the data do not fix it to within 100 %). Its ``std`` and interval are then not
+given (NaN), and a sentence says why.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from flapmech.calibrate.measurements import DRIVE_TRAIN_QUANTITIES, Measurements
+from flapmech.calibrate.result import Calibration
+from flapmech.design import Design, field_metadata
+from flapmech.dynamics.model import Oscillator
+from flapmech.errors import InputError
+from flapmech.solvers.shooting import Shooting, steady_state
+
+TWO_PI = 2.0 * math.pi
+
+#: Identifiability thresholds (see the module docstring).
+MIN_SINGULAR_RATIO = 1e-3
+MAX_CORRELATION = 0.99
+NULL_COMPONENT = 0.1
+
+#: Residual of each value at a frequency whose steady state did not converge: large, so that the
+#: trust region steps back from parameters where the orbit is lost.
+LOST_RESIDUAL = 1e3
+
+
+@dataclass(frozen=True)
+class LeastSquares:
+    """Settings of the calibration (an immutable strategy object).
+
+    shooting : the steady-state solver at each measured frequency (period-1 orbits).
+    max_evaluations : model evaluations (every measured frequency once) the optimizer may take,
+    besides those of its finite-difference Jacobians.
+    diff_step : finite-difference step of the scaled keys (relative to the start values); the
+    steady state's cycle means are accurate to about 1e-8, so 1e-4 keeps the derivatives to 1e-4.
+    xtol, ftol : scipy.optimize.least_squares's tolerances.
+    """
+
+    shooting: Shooting = Shooting(max_periods=1)
+    max_evaluations: int = 40
+    diff_step: float = 1e-4
+    xtol: float = 1e-6
+    ftol: float = 1e-8
+
+
+def fit_keys(keys, design: Design | None = None) -> tuple[str, ...]:
+    """Validated dotted keys to fit: numeric, not integer, given once. Raises InputError keyed ``--fit``."""
+    keys = tuple(k.strip() for k in keys)
+    if not keys or any(not k for k in keys):
+        raise InputError("needs one or more dotted design keys, e.g. springs.K_f1_Nm_per_rad", key="--fit")
+    seen = set()
+    for k in keys:
+        try:
+            m = field_metadata(k)
+        except InputError as err:
+            raise InputError(f"{k}: {err.message}", key="--fit") from None
+        if m.get("choices") or m.get("integer"):
+            raise InputError(f"{k} is not a continuous number; only numeric keys with a unit are fitted",
+                             key="--fit")
+        if k in seen:
+            raise InputError(f"{k} is given twice", key="--fit")
+        if design is not None and _get(design, k) is None:
+            raise InputError(f"{k} is not set in this design (its mass model does not use it)", key="--fit")
+        seen.add(k)
+    return keys
+
+
+def _get(design, key):
+    sec, name = key.split(".")
+    return getattr(getattr(design, sec), name)
+
+
+def with_values(design, keys, values):
+    """``design`` (or a vehicle) with the dotted ``keys`` set to ``values`` (SI), validated."""
+    changes: dict = {}
+    for k, v in zip(keys, values):
+        sec, name = k.split(".")
+        changes.setdefault(sec, {})[name] = float(v)
+    return design.replace(**changes)
+
+
+def predict(ss, quantity: str) -> float:
+    """The measured ``quantity`` of a steady state (one wing; ``total_lift_N`` two)."""
+    if quantity == "flap_amplitude_deg":
+        return ss.flap_amplitude_deg
+    if quantity == "flap_amplitude_pp_deg":
+        if ss.symmetric_orbit:
+            return 2.0 * ss.flap_amplitude_deg
+        return math.degrees(float(np.ptp(ss.theta_rad)))
+    if quantity in ("rotation_max_deg", "max_rotation_deg"):
+        return ss.max_rotation_deg
+    if quantity == "mean_lift_N":
+        return ss.mean_lift_N
+    if quantity == "total_lift_N":
+        return 2.0 * ss.mean_lift_N
+    if quantity == "mean_input_power_W":
+        return ss.mean_input_power_W
+    raise InputError(f"{quantity} needs the drive train (a vehicle's motor and supply); calibrating to it "
+                     "is not available: leave the column out", key=quantity)
+
+
+class _Model:
+    """Predictions of the measured quantities at scaled keys ``x``, warm-started; counts its solves."""
+
+    def __init__(self, design, keys, scale, data: Measurements, shooting: Shooting):
+        self.design, self.keys, self.scale, self.data, self.shooting = design, keys, scale, data, shooting
+        self.known: dict = {}  # frequency -> (drive phase, section state) of its last orbit
+        self.solves = 0
+        self.evaluations = 0
+
+    def design_at(self, x):
+        return with_values(self.design, self.keys, np.asarray(x) * self.scale)
+
+    def solve(self, osc_design, osc, f, warm):
+        if warm is not None:
+            phase, y0 = warm
+            ss = steady_state(osc_design, f, method=self.shooting, oscillator=osc, initial=(phase / (TWO_PI * f), y0))
+            self.solves += 1
+            if ss.converged:
+                return ss
+        ss = steady_state(osc_design, f, method=self.shooting, oscillator=osc)
+        self.solves += 1
+        return ss
+
+    def __call__(self, x) -> tuple[dict, np.ndarray]:
+        """(quantity -> predicted array over the points, converged per point)."""
+        self.evaluations += 1
+        d = self.design_at(x)
+        wing = getattr(d, "design", d)  # a vehicle's wing part
+        osc = Oscillator.from_design(wing)
+        freqs = self.data.frequency_hz
+        pred = {q: np.full(freqs.size, np.nan) for q in self.data.quantities}
+        ok = np.zeros(freqs.size, bool)
+        prev = None
+        for i, f in enumerate(freqs):
+            warm = self.known.get(float(f), prev)
+            ss = self.solve(wing, osc, float(f), warm)
+            if not ss.converged:
+                continue
+            ok[i] = True
+            state = ((TWO_PI * f * ss.section_time_s) % TWO_PI, np.asarray(ss.section_state, float).copy())
+            self.known[float(f)] = prev = state
+            for q in pred:
+                pred[q][i] = predict(ss, q)
+        return pred, ok
+
+
+def _residuals(data: Measurements, pred: dict) -> np.ndarray:
+    out = []
+    for q in data.quantities:
+        y, s = data.values[q], data.std[q]
+        m = np.isfinite(y)
+        r = (pred[q][m] - y[m]) / s[m]
+        out.append(np.where(np.isfinite(r), r, LOST_RESIDUAL))
+    return np.concatenate(out)
+
+
+def _bounds(keys, start, scale):
+    lo, hi = [], []
+    for k, v0, s in zip(keys, start, scale):
+        m = field_metadata(k)
+        a = -np.inf if m["lo"] is None else m["lo"] / s
+        b = np.inf if m["hi"] is None else m["hi"] / s
+        if m["lo_open"]:
+            a = np.nextafter(a, np.inf) + 1e-9 * abs(v0 / s)
+        if m["hi_open"]:
+            b = np.nextafter(b, -np.inf) - 1e-9 * abs(v0 / s)
+        lo.append(a)
+        hi.append(b)
+    return np.array(lo), np.array(hi)
+
+
+def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastSquares()) -> Calibration:
+    """Fit the dotted ``keys`` of ``design`` (or a vehicle's wing keys) to the measurements ``data``.
+
+    Parameters
+    ----------
+    design : Design or Vehicle
+        The start; its other keys stay as they are.
+    data : Measurements
+        From :func:`flapmech.calibrate.load_measurements` or
+        :func:`~flapmech.calibrate.measurements_from_table`.
+    keys : sequence of str
+        Dotted keys with a unit, e.g. ``("springs.K_f1_Nm_per_rad", "wing.holder_inertia_kg_m2")``.
+    method : LeastSquares
+        Solver settings.
+
+    Returns
+    -------
+    Calibration
+        Estimates (SI), standard errors, 95 % intervals, correlation, identifiability, residuals,
+        the calibrated design, and the predictions before and after. ``converged`` is False when the
+        optimizer stopped without meeting its tolerances or an orbit was lost at the optimum.
+    """
+    from scipy import optimize, stats
+
+    if not isinstance(method, LeastSquares):
+        raise InputError("must be a strategy object such as LeastSquares(...)", key="method")
+    keys = fit_keys(keys, design)
+    for q in data.quantities:
+        if q in DRIVE_TRAIN_QUANTITIES:
+            raise InputError(f"{q} needs the drive train (a vehicle's motor and supply); calibrating to it is "
+                             "not available: leave the column out", key=q, source=data.source)
+    m, n = data.n_values, len(keys)
+    if m < n:
+        raise InputError(f"{m} measured values cannot fix {n} parameters; measure more or fit fewer keys",
+                         source=data.source)
+    start = np.array([_get(design, k) for k in keys], float)
+    scale = np.array([abs(v) if v != 0 else 1.0 for v in start])
+    lo, hi = _bounds(keys, start, scale)
+    pad = 1e-4 * np.maximum(np.abs(start / scale), 1.0)  # least_squares starts strictly inside its bounds
+    x0 = np.minimum(np.maximum(start / scale, lo + pad), hi - pad)
+    model = _Model(design, keys, scale, data, method.shooting)
+    pred0, ok0 = model(x0)
+    first = {"x": x0.tobytes()}
+
+    def fun(x):
+        if x.tobytes() == first.get("x"):
+            first.pop("x")
+            return _residuals(data, pred0)
+        return _residuals(data, model(x)[0])
+
+    res = optimize.least_squares(fun, x0, bounds=(lo, hi), method="trf", diff_step=method.diff_step,
+                                 x_scale=1.0, xtol=method.xtol, ftol=method.ftol, gtol=1e-10,
+                                 max_nfev=method.max_evaluations)
+    x = res.x
+    pred, ok = model(x)
+    r = _residuals(data, pred)
+    J = _central_jacobian(lambda z: _residuals(data, model(z)[0]), x, lo, hi, 10 * method.diff_step)
+    chi2 = float(r @ r)
+    dof = m - n
+    scaled = not all(data.std_given.values())
+    s2 = chi2 / dof if (scaled and dof > 0) else 1.0
+    cov, corr, ratio, null = _covariance(J)
+    cov = cov * s2
+    std_x = np.sqrt(np.clip(np.diag(cov), 0.0, None))
+    value = x * scale
+    std = std_x * scale
+    z = float(stats.t.ppf(0.975, dof)) if (scaled and dof > 0) else float(stats.norm.ppf(0.975))
+    identifiable, notes = _identifiability(keys, value, std, corr, null, J)
+    std = np.where(identifiable, std, np.nan)
+    lost = int((~ok).sum())
+    converged = bool(res.status > 0 and lost == 0)
+    msg = res.message.rstrip(".")
+    if lost:
+        msg += f"; the steady state was lost at {lost} of {ok.size} frequencies at the optimum"
+    n_id = int(identifiable.sum())
+    msg = (f"{'fitted' if converged else 'NOT converged'}: {msg}; {n_id} of {n} parameters identifiable"
+           + ("" if not notes else "; " + "; ".join(notes)))
+    return Calibration(
+        converged=converged, message=msg, keys=keys, start=start, value=value, std=std,
+        ci95_low=value - z * std, ci95_high=value + z * std, identifiable=identifiable, notes=tuple(notes),
+        correlation=corr, singular_value_ratio=ratio, residual_rms=_rms(data, pred),
+        residual_rms_start=_rms(data, pred0), reduced_chi_square=chi2 / dof if dof > 0 else float("nan"),
+        std_scaled_by_residuals=bool(scaled), points_used=int(np.sum(ok)), values_used=m,
+        evaluations=model.evaluations, steady_solves=model.solves, frequency_hz=data.frequency_hz.copy(),
+        measured={q: data.values[q].copy() for q in data.quantities},
+        measured_std={q: data.std[q].copy() for q in data.quantities},
+        predicted_start=pred0, predicted=pred, design=model.design_at(x))
+
+
+def _central_jacobian(fun, x, lo, hi, h):
+    cols = []
+    for j in range(x.size):
+        e = np.zeros_like(x)
+        step = h * max(abs(x[j]), 1e-3)
+        a, b = max(x[j] - step, lo[j]), min(x[j] + step, hi[j])
+        e[j] = 1.0
+        cols.append((fun(x + (b - x[j]) * e) - fun(x - (x[j] - a) * e)) / (b - a))
+    return np.column_stack(cols)
+
+
+def _covariance(J):
+    """(J^T J)^-1 by the SVD with singular values floored at 1e-12 of the largest (a null direction
+    gets a huge variance, and the keys in it correlations near +-1), the correlation matrix, the
+    ratio of the smallest singular value to the largest and the near-null right singular vectors."""
+    n = J.shape[1]
+    _, s, vt = np.linalg.svd(J, full_matrices=False)
+    if s.size == 0 or s[0] <= 0:
+        nan = np.full((n, n), np.nan)
+        return nan, nan, 0.0, np.eye(n)
+    sf = np.maximum(s, 1e-12 * s[0])
+    cov = (vt.T / sf ** 2) @ vt
+    d = np.sqrt(np.diag(cov))
+    corr = cov / np.outer(d, d)
+    np.fill_diagonal(corr, 1.0)
+    ratio = float(s[-1] / s[0])
+    null = vt[s < MIN_SINGULAR_RATIO * s[0]]
+    return cov, np.clip(corr, -1.0, 1.0), ratio, null
+
+
+def _identifiability(keys, value, std, corr, null, J):
+    n = len(keys)
+    ok = np.ones(n, bool)
+    notes = []
+    col = np.linalg.norm(J, axis=0)
+    flat = col <= 1e-6 * max(col.max(), 1e-300)
+    for j in np.flatnonzero(flat):
+        ok[j] = False
+        notes.append(f"{keys[j]} has no measurable effect on these quantities at these frequencies")
+    for j in range(n):
+        for k in range(j + 1, n):
+            if not (flat[j] or flat[k]) and abs(corr[j, k]) > MAX_CORRELATION:
+                ok[j] = ok[k] = False
+                notes.append(f"{keys[j]} and {keys[k]} act on these data together (correlation "
+                             f"{corr[j, k]:+.3f}): the data fix a combination of the two, not each one")
+    for v in null:
+        part = [j for j in range(n) if abs(v[j]) >= NULL_COMPONENT and ok[j]]
+        if part:
+            for j in part:
+                ok[j] = False
+            notes.append(f"{', '.join(keys[j] for j in part)} form a combination these data cannot tell apart")
+    for j in range(n):
+        if ok[j] and not (std[j] < abs(value[j])):
+            ok[j] = False
+            notes.append(f"{keys[j]} is fixed by these data to no better than its own size "
+                         f"(standard error {std[j] / abs(value[j]):.0%} of the value)" if value[j] else
+                         f"{keys[j]} is not fixed by these data")
+    return ok, notes
+
+
+def _rms(data: Measurements, pred: dict) -> dict:
+    """Root-mean-square of predicted - measured per quantity, in the quantity's unit (NaN if lost)."""
+    out = {}
+    for q in data.quantities:
+        mask = np.isfinite(data.values[q])
+        d = pred[q][mask] - data.values[q][mask]
+        out[q] = float(np.sqrt(np.mean(d * d))) if d.size else float("nan")
+    return out
