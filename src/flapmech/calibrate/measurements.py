@@ -259,13 +259,16 @@ def reduce_time_series(t_s, theta_deg, psi_deg, lift_N=None, *, source: str = "<
     per = {"flap_amplitude_pp_deg": [], "rotation_max_deg": []}
     if lift_N is not None:
         per["mean_lift_N"] = []
-    for a, b in zip(up[:-1], up[1:]):
+    lift = None if lift_N is None else np.asarray(lift_N, float)
+    for k, (a, b) in enumerate(zip(up[:-1], up[1:])):
         s = slice(a + 1, b + 1)
         per["flap_amplitude_pp_deg"].append(float(np.ptp(th[s])))
         per["rotation_max_deg"].append(float(np.max(np.abs(np.asarray(psi_deg, float)[s]))))
-        if lift_N is not None:
-            ts, ls = t[a:b + 2], np.asarray(lift_N, float)[a:b + 2]
-            per["mean_lift_N"].append(float(np.trapezoid(ls, ts) / (ts[-1] - ts[0])))
+        if lift is not None:  # over exactly one period, from crossing to crossing
+            t0, t1 = tc[k], tc[k + 1]
+            ts = np.concatenate([[t0], t[a + 1:b + 1], [t1]])
+            ls = np.interp(ts, t, lift)
+            per["mean_lift_N"].append(float(np.trapezoid(ls, ts) / (t1 - t0)))
     n = periods.size
     out = {"frequency_hz": (f, float(np.std(1.0 / periods, ddof=1) / math.sqrt(n)) if n >= 3 else None)}
     for q, v in per.items():
