@@ -50,6 +50,17 @@ def _comparison(get):
     return compare_ideal_and_codesigned(vehicle_for_design(flapmech.default_design()), default_vehicle())
 
 
+def _calibration():
+    from flapmech.calibrate import calibrate, measurements_from_table, with_values
+
+    base = flapmech.default_design().replace(aero=dict(n_strips=6))
+    key = ("springs.K_f1_Nm_per_rad",)
+    made = with_values(base, key, [base.springs.K_f1_Nm_per_rad * 1.05])
+    f = np.array([8.6, 9.2, 9.8])
+    amp = [flapmech.steady_state(made, x).flap_amplitude_deg + e for x, e in zip(f, (0.3, -0.2, 0.1))]
+    return calibrate(base, measurements_from_table(f, {"flap_amplitude_deg": amp}), key)
+
+
 def _import(path):
     module, name = path.rsplit(".", 1)
     return getattr(importlib.import_module(module), name)
@@ -88,12 +99,13 @@ FACTORIES = {
     "ThrottleEnvelope": lambda get, tmp: _import("flapmech.solvers.drivetrain.envelope.envelope")(
         _import("flapmech.vehicle.default_vehicle")().replace(battery=FLAT_CELL), 0.15, states_of_charge=(1.0,),
         min_throttle=0.7),
+    "Calibration": lambda get, tmp: _calibration(),
 }
 
 #: The classes that have an axis to export along (time, frequency, crank speed, alpha, points, cases).
 WITH_AXIS = {"Simulation", "SteadyState", "FrequencyResponse", "AeroLoads", "SectionalPolar", "AeroSensitivity",
              "MotorCurves", "StudyRun", "DriveTrainSteadyState", "DriveTrainSweep", "LinkageLoads", "HoverFlight",
-             "ThrottleEnvelope"}
+             "ThrottleEnvelope", "Calibration"}
 
 #: What a result class does not yet offer: (class, check) -> why (an xfail).
 GAPS: dict = {}

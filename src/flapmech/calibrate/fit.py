@@ -25,7 +25,7 @@ given (NaN), and a sentence says why.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -57,14 +57,19 @@ class LeastSquares:
     besides those of its finite-difference Jacobians.
     diff_step : finite-difference step of the scaled keys (relative to the start values); the
     steady state's cycle means are accurate to about 1e-8, so 1e-4 keeps the derivatives to 1e-4.
-    xtol, ftol : scipy.optimize.least_squares's tolerances.
+    xtol, ftol : scipy.optimize.least_squares's tolerances: stop when a step changes the scaled keys
+    by less than ``xtol`` (1e-4: a small fraction of any standard error a measurement gives) or the
+    cost by less than ``ftol`` of itself (1e-4 of chi^2 / 2 ~ m / 2: a move of a few hundredths of a
+    standard error). Tighter ones chase the noise of the steady states' tolerance.
+    restarts : times the optimizer starts again from where it stopped, while that lowers the cost.
     """
 
     shooting: Shooting = Shooting(max_periods=1)
     max_evaluations: int = 40
     diff_step: float = 1e-4
-    xtol: float = 1e-6
-    ftol: float = 1e-8
+    xtol: float = 1e-4
+    ftol: float = 1e-4
+    restarts: int = 3
 
 
 def fit_keys(keys, design: Design | None = None) -> tuple[str, ...]:
@@ -128,19 +133,23 @@ class _Model:
 
     def __init__(self, design, keys, scale, data: Measurements, shooting: Shooting):
         self.design, self.keys, self.scale, self.data, self.shooting = design, keys, scale, data, shooting
-        self.known: dict = {}  # frequency -> (drive phase, section state) of its last orbit
+        self.known: dict = {}  # frequency -> (drive phase, section state, symmetric) of its last orbit
         self.solves = 0
         self.evaluations = 0
+        self._last = (None, None)  # the optimizer asks again for the point it ended on
 
     def design_at(self, x):
         return with_values(self.design, self.keys, np.asarray(x) * self.scale)
 
     def solve(self, osc_design, osc, f, warm):
+        """The steady state at ``f``: from ``warm`` (phase, y0, symmetric) if that gives a stable orbit
+        (a prototype shows its attractor, not an orbit Newton found beside it), else afresh."""
         if warm is not None:
-            phase, y0 = warm
-            ss = steady_state(osc_design, f, method=self.shooting, oscillator=osc, initial=(phase / (TWO_PI * f), y0))
+            phase, y0, symmetric = warm
+            method = replace(self.shooting, symmetric=symmetric)
+            ss = steady_state(osc_design, f, method=method, oscillator=osc, initial=(phase / (TWO_PI * f), y0))
             self.solves += 1
-            if ss.converged:
+            if ss.converged and ss.stable:
                 return ss
         ss = steady_state(osc_design, f, method=self.shooting, oscillator=osc)
         self.solves += 1
@@ -148,6 +157,9 @@ class _Model:
 
     def __call__(self, x) -> tuple[dict, np.ndarray]:
         """(quantity -> predicted array over the points, converged per point)."""
+        x = np.asarray(x, float)
+        if self._last[0] == x.tobytes():
+            return self._last[1]
         self.evaluations += 1
         d = self.design_at(x)
         wing = getattr(d, "design", d)  # a vehicle's wing part
@@ -162,10 +174,12 @@ class _Model:
             if not ss.converged:
                 continue
             ok[i] = True
-            state = ((TWO_PI * f * ss.section_time_s) % TWO_PI, np.asarray(ss.section_state, float).copy())
+            state = ((TWO_PI * f * ss.section_time_s) % TWO_PI, np.asarray(ss.section_state, float).copy(),
+                     bool(ss.symmetric_orbit))
             self.known[float(f)] = prev = state
             for q in pred:
                 pred[q][i] = predict(ss, q)
+        self._last = (x.tobytes(), (pred, ok))
         return pred, ok
 
 
@@ -235,22 +249,31 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
     pad = 1e-4 * np.maximum(np.abs(start / scale), 1.0)  # least_squares starts strictly inside its bounds
     x0 = np.minimum(np.maximum(start / scale, lo + pad), hi - pad)
     model = _Model(design, keys, scale, data, method.shooting)
-    pred0, ok0 = model(x0)
-    first = {"x": x0.tobytes()}
+    pred0, _ = model(x0)
 
     def fun(x):
-        if x.tobytes() == first.get("x"):
-            first.pop("x")
-            return _residuals(data, pred0)
         return _residuals(data, model(x)[0])
 
-    res = optimize.least_squares(fun, x0, bounds=(lo, hi), method="trf", diff_step=method.diff_step,
-                                 x_scale=1.0, xtol=method.xtol, ftol=method.ftol, gtol=1e-10,
-                                 max_nfev=method.max_evaluations)
+    def solve(z):
+        return optimize.least_squares(fun, z, jac=lambda z: _jacobian(fun, z, lo, hi, method.diff_step, False),
+                                      bounds=(lo, hi), method="trf", x_scale=1.0, xtol=method.xtol, ftol=method.ftol,
+                                      gtol=1e-10, max_nfev=method.max_evaluations)
+
+    res = solve(x0)
+    # A trial step into parameters where an orbit is lost shrinks the trust region; steps that
+    # small meet xtol without being at the minimum. Start again from there (a fresh region) while
+    # that lowers the cost.
+    for _ in range(method.restarts):
+        again = solve(res.x)
+        better = again.cost < res.cost * (1 - method.ftol)
+        if again.cost <= res.cost:
+            res = again
+        if not better:
+            break
     x = res.x
     pred, ok = model(x)
     r = _residuals(data, pred)
-    J = _central_jacobian(lambda z: _residuals(data, model(z)[0]), x, lo, hi, 10 * method.diff_step)
+    J = _jacobian(fun, x, lo, hi, 10 * method.diff_step, True)
     chi2 = float(r @ r)
     dof = m - n
     scaled = not all(data.std_given.values())
@@ -283,15 +306,40 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
         predicted_start=pred0, predicted=pred, design=model.design_at(x))
 
 
-def _central_jacobian(fun, x, lo, hi, h):
+def _jacobian(fun, x, lo, hi, h, central):
+    """d residuals / d x by finite differences of relative step ``h`` (one-sided inside the bounds,
+    or central). A residual whose orbit is lost on one side (it reads LOST_RESIDUAL there) takes the
+    difference on the other side; lost on both, or at ``x`` itself, its row is 0: the penalty does
+    not depend on the keys."""
+    f0 = fun(x)
     cols = []
     for j in range(x.size):
-        e = np.zeros_like(x)
         step = h * max(abs(x[j]), 1e-3)
-        a, b = max(x[j] - step, lo[j]), min(x[j] + step, hi[j])
+        b, a = min(x[j] + step, hi[j]), max(x[j] - step, lo[j])
+        e = np.zeros_like(x)
         e[j] = 1.0
-        cols.append((fun(x + (b - x[j]) * e) - fun(x - (x[j] - a) * e)) / (b - a))
+        fp = fun(x + (b - x[j]) * e) if b > x[j] else None
+        need_down = central or fp is None or bool(np.any(_lost(fp) & ~_lost(f0)))
+        fm = fun(x - (x[j] - a) * e) if need_down and a < x[j] else None
+        up = None if fp is None else (fp - f0) / (b - x[j])
+        down = None if fm is None else (f0 - fm) / (x[j] - a)
+        if up is not None and down is not None:
+            col = (fp - fm) / (b - a) if central else up
+            col = np.where(_lost(fp) & ~_lost(fm), down, col)
+            col = np.where(_lost(fm) & ~_lost(fp), up, col)
+            col = np.where(_lost(fm) & _lost(fp), 0.0, col)
+        elif up is not None:
+            col = np.where(_lost(fp), 0.0, up)
+        elif down is not None:
+            col = np.where(_lost(fm), 0.0, down)
+        else:
+            col = np.zeros_like(f0)
+        cols.append(np.where(_lost(f0), 0.0, col))
     return np.column_stack(cols)
+
+
+def _lost(r):
+    return r == LOST_RESIDUAL
 
 
 def _covariance(J):
