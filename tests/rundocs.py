@@ -40,7 +40,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-DOCUMENTS = ("README.md", "docs/tutorial.md")
+DOCUMENTS = ("README.md", "docs/tutorial.md", "docs/calibration.md")
 RUN_KINDS = ("console", "pycon")
 UNRUN_KINDS = ("sh", "bash", "shell", "python", "py")
 _DIRECTIVE = re.compile(r"<!--\s*(file|edit|not run|figure):\s*(.*?)\s*-->")

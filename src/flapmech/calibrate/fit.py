@@ -8,7 +8,7 @@ and bounded by their fields' allowed ranges. Steady states are warm-started: at 
 evaluation along the sorted frequencies, each from its neighbour's orbit; afterwards each
 frequency from its own orbit at the last parameters evaluated.
 
-At the optimum the weighted Jacobian J (central differences) gives the covariance
+At the optimum the weighted Jacobian J (central differences of 1 %) gives the covariance
 (J^T J)^-1 of the scaled keys. It is taken as it is when every quantity came with its
 uncertainty (the stated uncertainties are trusted: a misfit shows as a reduced chi-square far
 from 1), and scaled by the residual variance chi^2 / (m - n) when any quantity took the default
@@ -55,18 +55,23 @@ class LeastSquares:
     shooting : the steady-state solver at each measured frequency (period-1 orbits).
     max_evaluations : model evaluations (every measured frequency once) the optimizer may take,
     besides those of its finite-difference Jacobians.
-    diff_step : finite-difference step of the scaled keys (relative to the start values); the
-    steady state's cycle means are accurate to about 1e-8, so 1e-4 keeps the derivatives to 1e-4.
+    diff_step : forward-difference step of the optimizer's Jacobian, relative to the start values.
+    Where the wing grazes its lock the steady state is only piecewise smooth in the keys: a step
+    of a few tenths of a percent (the size of the intervals a good measurement gives) sees the
+    trend, where 1e-4 sees the kinks and stalls the trust region.
+    covariance_step : central-difference step of the Jacobian the standard errors come from.
     xtol, ftol : scipy.optimize.least_squares's tolerances: stop when a step changes the scaled keys
     by less than ``xtol`` (1e-4: a small fraction of any standard error a measurement gives) or the
     cost by less than ``ftol`` of itself (1e-4 of chi^2 / 2 ~ m / 2: a move of a few hundredths of a
     standard error). Tighter ones chase the noise of the steady states' tolerance.
-    restarts : times the optimizer starts again from where it stopped, while that lowers the cost.
+    restarts : times the optimizer starts again from where it stopped (each time on the orbits,
+    followed or solved afresh, that fit the data best), while that lowers the cost.
     """
 
     shooting: Shooting = Shooting(max_periods=1)
     max_evaluations: int = 40
-    diff_step: float = 1e-4
+    diff_step: float = 2e-3
+    covariance_step: float = 1e-2
     xtol: float = 1e-4
     ftol: float = 1e-4
     restarts: int = 3
@@ -183,6 +188,41 @@ class _Model:
         return pred, ok
 
 
+    def reseed(self, x) -> int:
+        """Solve every frequency afresh at ``x``; where that orbit fits the data better than the one
+        followed so far (two stable orbits coexist, e.g. where the wing grazes its lock), follow it
+        from now on. Returns how many frequencies changed orbit."""
+        d = self.design_at(x)
+        wing = getattr(d, "design", d)
+        osc = Oscillator.from_design(wing)
+        followed, _ = self(x)
+        changed = 0
+        for i, f in enumerate(self.data.frequency_hz):
+            ss = steady_state(wing, float(f), method=self.shooting, oscillator=osc)
+            self.solves += 1
+            if not ss.converged:
+                continue
+            fresh = {q: predict(ss, q) for q in self.data.quantities}
+            if _misfit(self.data, i, fresh) < _misfit(self.data, i, {q: v[i] for q, v in followed.items()}) - 1e-6:
+                self.known[float(f)] = ((TWO_PI * f * ss.section_time_s) % TWO_PI,
+                                        np.asarray(ss.section_state, float).copy(), bool(ss.symmetric_orbit))
+                changed += 1
+        if changed:
+            self._last = (None, None)
+        return changed
+
+
+def _misfit(data: Measurements, i: int, pred: dict) -> float:
+    """Sum of squared weighted residuals of point ``i`` (inf where a prediction is missing)."""
+    total = 0.0
+    for q in data.quantities:
+        y = data.values[q][i]
+        if math.isfinite(y):
+            r = (pred[q] - y) / data.std[q][i]
+            total += r * r if math.isfinite(r) else math.inf
+    return total
+
+
 def _residuals(data: Measurements, pred: dict) -> np.ndarray:
     out = []
     for q in data.quantities:
@@ -260,10 +300,15 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
                                       gtol=1e-10, max_nfev=method.max_evaluations)
 
     res = solve(x0)
-    # A trial step into parameters where an orbit is lost shrinks the trust region; steps that
-    # small meet xtol without being at the minimum. Start again from there (a fresh region) while
-    # that lowers the cost.
+    # Where two stable orbits coexist at a frequency, the one followed from the start may not be
+    # the one measured, and the fit stops at the edge of the jump between them; a trial step into
+    # parameters where an orbit is lost shrinks the trust region until steps meet xtol short of
+    # the minimum. So: switch to orbits solved afresh where they fit better, start again (a fresh
+    # trust region), while that lowers the cost.
     for _ in range(method.restarts):
+        switched = model.reseed(res.x)
+        if switched:
+            res.cost = 0.5 * float(np.sum(fun(res.x) ** 2))
         again = solve(res.x)
         better = again.cost < res.cost * (1 - method.ftol)
         if again.cost <= res.cost:
@@ -273,7 +318,7 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
     x = res.x
     pred, ok = model(x)
     r = _residuals(data, pred)
-    J = _jacobian(fun, x, lo, hi, 10 * method.diff_step, True)
+    J = _jacobian(fun, x, lo, hi, method.covariance_step, True)
     chi2 = float(r @ r)
     dof = m - n
     scaled = not all(data.std_given.values())
