@@ -31,7 +31,7 @@ chromium:
 test: $(STAMP) chromium
 	$(PY) -m pytest -q
 
-# Every benchmark, each printing medians and ratios against its baseline or target (~2 minutes)
+# Every benchmark, each printing medians and ratios against its baseline or target (~4 minutes)
 bench: $(STAMP)
 	$(PY) benchmarks/run.py
 	$(PY) benchmarks/drivetrain_bench.py
@@ -40,6 +40,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/codesign_bench.py
 	$(PY) benchmarks/report_bench.py
 	$(PY) benchmarks/aero_bench.py
+	$(PY) benchmarks/calibrate_bench.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build src/*.egg-info .pytest_cache

@@ -43,7 +43,7 @@ def synthetic(design, freqs, rng):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=24, help="trials of the coverage benchmark (b)")
+    ap.add_argument("--seeds", type=int, default=40, help="trials of the coverage benchmark (b)")
     args = ap.parse_args()
 
     import flapmech

@@ -337,6 +337,9 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
     if lost:
         msg += f"; the steady state was lost at {lost} of {ok.size} frequencies at the optimum"
     n_id = int(identifiable.sum())
+    if not scaled and dof > 0 and stats.chi2.sf(chi2, dof) < 1e-3:
+        msg += (f"; the residuals exceed what the stated uncertainties allow (reduced chi-square {chi2 / dof:.3g}): "
+                "the model misses something, or the fit stopped short of the minimum (near a graze of the lock)")
     msg = (f"{'fitted' if converged else 'NOT converged'}: {msg}; {n_id} of {n} parameters identifiable"
            + ("" if not notes else "; " + "; ".join(notes)))
     return Calibration(
