@@ -223,3 +223,25 @@ def test_a_sine_wave_reduces_to_its_frequency_and_amplitude():
     assert r["flap_amplitude_pp_deg"][0] == pytest.approx(70.0, abs=0.3)
     assert r["rotation_max_deg"][0] == pytest.approx(55.0, abs=0.1)
     assert r["flap_amplitude_pp_deg"][1] is not None and r["flap_amplitude_pp_deg"][1] < 0.3
+
+
+def test_a_vehicle_keeps_its_drive_train(tmp_path):
+    """A vehicle file is calibrated in its wing keys and written back as a vehicle, its drive train as it was."""
+    from flapmech.vehicle import default_vehicle, load_vehicle
+
+    v = default_vehicle().replace(aero=dict(n_strips=6))
+    src = tmp_path / "vehicle.toml"
+    v.save(src)
+    freqs = np.array([8.6, 9.2, 9.8])
+    amp = [flapmech.steady_state(with_values(v.design, KEYS[:1], [0.04]), f).flap_amplitude_deg for f in freqs]
+    csv = tmp_path / "m.csv"
+    csv.write_text("frequency_hz,flap_amplitude_deg,flap_amplitude_deg_std\n"
+                   + "".join(f"{f:g},{a:.6f},0.2\n" for f, a in zip(freqs, amp)))
+    out = tmp_path / "calibrated.toml"
+    rc, stdout, err = _run(["calibrate", str(src), str(csv), "--fit", KEYS[0], "--out", str(out), "--json"])
+    assert rc == 0, err
+    p = json.loads(stdout)["parameters"][KEYS[0]]
+    assert p["value"] == pytest.approx(0.04, rel=1e-4)  # noise-free data: the truth itself
+    cal = load_vehicle(out)
+    assert cal.springs.K_f1_Nm_per_rad == pytest.approx(p["value"], rel=1e-6)
+    assert (cal.motor, cal.linkage, cal.supply, cal.battery) == (v.motor, v.linkage, v.supply, v.battery)
