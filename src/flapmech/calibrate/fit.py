@@ -191,7 +191,7 @@ class _Model:
     def reseed(self, x) -> int:
         """Solve every frequency afresh at ``x``; where that orbit fits the data better than the one
         followed so far (two stable orbits coexist, e.g. where the wing grazes its lock), follow it
-        from now on. Returns how many frequencies changed orbit."""
+        thereafter. Returns how many frequencies changed orbit."""
         d = self.design_at(x)
         wing = getattr(d, "design", d)
         osc = Oscillator.from_design(wing)
