@@ -33,7 +33,7 @@ import numpy as np
 from flapmech.dynamics.springs import flap_spring_torque
 from flapmech.results import Result, draw_panels, jsonable
 
-__all__ = ["LinkageLoads", "PINS", "array_law", "coupler_force", "linkage_loads", "rocker_torques"]
+__all__ = ["LinkageLoads", "PINS", "PIN_WORDS", "distinct_curves", "array_law", "coupler_force", "linkage_loads", "rocker_torques"]
 
 #: The pins of the double four-bar: name -> (what it joins).
 PINS = {
@@ -43,6 +43,29 @@ PINS = {
     "rocker_pivot_left": "left rocker in the ground plate (O4)",
     "rocker_pivot_right": "right rocker in the ground plate (O4)",
 }
+
+#: The pins as the figure names them.
+PIN_WORDS = {
+    "shaft": "shaft O2", "crank_pin_left": "crank pin A left", "crank_pin_right": "crank pin A right",
+    "rocker_pin_left": "rocker pin B left", "rocker_pin_right": "rocker pin B right",
+    "rocker_pivot_left": "rocker pivot O4 left", "rocker_pivot_right": "rocker pivot O4 right",
+}
+
+
+def distinct_curves(named: dict, rtol: float = 1e-9) -> list[tuple[list[str], np.ndarray]]:
+    """Group curves that are the same load: ``[(names, values), ...]`` in first-seen order, a
+    curve joining the first group it differs from by at most ``rtol`` x the largest |value| of all."""
+    scale = max((float(np.max(np.abs(v))) for v in named.values()), default=0.0)
+    groups: list[tuple[list[str], np.ndarray]] = []
+    for name, v in named.items():
+        v = np.asarray(v, dtype=float)
+        for names, w in groups:
+            if w.shape == v.shape and float(np.max(np.abs(w - v), initial=0.0)) <= rtol * scale:
+                names.append(name)
+                break
+        else:
+            groups.append(([name], v))
+    return groups
 
 
 @dataclass(frozen=True, eq=False, repr=False)
@@ -165,28 +188,35 @@ class LinkageLoads(Result):
         order = np.argsort(np.mod(self.crank_angle_rad, 2 * math.pi))
         x = np.degrees(np.mod(self.crank_angle_rad, 2 * math.pi))[order]
 
+        def curves(ax, named, styles):
+            # curves equal to within 1e-9 of the panel's scale are one load: drawn once, all named
+            for names, v in distinct_curves(named):
+                colour, lw, ls = styles[names[0]]
+                ax.plot(x, v[order], color=colour, lw=lw, ls=ls, label=" = ".join(names))
+
         def torques(ax):
-            ax.plot(x, 1e3 * self.crank_torque_Nm[order], color="k", lw=1.8, label="crank torque")
-            ax.plot(x, 1e3 * self.rocker_torque_right_Nm[order], color="C3", lw=1.2, label="right rocker torque")
-            ax.plot(x, 1e3 * self.rocker_torque_left_Nm[order], color="C0", lw=1.0, ls="--",
-                    label="left rocker torque")
+            curves(ax, {"crank torque": 1e3 * self.crank_torque_Nm,
+                        "right rocker torque": 1e3 * self.rocker_torque_right_Nm,
+                        "left rocker torque": 1e3 * self.rocker_torque_left_Nm},
+                   {"crank torque": ("k", 1.8, "-"), "right rocker torque": ("C3", 1.2, "-"),
+                    "left rocker torque": ("C0", 1.0, "--")})
             ax.set_ylabel("torque (mN m)")
 
         def couplers(ax):
-            ax.plot(x, self.coupler_force_right_N[order], color="C3", lw=1.5, label="right coupler")
-            ax.plot(x, self.coupler_force_left_N[order], color="C0", lw=1.2, ls="--", label="left coupler")
+            curves(ax, {"right coupler": self.coupler_force_right_N, "left coupler": self.coupler_force_left_N},
+                   {"right coupler": ("C3", 1.5, "-"), "left coupler": ("C0", 1.2, "--")})
             ax.axhline(0.0, color="0.6", lw=0.6)
             ax.set_ylabel("coupler force (N)\ncompression +")
 
         def pins(ax):
-            for i, (p, v) in enumerate(self.pin_force_N.items()):
-                ax.plot(x, v[order], lw=1.2, color=f"C{i}", label=p.replace("_", " "))
+            named = {PIN_WORDS[p]: v for p, v in self.pin_force_N.items()}
+            curves(ax, named, {w: (f"C{i}", 1.2, "-") for i, w in enumerate(named)})
             ax.set_ylabel("pin force (N)")
 
         def transmission(ax):
-            ax.plot(x, np.degrees(self.transmission_angle_right_rad[order]), color="C3", lw=1.5, label="right")
-            ax.plot(x, np.degrees(self.transmission_angle_left_rad[order]), color="C0", lw=1.2, ls="--",
-                    label="left")
+            curves(ax, {"right": np.degrees(self.transmission_angle_right_rad),
+                        "left": np.degrees(self.transmission_angle_left_rad)},
+                   {"right": ("C3", 1.5, "-"), "left": ("C0", 1.2, "--")})
             ax.axhline(90.0, color="0.6", lw=0.6)
             ax.set_ylabel("transmission angle (deg)")
 

@@ -19,7 +19,7 @@ from flapmech.errors import InputError
 
 __all__ = ["FORMS", "Material", "catalogue", "material"]
 
-FORMS = ("wire", "strip")
+FORMS = ("wire", "strip", "bar")
 
 
 @dataclass(frozen=True)
@@ -30,11 +30,12 @@ class Material:
     ----------
     key, name : str
         Catalogue key (``music_wire``) and the material's name with its standard.
-    form : {"wire", "strip"}
-        Wire (torsion springs, pins) or strip (flexures, plates).
+    form : {"wire", "strip", "bar"}
+        Wire (torsion springs, pins), strip (flexures, plates) or bar and tube stock (turned parts:
+        the wing holders).
     youngs_modulus_Pa, shear_modulus_Pa, density_kg_m3 : float
     tensile_strength_Pa : float
-        S_ut of a strip (NaN for a wire: see :meth:`tensile_strength`).
+        S_ut of a strip or a bar (NaN for a wire: see :meth:`tensile_strength`).
     tensile_A_MPa_mm_m, tensile_m : float
         S_ut = A / d^m (MPa, d in mm) of a wire (Shigley Eq. 10-14, Table 10-4); NaN for a strip.
     allowable_fraction, endurance_fraction : float

@@ -1,29 +1,36 @@
-"""``build_vehicle``: from a design to the parts a builder makes, and ``write_package`` to files.
+"""``build_vehicle``: from a design or a vehicle to the parts a builder makes, and ``write_package`` to files.
 
 The coupled drive train's periodic steady state (``flapmech.actuator.drivetrain``) gives every
 load: the largest deflection and torque of each spring and the forces in the linkage. From them
 the springs are chosen from the catalogue (:mod:`flapmech.build.springs`), the links are checked
-(web between the holes, bearing stress, pin shear), the parts are drawn 1:1
-(:mod:`flapmech.build.drawings`) and weighed into the mass budget (:mod:`flapmech.build.mass`).
+(web between the holes, bearing stress, pin shear), the fittings are sized (wing holders to the
+design's J_h, crank shaft, motor mount, the vehicle's flywheel, flexure clamps:
+:mod:`flapmech.build.fittings`), every part is drawn (:mod:`flapmech.build.drawings`, on the
+sheets of :mod:`flapmech.build.sheets`) and weighed into the mass budget (:mod:`flapmech.build.mass`).
+A vehicle is built as it is: its motor and gear ratio, its four-bar, its flywheel, at the operating
+point its start-up reaches (``flapmech.drivetrain_steady_state(vehicle)``).
 
-Files of the package (``write_package``): ``bom.csv``, ``parts.dxf``, ``parts.svg``,
+Files of the package (``write_package``, into a temporary folder beside ``out`` and moved into
+place only when every file is written): ``bom.csv``, ``parts.dxf``, ``parts.svg``, ``parts.pdf``,
 ``mission-built.toml`` (the mission with the built parts' masses in its budget, for ``flapmech
 optimize --mission``), ``loads.png`` and ``loads.svg`` (every load over one revolution) and
-``build.html`` (the build page of the report); ``flapmech build`` adds ``build.json``, what its ``--json`` prints.
+``build.html`` (the build page of the report) and ``build.json`` (what ``flapmech build --json`` prints).
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from flapmech.build.drawings import Part, layout, leaf_part, parts, write_dxf, write_svg
+from flapmech.build.drawings import DrawingTolerances, Part, leaf_part, parts
+from flapmech.build.fittings import clamp_parts, flywheel_parts, holder_parts, motor_mount, shaft_parts
 from flapmech.build.loads import LinkageLoads, array_law, linkage_loads, rocker_torques
 from flapmech.build.mass import MassBudget, MassItem, built_budget, mission_budget, mission_with_budget
+from flapmech.build.sheets import compose, inputs_issue, write_dxf, write_pdf, write_svg
 from flapmech.build.materials import material
 from flapmech.build.springs import SpringDuty, SpringRules, design_spring
 from flapmech.errors import InputError, check_range
@@ -31,7 +38,8 @@ from flapmech.results import Result, jsonable
 
 __all__ = ["BuildPackage", "BuildRules", "LinkDesign", "build_vehicle", "prepare_out", "spring_duties", "write_package"]
 
-FILES = ("bom.csv", "parts.dxf", "parts.svg", "mission-built.toml", "loads.png", "loads.svg", "build.html")
+FILES = ("bom.csv", "parts.dxf", "parts.svg", "parts.pdf", "mission-built.toml", "loads.png", "loads.svg",
+         "build.html", "build-summary.json", "build.json")
 
 
 @dataclass(frozen=True)
@@ -53,6 +61,25 @@ class BuildRules:
     structure_material, pin_material : str
         Catalogue keys of the plates and the pins.
     springs : SpringRules
+    tolerances : DrawingTolerances
+        The fits and tolerances the drawings state.
+    fittings : bool
+        Make and weigh the fittings (wing holders, crank shaft, motor mount, flywheel hub, flexure
+        clamps) besides the linkage, plate, pins and springs.
+    holder_material, collar_material : str
+        Catalogue keys of the wing holder's tube and of its collar.
+    holder_wall_m, holder_length_fraction, collar_length_m : float
+        The holder tube's wall, its length as a fraction of the wing's tip radius, the collar's length.
+    gear_width_m, shaft_end_m : float
+        The gearbox's output gear on the crank shaft, and the shaft beyond its outer parts.
+    motor_diameter_m, motor_shaft_diameter_m, gear_centre_distance_m : float
+        The motor's can and shaft, and the distance from the motor's axis to the crank shaft's.
+    screw_clearance_m : float
+        Holes for the M1 screws (ISO 273 medium: 1.2 mm).
+    clamp_thickness_m : float
+        The flexure clamps' plates (of ``structure_material``).
+    hub_diameter_m, hub_length_m : float
+        The flywheel's hub on the motor shaft.
     """
 
     pin_diameter_m: float = 0.5e-3
@@ -64,13 +91,35 @@ class BuildRules:
     structure_material: str = "carbon_fibre_plate"
     pin_material: str = "steel_pin"
     springs: SpringRules = field(default_factory=SpringRules)
+    tolerances: DrawingTolerances = field(default_factory=DrawingTolerances)
+    fittings: bool = True
+    holder_material: str = "carbon_fibre_tube"
+    collar_material: str = "brass"
+    holder_wall_m: float = 0.3e-3
+    holder_length_fraction: float = 0.5
+    collar_length_m: float = 3.0e-3
+    gear_width_m: float = 2.0e-3
+    shaft_end_m: float = 0.5e-3
+    motor_diameter_m: float = 6.0e-3
+    motor_shaft_diameter_m: float = 1.0e-3
+    gear_centre_distance_m: float = 4.0e-3
+    screw_clearance_m: float = 1.2e-3
+    clamp_thickness_m: float = 0.5e-3
+    hub_diameter_m: float = 3.0e-3
+    hub_length_m: float = 2.0e-3
 
     def __post_init__(self):
-        for name in ("pin_diameter_m", "shaft_diameter_m", "link_thickness_m", "plate_margin_m"):
+        for name in ("pin_diameter_m", "shaft_diameter_m", "link_thickness_m", "plate_margin_m", "holder_wall_m",
+                     "collar_length_m", "gear_width_m", "motor_diameter_m", "motor_shaft_diameter_m",
+                     "gear_centre_distance_m", "screw_clearance_m", "hub_diameter_m", "hub_length_m",
+                     "clamp_thickness_m"):
             check_range(getattr(self, name), name, 0.0, 0.1, lo_open=True, unit="m")
         check_range(self.min_web_m, "min_web_m", 0.0, 0.1, unit="m")
         check_range(self.link_width_factor, "link_width_factor", 1.0, 20.0, lo_open=True)
-        material(self.structure_material), material(self.pin_material)
+        check_range(self.shaft_end_m, "shaft_end_m", 0.0, 0.1, unit="m")
+        check_range(self.holder_length_fraction, "holder_length_fraction", 0.0, 1.0, lo_open=True)
+        for key in (self.structure_material, self.pin_material, self.holder_material, self.collar_material):
+            material(key)
 
 
 @dataclass(frozen=True)
@@ -121,12 +170,21 @@ class BuildPackage(Result):
         Flapping spring, rotation spring, lock stop.
     links : tuple of LinkDesign
         Crank, coupler, rocker.
-    sheet : list of Part
-        The drawn parts, placed on one sheet.
+    parts : tuple of Part
+        Every drawn part (mm, in its own frame).
+    sheets : tuple of Sheet
+        The drawing sheets (:func:`flapmech.build.sheets.compose`).
     budget, mission_budget : MassBudget
         The built vehicle's masses (the BOM) and the mission's budget that ``optimize`` uses.
+    rules : BuildRules
+    vehicle : Vehicle or None
+        The vehicle built (None when built from a design).
+    issue : str
+        The drawings' issue: a hash of the inputs (:func:`flapmech.build.sheets.inputs_issue`).
+    fitting_problems : tuple of str
+        Fittings that cannot be drawn (a flywheel given by its inertia alone).
     feasible : bool
-        Every spring and link can be made within its margins; ``message`` names those that cannot.
+        Every spring, link and fitting can be made; ``message`` names those that cannot.
     """
 
     status_name = "feasible"
@@ -138,31 +196,42 @@ class BuildPackage(Result):
     loads: LinkageLoads
     springs: tuple
     links: tuple
-    sheet: list
+    parts: tuple
+    sheets: tuple
     budget: MassBudget
     mission_budget: MassBudget
     rules: BuildRules
+    vehicle: Any = None
+    issue: str = ""
+    fitting_problems: tuple = ()
 
     @property
     def feasible(self) -> bool:
-        return all(s.feasible for s in self.springs) and all(link.feasible for link in self.links)
+        return (all(s.feasible for s in self.springs) and all(link.feasible for link in self.links)
+                and not self.fitting_problems)
 
     @property
     def message(self) -> str:
-        return "; ".join(self.problems) if self.problems else "every spring and link can be made"
+        return "; ".join(self.problems) if self.problems else "every part can be made"
 
     def _repr_title(self) -> str:
-        return f"BuildPackage of {self.design.name}"
+        return f"BuildPackage of {self.name}"
+
+    @property
+    def name(self) -> str:
+        """The vehicle's name, or the design's."""
+        return self.design.name if self.vehicle is None else self.vehicle.name
 
     def _repr_figures(self) -> dict:
         return dict(total_mass_kg=self.total_mass_kg, lift_margin=self.lift_margin,
-                    max_crank_torque_Nm=self.loads.max_crank_torque_Nm, parts=len(self.sheet))
+                    max_crank_torque_Nm=self.loads.max_crank_torque_Nm, parts=len(self.parts))
 
     @property
     def problems(self) -> list[str]:
         """One line per part that cannot be made as asked."""
         return ([f"{s.name} spring: {s.message}" for s in self.springs if not s.feasible]
-                + [f"{link.name}: {link.message}" for link in self.links if not link.feasible])
+                + [f"{link.name}: {link.message}" for link in self.links if not link.feasible]
+                + list(self.fitting_problems))
 
     @property
     def total_mass_kg(self) -> float:
@@ -175,8 +244,10 @@ class BuildPackage(Result):
 
     def to_dict(self, files=None) -> dict[str, Any]:
         """The JSON of ``flapmech build --json`` (JSON-safe), ``files`` the package's files written."""
+        m = self.steady.motor
         return jsonable({
             "design": self.design.name,
+            "vehicle": None if self.vehicle is None else self.vehicle.name,
             "feasible": self.feasible,
             "problems": self.problems,
             "springs": [s.to_dict() for s in self.springs],
@@ -192,6 +263,14 @@ class BuildPackage(Result):
                 self.design.environment.gravity_m_s2),
             "mean_crank_speed_hz": self.steady.mean_crank_speed_hz,
             "steady_state_converged": bool(self.steady.converged),
+            "operating_point": {"start": self.steady.start, "gear_ratio": m.gear_ratio, "voltage_V": m.voltage_V,
+                                "flywheel_inertia_kg_m2": self.steady.flywheel_inertia_kg_m2,
+                                "link_lengths_m": {"crank": self.linkage.right.crank_m,
+                                                   "coupler": self.linkage.right.coupler_m,
+                                                   "rocker": self.linkage.right.rocker_m}},
+            "sheets": [{"title": sh.title, "paper": sh.paper, "material": sh.material,
+                        "parts": [p.words for p in sh.parts]} for sh in self.sheets],
+            "issue": self.issue,
             "files": [] if files is None else [str(f) for f in files],
         })
 
@@ -267,21 +346,26 @@ def _links(linkage, loads: LinkageLoads, rules: BuildRules, sheet_parts: list[Pa
     return tuple(out)
 
 
-def build_vehicle(design=None, *, mission=None, linkage=None, motor=None, steady=None,
+def build_vehicle(design=None, *, vehicle=None, mission=None, linkage=None, motor=None, steady=None,
                   rules: BuildRules | None = None) -> BuildPackage:
-    """Springs, loads, drawings and mass budget of a vehicle with two of ``design``'s wings.
+    """Springs, loads, fittings, drawings and mass budget of a vehicle with two of ``design``'s wings.
 
     Parameters
     ----------
     design : Design, optional
-        Default ``flapmech.default_design()``.
+        Default ``flapmech.default_design()``; not with ``vehicle``.
+    vehicle : Vehicle, optional
+        Build this vehicle: its design, motor and gear ratio, four-bar and flywheel (drawn and in the
+        BOM), sized at the operating point its start-up reaches (``drivetrain_steady_state(vehicle)``,
+        unless ``steady`` is given); its cell is the BOM's battery.
     mission : Mission, optional
         For the vehicle's other masses (motor, gearbox, battery, control, payload) and the number of
         wings. Default ``flapmech.optimize.default_mission()``.
     linkage : DoubleFourBar, optional
-        Default ``synthesize_double_fourbar()`` (30 deg), as the drive train uses.
+        Default ``synthesize_double_fourbar()`` (30 deg), as the drive train uses; not with ``vehicle``.
     motor : MotorGearbox or str, optional
-        Default the mission's motor at the mission's voltage (``optimize.problem.actuator_of``).
+        Default the mission's motor at the mission's voltage (``optimize.problem.actuator_of``); not
+        with ``vehicle``.
     steady : DriveTrainSteadyState, optional
         A solved coupled steady state of this design (skips the solve; its design and linkage are used).
     rules : BuildRules, optional
@@ -307,7 +391,13 @@ def build_vehicle(design=None, *, mission=None, linkage=None, motor=None, steady
 
     rules = BuildRules() if rules is None else rules
     mission = default_mission() if mission is None else mission
-    if steady is None:
+    if vehicle is not None:
+        given = [k for k, v in (("design", design), ("linkage", linkage), ("motor", motor)) if v is not None]
+        if given:
+            raise InputError(f"a vehicle names its own {given[0]}; give either the vehicle or the parts", key=given[0])
+        if steady is None:
+            steady = drivetrain_steady_state(vehicle)
+    elif steady is None:
         design = default_design() if design is None else design
         steady = drivetrain_steady_state(VehicleParts(design, motor if motor is not None else actuator_of(mission),
                                                       linkage))
@@ -324,16 +414,18 @@ def build_vehicle(design=None, *, mission=None, linkage=None, motor=None, steady
     plate = material(rules.structure_material)
     spar_d = math.sqrt(4.0 * design.wing.spar_linear_density_kg_m / (math.pi * plate.density_kg_m3))
     width = 1e3 * rules.link_width_factor * max(rules.pin_diameter_m, rules.shaft_diameter_m)
+    common = dict(material=plate.name, thickness_mm=1e3 * rules.link_thickness_m)
     drawn = parts(linkage, design.wing, pin_diameter_mm=1e3 * rules.pin_diameter_m,
                   shaft_diameter_mm=1e3 * rules.shaft_diameter_m, link_width_mm=width,
                   spar_diameter_mm=1e3 * spar_d, plate_margin_mm=1e3 * rules.plate_margin_m,
-                  material=plate.key, thickness_mm=1e3 * rules.link_thickness_m, wing_material="film on carbon rod")
+                  wing_material="wing film", tolerances=rules.tolerances, **common)
     links = _links(linkage, loads, rules, drawn)
+    clamp = 1e3 * rules.springs.clamp_length_m if rules.fittings else 0.0
     for s in springs:  # flexure leaves are flat parts too; a spring that cannot be made is not drawn
         if s.kind == "flexure" and s.feasible:
             drawn.append(leaf_part(f"{s.name}_spring_leaf", 1e3 * s.length_m, 1e3 * s.width_m,
-                                   s.leaves * s.duty.quantity, material=s.material.key,
-                                   thickness_mm=1e3 * s.thickness_m))
+                                   s.leaves * s.duty.quantity, clamp_mm=clamp, material=s.material.name,
+                                   thickness_mm=1e3 * s.thickness_m, title=f"{s.name} spring leaf"))
     pin = material(rules.pin_material)
     pin_len = 3.0 * rules.link_thickness_m  # through two plates, with a head
     items = [MassItem(link.name, plate.name, link.quantity, link.mass_kg, note=f"{1e3 * link.length_m:.3f} mm between "
@@ -347,9 +439,50 @@ def build_vehicle(design=None, *, mission=None, linkage=None, motor=None, steady
         note = "" if s.feasible else "CANNOT BE MADE: " + s.message
         mat = "none" if s.material is None else s.material.name
         items.append(MassItem(f"{s.name} spring ({s.kind})", mat, s.duty.quantity, s.mass_kg, note=note))
+    fitting_problems: list[str] = []
+    if rules.fittings:
+        for made, weighed in (holder_parts(design, spar_d, rules), shaft_parts(rules)):
+            drawn += made
+            items += weighed
+        mount, item = motor_mount(rules, common)
+        drawn.append(mount)
+        items.append(item)
+        for s in springs:
+            if s.kind == "flexure" and s.feasible:
+                part, item = clamp_parts(s, rules, common)
+                drawn.append(part)
+                items.append(item)
+    if vehicle is not None:
+        made, weighed, fitting_problems = flywheel_parts(vehicle, rules)
+        if not rules.fittings:  # the disc alone, as the co-design weighs it
+            made, weighed = [], [i for i in weighed if i.part == "flywheel"]
+        drawn += made
+        items += weighed
+    budget = built_budget(mission.vehicle, design.wing, items)
+    if vehicle is not None:
+        budget = _vehicle_lines(budget, vehicle, steady)
+    name = design.name if vehicle is None else vehicle.name
+    issue = inputs_issue(name, repr(design), repr(mission), repr(rules), repr(drawn),
+                         repr(None if vehicle is None else vehicle.to_dict()))
     return BuildPackage(design=design, mission=mission, steady=steady, linkage=linkage, loads=loads, springs=springs,
-                        links=links, sheet=layout(drawn), budget=built_budget(mission.vehicle, design.wing, items),
-                        mission_budget=mission_budget(mission.vehicle, design.wing), rules=rules)
+                        links=links, parts=tuple(drawn),
+                        sheets=tuple(compose(drawn, vehicle=name, issue=issue, tolerances=rules.tolerances)),
+                        budget=budget, mission_budget=mission_budget(mission.vehicle, design.wing), rules=rules,
+                        vehicle=vehicle, issue=issue, fitting_problems=tuple(fitting_problems))
+
+
+def _vehicle_lines(budget: MassBudget, vehicle, steady) -> MassBudget:
+    """The vehicle's own motor, gearbox (its ratio) and cell in place of the mission's lines."""
+    m = steady.motor
+    lines = {"motor": replace_item(budget, "motor", material=m.name),
+             "gearbox": replace_item(budget, "gearbox", note=f"total reduction {m.gear_ratio:g}"),
+             "battery": MassItem("battery", vehicle.battery.name, 1, vehicle.battery.mass_kg, "vehicle")}
+    return MassBudget(budget.name, tuple(lines.get(i.part, i) for i in budget.items))
+
+
+def replace_item(budget: MassBudget, part: str, **changes) -> MassItem:
+    """The line ``part`` of ``budget`` with ``changes``."""
+    return replace(next(i for i in budget.items if i.part == part), **changes)
 
 
 def prepare_out(out) -> Path:
@@ -370,20 +503,40 @@ def prepare_out(out) -> Path:
 def write_package(pkg: BuildPackage, out) -> list[Path]:
     """Write the build package's files (``FILES``) into the folder ``out`` (created); return their paths.
 
-    Raises ``InputError`` when ``out`` is a file or cannot be written.
+    Every file is written into a temporary folder beside ``out`` first and moved into ``out`` only
+    when all are written, so a failed build leaves ``out`` as it was. Raises ``InputError`` when
+    ``out`` is a file or cannot be written.
     """
-    from flapmech.report.figures import save
+    import json
+    import os
+    import shutil
+    import tempfile
 
     out = prepare_out(out)
-    notes = [f"NOT DRAWN: {p}" for p in pkg.problems if " spring: " in p]
-    files = [pkg.budget.write_csv(out / "bom.csv"), write_dxf(pkg.sheet, out / "parts.dxf", notes),
-             write_svg(pkg.sheet, out / "parts.svg", title=f"flapmech build: {pkg.design.name}", notes=notes)]
-    from flapmech.optimize.mission import save_mission
-
-    files.append(save_mission(mission_with_budget(pkg.mission, pkg.budget), out / "mission-built.toml"))
-    png = save(pkg.loads.plot(), out, "loads")
-    files += [png, png.with_suffix(".svg")]
-    from flapmech.build.page import write_build_page
-
-    files.append(write_build_page(pkg, out, figure=png))
+    tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}-", dir=out.parent))
+    try:
+        _write_files(pkg, tmp)
+        names = [n for n in FILES if (tmp / n).is_file() or n == "build.json"]
+        files = [out / n for n in names]
+        (tmp / "build.json").write_text(json.dumps(jsonable(pkg.to_dict(files)), indent=2) + "\n")
+        for n in names:
+            os.replace(tmp / n, out / n)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     return files
+
+
+def _write_files(pkg: BuildPackage, folder: Path) -> None:
+    from flapmech.build.page import write_build_page
+    from flapmech.optimize.mission import save_mission
+    from flapmech.report.figures import save
+
+    notes = [f"NOT DRAWN: {p}" for p in pkg.problems if " spring: " in p or p.startswith("flywheel:")]
+    pkg.budget.write_csv(folder / "bom.csv")
+    dxf = write_dxf(list(pkg.sheets), folder / "parts.dxf", vehicle=pkg.name, issue=pkg.issue, notes=notes,
+                    tolerances=pkg.rules.tolerances)
+    write_svg(dxf, folder / "parts.svg")
+    write_pdf(dxf, list(pkg.sheets), folder / "parts.pdf")
+    save_mission(mission_with_budget(pkg.mission, pkg.budget), folder / "mission-built.toml")
+    png = save(pkg.loads.plot(), folder, "loads")
+    write_build_page(pkg, folder, figure=png)

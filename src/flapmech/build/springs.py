@@ -172,6 +172,8 @@ class SpringRules:
         Most leaves in a flexure stack.
     cubic_tolerance : float
         Largest cubic share (cubic / linear torque at the largest deflection) a linear part may ignore.
+    clamp_length_m : float
+        Length of each clamped end of a flexure's leaves, beyond its free length.
     """
 
     kind: str = "auto"
@@ -184,12 +186,14 @@ class SpringRules:
     min_flexure_aspect: float = 3.0
     max_leaves: int = 8
     cubic_tolerance: float = 0.05
+    clamp_length_m: float = 3e-3
 
     def __post_init__(self):
         if self.kind not in KINDS:
             raise InputError(f"must be one of {', '.join(KINDS)}, got {self.kind!r}", key="kind")
         check_range(self.safety_factor, "safety_factor", 1.0, 100.0)
         check_range(self.leg_length_m, "leg_length_m", 0.0, 1.0, unit="m")
+        check_range(self.clamp_length_m, "clamp_length_m", 0.0, 0.1, lo_open=True, unit="m")
         check_range(self.cubic_tolerance, "cubic_tolerance", 0.0, 10.0)
         check_range(self.max_leaves, "max_leaves", 1, 100)
         for name in ("spring_index", "body_turns", "flexure_length_m", "flexure_width_m"):
@@ -406,8 +410,8 @@ def design_spring(duty: SpringDuty, rules: SpringRules | None = None, materials=
         msg = (f"no standard part gives the cubic term {duty.cubic_Nm_per_rad3:.3g} N m/rad^3 "
                f"({100 * duty.cubic_share:.1f} % of the torque at {math.degrees(duty.max_deflection_rad):.1f} deg); "
                f"it would take a shaped (cam-profile or "
-               f"variable-width) flexure made and measured to order. Pin it to zero in the mission "
-               f"([bounds] {'K_f2_Nm_per_rad3' if duty.name == 'flapping' else 'K_r2_Nm_per_rad3'} = 0.0). "
+               f"variable-width) flexure made and measured to order, or a design whose "
+               f"springs.{'K_f2_Nm_per_rad3' if duty.name == 'flapping' else 'K_r2_Nm_per_rad3'} is 0. "
                f"Linear part shown: " + msg)
     size = best.pop("size")
     mat = best["material"]

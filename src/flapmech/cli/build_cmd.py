@@ -1,7 +1,6 @@
-"""``flapmech build``: from a design to parts a builder can make (springs, loads, drawings, BOM)."""
+"""``flapmech build``: from a design or a vehicle to parts a builder can make (springs, loads, drawings, BOM)."""
 
 # No ``from __future__ import annotations``: typer reads the annotations at runtime.
-import json
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -10,26 +9,28 @@ import typer
 
 from flapmech.cli.app import app, emit_json
 from flapmech.cli.options import quantity
-from flapmech.results import jsonable
 from flapmech.errors import InputError
 
 _HELP = (
-    "Write the parts a builder makes of a design: springs, linkage loads, drawings, bill of materials.\n\n"
+    "Write the parts a builder makes of a design or a vehicle: springs, linkage loads, drawings, bill of "
+    "materials.\n\n"
     "The package: springs realized from the material catalogue (helical torsion "
     "springs or flexures, checked for stress and fatigue at the largest deflection of the coupled steady "
     "state), the linkage's loads over one revolution (crank torque, coupler and pin forces, transmission "
     "angles, bearing stress), drawings 1:1 in mm (parts.dxf, parts.svg) and the bill of materials with "
     "masses (bom.csv), and the build page (build.html).\n\n"
-    "Exit status 1 (after writing the package) when a part cannot be made; the reason is printed."
+    "Exit status 1 (after writing the package) when a part cannot be made; the part and the reason are printed."
 )
 
 
 @app.command("build", help=_HELP)
 def build_command(
     design: Annotated[Optional[Path], typer.Argument(
-        metavar="[DESIGN]", show_default=False,
-        help="Design TOML file of one wing (both wings are mirror images). Default: the embedded design. Its "
-             "drive amplitude is the linkage's; its frequency is where the motor settles.")] = None,
+        metavar="[DESIGN|VEHICLE]", show_default=False,
+        help="Design TOML file of one wing (both wings are mirror images), on the mission's motor and the default "
+             "four-bar; or a vehicle file (`flapmech vehicle`), built with its motor, gear ratio, four-bar, flywheel "
+             "and start-up. Default: the embedded design. The drive amplitude is the linkage's; the frequency is "
+             "where the motor settles.")] = None,
     out: Annotated[Optional[Path], typer.Option(
         "--out", metavar="DIR",
         help="Folder to write the package into (created if missing; files in it are overwritten). Required.")] = None,
@@ -58,6 +59,7 @@ def build_command(
     from flapmech.build.package import build_vehicle, prepare_out, write_package
     from flapmech.design import default_design, load_design
     from flapmech.optimize import default_mission, load_mission
+    from flapmech.vehicle import load_vehicle_or_none
 
     from flapmech.build.package import BuildRules
     from flapmech.build.springs import KINDS, SpringRules
@@ -69,14 +71,13 @@ def build_command(
         raise InputError(f"must be one of {', '.join(KINDS)}, got {spring_kind!r}", key="--spring-kind")
     rules = BuildRules(springs=SpringRules(kind=spring_kind, safety_factor=check_range(
         safety_factor, "--safety-factor", 1.0, 100.0)))
-    wing = default_design() if design is None else load_design(design)
+    vehicle = None if design is None else load_vehicle_or_none(design)
+    wing = None if vehicle is not None else default_design() if design is None else load_design(design)
     mis = default_mission() if mission is None else load_mission(mission)
     prepare_out(out)  # before the solve: a folder that cannot be written fails at once
-    pkg = build_vehicle(wing, mission=mis, rules=rules)
+    pkg = build_vehicle(wing, vehicle=vehicle, mission=mis, rules=rules)
     files = write_package(pkg, out)
-    files.append(out / "build.json")
     payload = pkg.to_dict(files)
-    (out / "build.json").write_text(json.dumps(jsonable(payload), indent=2) + "\n")
     if as_json:
         emit_json(payload)
     else:
@@ -92,7 +93,7 @@ def _print_summary(pkg, files) -> None:
     from rich.table import Table
 
     console = Console(file=sys.stdout)
-    t = Table(title=f"{pkg.design.name}: springs")
+    t = Table(title=f"{pkg.name}: springs")
     for col in ("spring", "rate (N m/rad)", "part", "stress / allowable (MPa)", "margins static / fatigue",
                 "mass each (mg)", ""):
         t.add_column(col)
@@ -120,7 +121,13 @@ def _print_summary(pkg, files) -> None:
     for link in pkg.links:
         console.print(f"  {link.name}: {1e3 * link.length_m:.3f} mm between pins, bearing margin "
                       f"{link.bearing_margin:.2f}, {link.message}")
+    op = pkg.to_dict()["operating_point"]
+    console.print(f"operating point ({op['start']} start): {pkg.steady.mean_crank_speed_hz:.4g} Hz crank speed, gear "
+                  f"ratio {op['gear_ratio']:g}, {op['voltage_V']:.3g} V, flywheel {op['flywheel_inertia_kg_m2']:.3g} "
+                  f"kg m^2")
     console.print(f"mass: built {1e3 * pkg.total_mass_kg:.3f} g "
                   f"(mission budget {1e3 * pkg.mission_budget.total_mass_kg:.3f}"
                   f" g); lift / weight {pkg.lift_margin:.3f}")
+    console.print(f"drawings: {len(pkg.sheets)} sheets (issue {pkg.issue}): "
+                  + "; ".join(f"{sh.paper} {sh.title}" for sh in pkg.sheets))
     console.print("wrote " + ", ".join(str(f) for f in files))

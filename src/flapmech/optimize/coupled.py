@@ -265,8 +265,9 @@ def build_rules(mission: Mission):
     from flapmech.build.package import BuildRules
 
     cd = mission.codesign
+    # the co-design weighs the linkage, plate, pins and springs; the fittings are flapmech build's
     return BuildRules(pin_diameter_m=cd.pin_diameter_m, shaft_diameter_m=cd.shaft_diameter_m,
-                      link_thickness_m=cd.link_thickness_m)
+                      link_thickness_m=cd.link_thickness_m, fittings=False)
 
 
 def solve_vehicle(vehicle, start):
