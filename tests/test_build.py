@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -215,28 +216,125 @@ def test_flexure_leaves_are_drawn_to_size(written, pkg):
 
     out, _ = written
     groups = {name: list(g) for name, g in ezdxf.readfile(out / "parts.dxf").groups}
+    clamp = 1e3 * pkg.rules.springs.clamp_length_m
     for s in pkg.springs:
         if s.kind != "flexure":
             continue
         poly = next(e for e in groups[f"{s.name}_spring_leaf"] if e.dxftype() == "LWPOLYLINE")
         xy = np.array([p[:2] for p in poly.get_points()])
-        assert np.ptp(xy[:, 0]) == pytest.approx(1e3 * s.length_m, abs=0.01)
-        assert np.ptp(xy[:, 1]) == pytest.approx(1e3 * s.width_m, abs=0.01)
+        assert np.ptp(xy[:, 0]) == pytest.approx(1e3 * s.length_m + 2 * clamp, abs=1e-9)  # both clamped ends
+        assert np.ptp(xy[:, 1]) == pytest.approx(1e3 * s.width_m, abs=1e-9)
+        edges = sorted(e.dxf.start[0] for e in groups[f"{s.name}_spring_leaf"] if e.dxftype() == "LINE")
+        assert edges[1] - edges[0] == pytest.approx(1e3 * s.length_m, abs=1e-9)  # the free length between them
 
 
-def test_svg_is_valid_xml_with_the_same_geometry(written, steady):
+def _shown(doc, e) -> float:
+    """What a DIMENSION entity shows: its measured distance times its style's DIMLFAC."""
+    return e.get_measurement() * doc.dimstyles.get(e.dxf.dimstyle).dxf.dimlfac
+
+
+def test_every_drawn_dimension_is_the_parts_geometry(written, pkg, steady):
+    import ezdxf
+
+    out, _ = written
+    doc = ezdxf.readfile(out / "parts.dxf")
+    groups = {name: list(g) for name, g in doc.groups}
+    rules, lk = pkg.rules, steady.linkage
+    link_mm = _link_lengths_mm(lk)
+    pin, shaft = 1e3 * rules.pin_diameter_m, 1e3 * rules.shaft_diameter_m
+    width = 1e3 * rules.link_width_factor * max(rules.pin_diameter_m, rules.shaft_diameter_m)
+    checked = 0
+    for name, length in link_mm.items():
+        # the 1 mm crank and the 2 mm rocker carry their dimensions in a detail view
+        group = next((g for g in groups if g.startswith(f"{name}_detail")), name)
+        dims = [e for e in groups[group] if e.dxftype() == "DIMENSION"]
+        centres = [_shown(doc, e) for e in dims if e.dxf.text.endswith("%%p0.02")]
+        assert centres == [pytest.approx(length, abs=1e-9)]  # the pin-centre distance is the link length
+        holes = sorted(_shown(doc, e) for e in dims if "H7" in e.dxf.text)
+        assert holes == pytest.approx(sorted([pin, shaft if name == "crank" else pin]), abs=1e-12)
+        outline = sorted(_shown(doc, e) for e in dims if not e.dxf.text.endswith("%%p0.02") and "H7" not in e.dxf.text)
+        assert outline == pytest.approx(sorted([width, length + width]), abs=1e-9)
+        checked += len(dims)
+    # the ground plate: shaft to each rocker pivot is the ground link; the holes are the shaft's and the pins'
+    dims = [e for e in groups["ground_plate"] if e.dxftype() == "DIMENSION"]
+    assert sorted(_shown(doc, e) for e in dims if e.dxf.text.endswith("%%p0.02")) == pytest.approx(
+        [1e3 * lk.left.ground_m, 1e3 * lk.right.ground_m], abs=1e-9)
+    assert sorted(_shown(doc, e) for e in dims if "H7" in e.dxf.text) == pytest.approx([pin, pin, shaft], abs=1e-12)
+    checked += len(dims)
+    # every diameter dimension is the diameter of a hole of its part
+    for name, ents in groups.items():
+        circles = [2 * e.dxf.radius for e in ents if e.dxftype() == "CIRCLE"]
+        for e in ents:
+            if e.dxftype() == "DIMENSION" and e.dimtype == 3:  # diameter
+                lfac = doc.dimstyles.get(e.dxf.dimstyle).dxf.dimlfac
+                assert any(abs(_shown(doc, e) - d * lfac) < 1e-9 for d in circles), (name, e.dxf.text)
+                checked += 1
+    assert checked >= 35
+
+
+def test_every_sheet_has_a_title_block_and_a_scale_bar(written, pkg):
+    import ezdxf
+
+    out, _ = written
+    doc = ezdxf.readfile(out / "parts.dxf")
+    titles = [e.dxf.text for e in doc.modelspace().query("TEXT[layer=='TITLE']")]
+    n = len(pkg.sheets)
+    assert n >= 5 and sum(t == f"flapmech build: {pkg.name}" for t in titles) == n
+    assert sum(t == "0 - 10 mm at 1:1" for t in titles) == n
+    assert sum(t.startswith(f"issue {pkg.issue} (from the inputs)") for t in titles) == n
+    assert sum(t.startswith("material: ") for t in titles) == n and any("scale: 1:1; detail A 10:1" in t
+                                                                         for t in titles)
+    # the parts labelled in words
+    for words in ("ground plate, 1 off", "wing holder collar", "crank shaft", "motor mount, 1 off"):
+        assert any(t.startswith(words) for t in titles), words
+    assert not any("_" in t for t in titles if " off" in t)
+    # the parts to cut are on CUT, the views and details are not
+    layers = {e.dxf.layer for e in doc.groups.get("coupler")}
+    assert "CUT" in layers and {e.dxf.layer for e in doc.groups.get("crank_shaft")}.isdisjoint({"CUT"})
+
+
+def test_svg_and_pdf_show_the_same_sheets(written, pkg):
     out, _ = written
     root = ET.parse(out / "parts.svg").getroot()  # raises on invalid XML
-    ns = {"s": "http://www.w3.org/2000/svg"}
     assert root.get("width").endswith("mm") and root.get("height").endswith("mm")
-    vb = [float(v) for v in root.get("viewBox").split()]
-    assert vb[2] == pytest.approx(float(root.get("width")[:-2]))
-    assert vb[3] == pytest.approx(float(root.get("height")[:-2]))
-    for name, length in _link_lengths_mm(steady.linkage).items():
-        g = root.find(f".//s:g[@id='part-{name}']", ns)
-        c = [np.array([float(e.get("cx")), float(e.get("cy"))]) for e in g.findall("s:circle", ns)]
-        assert len(c) == 2 and np.linalg.norm(c[1] - c[0]) == pytest.approx(length, abs=0.01)
-        assert g.find("s:path", ns).get("d").startswith("M ")
+    # every sheet stacked: the drawing is as tall as the sheets and the gaps between them
+    height = sum(s.height_mm for s in pkg.sheets) + 30.0 * (len(pkg.sheets) - 1)
+    assert float(root.get("height")[:-2]) == pytest.approx(height + 4.0, abs=1.0)
+    pdf = (out / "parts.pdf").read_bytes()
+    assert pdf.startswith(b"%PDF")
+
+    boxes = [tuple(float(v) for v in m.groups()) for m in re.finditer(
+        rb"/MediaBox \[ *0 0 ([0-9.]+) ([0-9.]+) *\]", pdf)]
+    assert [(round(w / 72 * 25.4), round(h / 72 * 25.4)) for w, h in boxes] == [
+        (round(s.width_mm), round(s.height_mm)) for s in pkg.sheets]
+
+
+def test_the_package_is_the_same_byte_for_byte_when_built_again(written, pkg, tmp_path):
+    out, files = written
+    again = write_package(pkg, tmp_path / "again")
+    assert [f.name for f in again] == [f.name for f in files]
+    for a, b in zip(files, again):
+        if a.name == "build.json":  # it lists the files written, in their folder
+            assert a.read_text().replace(str(out), "") == b.read_text().replace(str(tmp_path / "again"), "")
+        else:
+            assert a.read_bytes() == b.read_bytes(), a.name
+
+
+def test_a_failed_write_leaves_the_package_as_it_was(written, pkg, tmp_path, monkeypatch):
+    import flapmech.build.package as package
+
+    good = tmp_path / "good"
+    files = write_package(pkg, good)
+    before = {f.name: f.read_bytes() for f in files}
+
+    def broken(*args, **kwargs):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(package, "write_pdf", broken)
+    with pytest.raises(OSError, match="disk full"):
+        write_package(pkg, good)
+    assert {f.name: f.read_bytes() for f in good.iterdir()} == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["good"]  # no temporary folder left
 
 
 # ---- bill of materials and mass budget --------------------------------------------------------------------
@@ -297,6 +395,76 @@ def test_a_link_that_cannot_be_made_is_reported(steady):
     pkg = build_vehicle(steady=steady, rules=BuildRules(pin_diameter_m=1.0e-3, shaft_diameter_m=1.0e-3))
     assert not pkg.feasible
     assert any(p.startswith("crank:") and "eccentric" in p for p in pkg.problems)
+
+
+def test_the_mass_budget_weighs_each_part_once(pkg, steady):
+    names = [i.part for i in pkg.budget.items]
+    assert len(names) == len(set(names))
+    bare = build_vehicle(steady=steady, rules=BuildRules(fittings=False))
+    fittings = {"wing holder tube", "wing holder collar", "crank shaft", "motor mount", "flapping spring clamps",
+                "rotation spring clamps", "lock spring clamps"}
+    assert set(names) - {i.part for i in bare.budget.items} == fittings
+    # the fittings add their own masses and nothing else
+    added = math.fsum(i.mass_kg for i in pkg.budget.items if i.part in fittings)
+    assert pkg.total_mass_kg - bare.total_mass_kg == pytest.approx(added, rel=1e-12)
+    # the drawn flat parts weigh their area x thickness x density, each once
+    by_name = {p.name: p for p in pkg.parts}
+    mount = next(i for i in pkg.budget.items if i.part == "motor mount")
+    assert mount.mass_kg == pytest.approx(by_name["motor_mount"].area_mm2() * 1e-9 * 1550.0, rel=1e-12)
+
+
+def test_a_design_builds_without_a_flywheel(pkg):
+    assert not any(p.name == "flywheel" for p in pkg.parts)
+    assert not any(i.part.startswith("flywheel") for i in pkg.budget.items)
+
+
+@pytest.fixture(scope="module")
+def other_vehicle():
+    """The default vehicle with another gear ratio, a steel flywheel and a longer crank."""
+    from flapmech.vehicle import default_vehicle
+
+    v = default_vehicle().replace(name="other-vehicle", motor=dict(gear_ratio=28.0),
+                                  flywheel=dict(radius_m=6e-3, thickness_m=2e-3, material="steel"),
+                                  linkage=dict(right_crank_m=1.1e-3, left_crank_m=1.1e-3))
+    return v, build_vehicle(vehicle=v)
+
+
+def test_a_vehicle_is_built_as_it_is(other_vehicle, tmp_path):
+    import ezdxf
+
+    from flapmech.build.sheets import write_dxf
+    from flapmech.solvers.drivetrain import drivetrain_steady_state
+
+    v, pkg = other_vehicle
+    # its operating point: the one its start-up reaches, as `flapmech drivetrain VEHICLE` solves it
+    own = drivetrain_steady_state(v)
+    assert pkg.steady.mean_crank_speed_hz == pytest.approx(own.mean_crank_speed_hz, rel=1e-9)
+    assert pkg.steady.motor.gear_ratio == 28.0 and pkg.linkage.right.crank_m == pytest.approx(1.1e-3)
+    d = pkg.to_dict()
+    assert d["vehicle"] == "other-vehicle" and d["operating_point"]["gear_ratio"] == 28.0
+    assert d["operating_point"]["flywheel_inertia_kg_m2"] == pytest.approx(v.flywheel_inertia_kg_m2)
+    bom = {i.part: i for i in pkg.budget.items}
+    assert bom["flywheel"].mass_kg == pytest.approx(7850.0 * math.pi * 6e-3 ** 2 * 2e-3, rel=1e-12)
+    assert "flywheel hub" in bom and "28" in bom["gearbox"].note
+    assert bom["battery"].mass_kg == v.battery.mass_kg and bom["battery"].source == "vehicle"
+    write_dxf(list(pkg.sheets), tmp_path / "v.dxf", vehicle=pkg.name, issue=pkg.issue)
+    doc = ezdxf.readfile(tmp_path / "v.dxf")
+    groups = {name: list(g) for name, g in doc.groups}
+    fw = [e for e in groups["flywheel"] if e.dxftype() == "DIMENSION"]
+    assert any(_shown(doc, e) == pytest.approx(12.0, abs=1e-9) for e in fw)  # the disc's diameter
+    crank = next(g for g in groups if g.startswith("crank_detail"))
+    assert [_shown(doc, e) for e in groups[crank] if e.dxftype() == "DIMENSION" and e.dxf.text.endswith(
+        "%%p0.02")] == [pytest.approx(1.1, abs=1e-9)]
+    assert any(t.dxf.text == "flapmech build: other-vehicle" for t in doc.modelspace().query("TEXT"))
+
+
+def test_the_loads_figure_draws_coinciding_curves_once(pkg):
+    fig = pkg.loads.plot()
+    pins = fig.axes[2]
+    labels = [line.get_label() for line in pins.get_lines()]
+    # the six pins A, B and O4 of both sides carry |f| of their coupler: one curve, named for all six
+    assert len(labels) < 7 and sum(label.count(" = ") + 1 for label in labels) == 7
+    assert any(label.count(" = ") >= 2 for label in labels)
 
 
 # ---- the build page in a browser ----------------------------------------------------------------------------
@@ -378,7 +546,6 @@ def test_a_spring_that_cannot_be_made_fails_the_command(capsys, tmp_path):
     assert "cannot be made" in err and "lock" in err
     bom = (out / "bom.csv").read_text()
     assert "CANNOT BE MADE" in bom
-    svg = (out / "parts.svg").read_text()
-    assert "NOT DRAWN: lock spring" in svg and "part-lock_spring_leaf" not in svg
-    assert "NOT DRAWN: lock spring" in (out / "parts.dxf").read_text()
+    dxf = (out / "parts.dxf").read_text()
+    assert "NOT DRAWN: lock spring" in dxf and "lock_spring_leaf" not in dxf and "lock_spring_clamp" not in dxf
     assert "Cannot be made" in (out / "build.html").read_text()

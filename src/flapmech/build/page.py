@@ -52,9 +52,10 @@ def build_page(pkg, figure: Path, drawing_svg: Path | None = None) -> Page:
     """The build page of ``pkg`` (a ``BuildPackage``), its loads figure ``figure`` (PNG) and,
     if given, the parts sheet ``drawing_svg`` shown inline."""
     d, L = pkg.design, pkg.loads
-    page = Page(f"flapmech build: {d.name}",
-                f"From the design <code>{esc(d.name)}</code> to parts a builder can make: springs, linkage loads, "
-                f"drawings 1:1 and the bill of materials, all from the coupled drive train's periodic steady state "
+    page = Page(f"flapmech build: {pkg.name}",
+                f"From the {'vehicle' if pkg.vehicle is not None else 'design'} <code>{esc(pkg.name)}</code> to parts "
+                f"a builder can make: springs, linkage loads, fittings, drawing sheets and the bill of materials, all "
+                f"from the coupled drive train's periodic steady state "
                 f"(mean crank speed {page_num_free(pkg.steady.mean_crank_speed_hz)} Hz). Written by "
                 f"<code>flapmech build</code>; SI in <code>build-summary.json</code>.")
     page.store("design_name", d.name)
@@ -122,14 +123,24 @@ def build_page(pkg, figure: Path, drawing_svg: Path | None = None) -> Page:
                "mass each", "check"], rows)
 
     sec = page.section("Drawings", "drawings")
-    sec.p("The parts 1:1 in mm, as <code>parts.dxf</code> (for CAD and laser cutters) and <code>parts.svg</code>: "
-          "the links with their pin holes at the synthesized centres, the ground plate with the shaft and the two "
-          "rocker pivots, one wing's planform with its spar (red). The distance between a link's hole centres is its "
-          "link length.")
+    tol = pkg.rules.tolerances
+    sec.p("One sheet per stock (plate or strip of one thickness) and one for the turned parts, each at 1:1 in a frame "
+          "of the smallest ISO paper that holds it, with a title block, a scale bar and every part labelled; parts "
+          "smaller than 12 mm are also drawn enlarged in a detail view, where their dimensions are. "
+          "<code>parts.dxf</code> for CAD and cutters (layers CUT, ENGRAVE, DIMENSION, TITLE and VIEW for views "
+          "that are not cut), <code>parts.svg</code> and <code>parts.pdf</code> the same sheets. Every hole carries "
+          f"its diameter and fit (ISO 286: {esc(tol.pin_hole_fit)} where a pin or the shaft turns, {esc(tol.glued_fit)} "
+          f"where a part is glued), the links' pin-centre distances &plusmn;{esc(f'{tol.centre_mm:g}')} mm (they are "
+          f"the model's link lengths), other lengths {esc(tol.standard)}. Issue <code>{esc(pkg.issue)}</code>: a hash "
+          "of the inputs, so the package is the same byte for byte when built again.")
+    sec.table(["sheet", "paper", "parts"],
+              [[f"{sh.number}: {esc(sh.title.split(':')[0])}", esc(sh.paper),
+                esc(", ".join(p.label for p in sh.parts))] for sh in pkg.sheets])
     if drawing_svg is not None and Path(drawing_svg).is_file():
         data = base64.b64encode(Path(drawing_svg).read_bytes()).decode("ascii")
-        sec.raw(f"<figure><img alt='the parts sheet' style='width:100%' src='data:image/svg+xml;base64,{data}'>"
-                f"<figcaption>The parts sheet (<code>parts.svg</code>).</figcaption></figure>")
+        sec.raw(f"<figure><img alt='the drawing sheets' style='width:100%' src='data:image/svg+xml;base64,{data}'>"
+                f"<figcaption>The drawing sheets (<code>parts.svg</code>; one page each in <code>parts.pdf</code>)."
+                f"</figcaption></figure>")
 
     sec = page.section("Bill of materials and mass budget", "bom")
     rows = [[esc(i.part), esc(i.material), str(i.quantity),

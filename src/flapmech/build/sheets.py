@@ -237,10 +237,19 @@ def write_dxf(sheets: list[Sheet], path, *, vehicle: str, issue: str, notes=(),
     """Write every sheet into one DXF (R2010, mm), the sheets one below the other; ``notes`` (lines
     of text) under the first sheet's title block."""
     import ezdxf
-    from ezdxf import units
 
     tol = DrawingTolerances() if tolerances is None else tolerances
-    doc = ezdxf.new("R2010", setup=True)
+    with _reproducible():
+        doc = ezdxf.new("R2010", setup=True)
+        _fill(doc, sheets, vehicle, issue, notes, tol)
+        path = Path(path)
+        doc.saveas(path)
+    return path
+
+
+def _fill(doc, sheets, vehicle, issue, notes, tol) -> None:
+    from ezdxf import units
+
     doc.units = units.MM
     doc.header["$MEASUREMENT"] = 1  # metric
     doc.header["$INSUNITS"] = units.MM
@@ -267,10 +276,6 @@ def write_dxf(sheets: list[Sheet], path, *, vehicle: str, issue: str, notes=(),
         if s.number == 1:
             for j, line in enumerate(notes):
                 _text(msp, line, (ox + BORDER_MM + 30.0, oy + BORDER_MM + 10.0 - 3.0 * j), 2.0, layer="TITLE")
-    path = Path(path)
-    with _reproducible():
-        doc.saveas(path)
-    return path
 
 
 # ---- SVG and PDF, rendered from the DXF -----------------------------------------------------------------
