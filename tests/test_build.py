@@ -549,3 +549,20 @@ def test_a_spring_that_cannot_be_made_fails_the_command(capsys, tmp_path):
     dxf = (out / "parts.dxf").read_text()
     assert "NOT DRAWN: lock spring" in dxf and "lock_spring_leaf" not in dxf and "lock_spring_clamp" not in dxf
     assert "Cannot be made" in (out / "build.html").read_text()
+
+
+def test_build_command_builds_a_vehicle_file(capsys, tmp_path, other_vehicle):
+    from flapmech.vehicle import save_vehicle
+
+    v, pkg = other_vehicle
+    path = save_vehicle(v, tmp_path / "other.toml")
+    out = tmp_path / "pkg"
+    rc, text, err = run_cli(capsys, ["build", str(path), "--out", str(out), "--json"])
+    assert rc == 0, err
+    d = json.loads(text)
+    assert d["vehicle"] == "other-vehicle" and d["operating_point"]["gear_ratio"] == 28.0
+    assert d["operating_point"]["link_lengths_m"]["crank"] == pytest.approx(1.1e-3)
+    assert d["mean_crank_speed_hz"] == pytest.approx(pkg.steady.mean_crank_speed_hz, rel=1e-9)
+    bom = {row["part"]: row for row in csv.DictReader((out / "bom.csv").open())}
+    assert "flywheel" in bom and "flywheel hub" in bom and "total reduction 28" in bom["gearbox"]["note"]
+    assert d["total_mass_kg"] == pytest.approx(pkg.total_mass_kg, rel=1e-12)

@@ -56,9 +56,9 @@ def _dims_of(doc, group):
 def test_a_sheet_read_back_gives_every_dimension_of_its_parts(tmp_path):
     import ezdxf
 
-    link = link_part("link", 10.0, 1.0, 3.0, title="test link")
+    link = link_part("link", 20.0, 1.0, 3.0, title="test link")
     small = link_part("small", 1.0, 0.5, 1.5, title="small link")  # gets a detail view
-    leaf = leaf_part("leaf", 20.0, 5.0, 2, clamp_mm=3.0)
+    leaf = leaf_part("leaf", 30.0, 5.0, 2, clamp_mm=3.0)
     sheets = compose([link, small, leaf], vehicle="v", issue="abc")
     write_dxf(sheets, tmp_path / "s.dxf", vehicle="v", issue="abc", notes=["a note"])
     doc = ezdxf.readfile(tmp_path / "s.dxf")
@@ -66,10 +66,10 @@ def test_a_sheet_read_back_gives_every_dimension_of_its_parts(tmp_path):
     assert {"CUT", "ENGRAVE", "DIMENSION", "TITLE", "VIEW"} <= {layer.dxf.name for layer in doc.layers}
     dims = _dims_of(doc, "link")
     # pin centres +-0.02, both holes H7 with their deviations, the overall length and width ISO 2768-m
-    assert sorted(round(m, 9) for m, _ in dims) == [1.0, 1.0, 3.0, 10.0, 13.0]
+    assert sorted(round(m, 9) for m, _ in dims) == [1.0, 1.0, 3.0, 20.0, 23.0]
     texts = dict((t, m) for m, t in dims)
-    assert texts["<> %%p0.02"] == pytest.approx(10.0, abs=1e-12)
-    assert texts["<> %%p0.2"] == pytest.approx(13.0, abs=1e-12)  # 13 mm: 6-30 mm is +-0.2
+    assert texts["<> %%p0.02"] == pytest.approx(20.0, abs=1e-12)
+    assert texts["<> %%p0.2"] == pytest.approx(23.0, abs=1e-12)  # 23 mm: 6-30 mm is +-0.2
     assert sum("H7/g6 (+0.010/0)" in t for _, t in dims) == 2
     # the 1 mm link: no dimension at 1:1, all of them in its 10:1 detail, showing the true sizes
     assert _dims_of(doc, "small") == []
@@ -79,7 +79,7 @@ def test_a_sheet_read_back_gives_every_dimension_of_its_parts(tmp_path):
     circles = [e for e in doc.groups.get(detail) if e.dxftype() == "CIRCLE"]
     assert [c.dxf.radius for c in circles] == pytest.approx([2.5, 2.5])  # 10 x 0.25 mm
     # the leaf: free length between the engraved clamp edges, the cut length with both clamped ends
-    assert sorted(round(m, 9) for m, _ in _dims_of(doc, "leaf")) == [5.0, 20.0, 26.0]
+    assert sorted(round(m, 9) for m, _ in _dims_of(doc, "leaf")) == [5.0, 30.0, 36.0]
     assert [e.dxf.layer for e in doc.groups.get("leaf") if e.dxftype() == "LINE"] == ["ENGRAVE"] * 2
     # one title block and one scale bar per sheet, the labels in words
     titles = [e.dxf.text for e in doc.modelspace().query("TEXT[layer=='TITLE']")]

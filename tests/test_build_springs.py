@@ -119,7 +119,8 @@ def test_a_cubic_term_no_part_gives_is_reported():
     cubic = SpringDuty("flapping", 0.0378, 0.02, 0.08, -0.08, 1.25, 9.4, 2)  # 83 % of the torque at 1.25 rad
     assert cubic.cubic_share == pytest.approx(0.02 * 1.25 ** 2 / 0.0378)
     s = design_spring(cubic)
-    assert not s.feasible and "cubic" in s.message and "K_f2_Nm_per_rad3 = 0.0" in s.message
+    assert not s.feasible and "cubic" in s.message and "springs.K_f2_Nm_per_rad3 is 0" in s.message
+    assert "[bounds]" not in s.message  # a design file names no mission key
     negligible = SpringDuty("flapping", 0.0378, 2e-4, 0.0476, -0.0476, 1.25, 9.4, 2)
     assert design_spring(negligible).feasible
 

@@ -52,9 +52,10 @@ PIN_WORDS = {
 }
 
 
-def distinct_curves(named: dict, rtol: float = 1e-9) -> list[tuple[list[str], np.ndarray]]:
-    """Group curves that are the same load: ``[(names, values), ...]`` in first-seen order, a
-    curve joining the first group it differs from by at most ``rtol`` x the largest |value| of all."""
+def distinct_curves(named: dict, rtol: float = 2e-3) -> list[tuple[list[str], np.ndarray]]:
+    """Group curves that coincide: ``[(names, values), ...]`` in first-seen order, a curve joining the
+    first group it differs from by at most ``rtol`` x the largest |value| of all (by default 0.2 %
+    of the panel's scale, less than a line's width on the figure)."""
     scale = max((float(np.max(np.abs(v))) for v in named.values()), default=0.0)
     groups: list[tuple[list[str], np.ndarray]] = []
     for name, v in named.items():
@@ -189,7 +190,7 @@ class LinkageLoads(Result):
         x = np.degrees(np.mod(self.crank_angle_rad, 2 * math.pi))[order]
 
         def curves(ax, named, styles):
-            # curves equal to within 1e-9 of the panel's scale are one load: drawn once, all named
+            # curves that coincide on the figure are drawn once, all of them named
             for names, v in distinct_curves(named):
                 colour, lw, ls = styles[names[0]]
                 ax.plot(x, v[order], color=colour, lw=lw, ls=ls, label=" = ".join(names))

@@ -126,7 +126,7 @@ def build_page(pkg, figure: Path, drawing_svg: Path | None = None) -> Page:
     tol = pkg.rules.tolerances
     sec.p("One sheet per stock (plate or strip of one thickness) and one for the turned parts, each at 1:1 in a frame "
           "of the smallest ISO paper that holds it, with a title block, a scale bar and every part labelled; parts "
-          "smaller than 12 mm are also drawn enlarged in a detail view, where their dimensions are. "
+          "smaller than 20 mm are also drawn enlarged in a detail view, where their dimensions are. "
           "<code>parts.dxf</code> for CAD and cutters (layers CUT, ENGRAVE, DIMENSION, TITLE and VIEW for views "
           "that are not cut), <code>parts.svg</code> and <code>parts.pdf</code> the same sheets. Every hole carries "
           f"its diameter and fit (ISO 286: {esc(tol.pin_hole_fit)} where a pin or the shaft turns, {esc(tol.glued_fit)} "

@@ -29,7 +29,7 @@ __all__ = ["LAYERS", "PAPER", "Sheet", "compose", "inputs_issue", "sheet_png", "
 
 LAYERS = {"CUT": 7, "ENGRAVE": 1, "DIMENSION": 94, "TITLE": 5, "VIEW": 250}  # DXF colours: black, red, dark green, blue, dark grey
 PAPER = (("A4", 297.0, 210.0), ("A3", 420.0, 297.0), ("A2", 594.0, 420.0), ("A1", 841.0, 594.0))
-DETAIL_BELOW_MM = 12.0  # parts whose larger extent is below this get a detail view
+DETAIL_BELOW_MM = 20.0  # parts whose larger extent is below this get a detail view
 BORDER_MM = 10.0
 TITLE_W_MM, TITLE_H_MM = 130.0, 36.0
 SHEET_GAP_MM = 30.0  # between sheets in the DXF's model space
