@@ -66,7 +66,7 @@ def _built_weight_by_hand(steady, mission):
 
     cd_ = mission.codesign
     rules = BuildRules(pin_diameter_m=cd_.pin_diameter_m, shaft_diameter_m=cd_.shaft_diameter_m,
-                       link_thickness_m=cd_.link_thickness_m)
+                       link_thickness_m=cd_.link_thickness_m, fittings=False)  # as the co-design weighs
     pkg = build_vehicle(steady=steady, mission=mission, rules=rules)
     return pkg.budget.total_mass_kg * steady.design.environment.gravity_m_s2
 

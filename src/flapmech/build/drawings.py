@@ -15,12 +15,12 @@ pin-centre distances of the links, which are the model's link lengths, +-0.02 mm
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-__all__ = ["Dim", "DrawingTolerances", "Part", "fit_text", "general_text", "ground_plate", "layout", "leader_end", "leaf_part",
-           "link_part", "outline_points", "parts", "turned_part", "wing_part"]
+__all__ = ["Dim", "DrawingTolerances", "Part", "fit_text", "general_text", "ground_plate", "layout", "leader_end",
+           "leaf_part", "link_part", "outline_points", "part_extent", "parts", "turned_part", "wing_part"]
 
 LABEL_MM = 2.5  # text height of the part labels on the sheet
 LABEL_CHAR_MM = 0.6 * LABEL_MM  # their width per character (sans-serif, about)

@@ -90,7 +90,8 @@ def shaft_parts(rules) -> tuple[list[Part], list[MassItem]]:
     length = 2 * t + t + rules.gear_width_m + t + 2 * rules.shaft_end_m
     part = turned_part("crank_shaft", "crank shaft", 1e3 * length, 1e3 * d, quantity=1, material=steel.name,
                        shaft_fit=rules.tolerances.shaft_fit,
-                       note="runs in the ground plate's and the motor mount's bearing seats; cranks and gear pressed on")
+                       note="runs in the ground plate's and the motor mount's bearing seats; cranks glued, gear "
+                            "pressed on")
     item = MassItem("crank shaft", steel.name, 1, steel.density_kg_m3 * math.pi * d * d / 4 * length,
                     note=f"{1e3 * d:g} mm x {1e3 * length:g} mm")
     return [part], [item]
@@ -113,7 +114,8 @@ def motor_mount(rules, common: dict) -> tuple[Part, MassItem]:
             Dim("diameter", holes[2][:2], (dsc / 2, 225.0), 0.0, f"2x %%c<> {general_text(dsc)}", "hole"))
     p = replace(p, dims=dims)
     item = MassItem("motor mount", plate.name, 1, p.area_mm2() * 1e-6 * rules.link_thickness_m * plate.density_kg_m3,
-                    note=f"holds the motor ({mm * rules.motor_diameter_m:g} mm can) and the shaft's second bearing seat")
+                    note=f"holds the motor ({mm * rules.motor_diameter_m:g} mm can) and the shaft's second bearing "
+                         f"seat")
     return p, item
 
 
@@ -163,7 +165,8 @@ def clamp_parts(spring, rules, common: dict) -> tuple[Part, MassItem]:
     part = Part(f"{spring.name}_spring_clamp", outline, holes=holes, quantity=n,
                 title=f"{spring.name} spring clamp", dims=dims, material=common["material"],
                 thickness_mm=mm * rules.clamp_thickness_m)
-    ends = spring.leaves * 2 * rules.springs.clamp_length_m * spring.width_m * spring.thickness_m * spring.material.density_kg_m3
+    ends = (spring.leaves * 2 * rules.springs.clamp_length_m * spring.width_m * spring.thickness_m
+            * spring.material.density_kg_m3)
     plates = part.area_mm2() * 1e-6 * rules.clamp_thickness_m * plate.density_kg_m3
     item = MassItem(f"{spring.name} spring clamps", plate.name, spring.duty.quantity, 4 * plates + ends,
                     note=f"4 plates per spring, M1 screws (not weighed), with the leaves' clamped ends "

@@ -33,7 +33,8 @@ import numpy as np
 from flapmech.dynamics.springs import flap_spring_torque
 from flapmech.results import Result, draw_panels, jsonable
 
-__all__ = ["LinkageLoads", "PINS", "PIN_WORDS", "distinct_curves", "array_law", "coupler_force", "linkage_loads", "rocker_torques"]
+__all__ = ["LinkageLoads", "PINS", "PIN_WORDS", "array_law", "coupler_force", "distinct_curves", "linkage_loads",
+           "rocker_torques"]
 
 #: The pins of the double four-bar: name -> (what it joins).
 PINS = {

@@ -129,9 +129,9 @@ def build_page(pkg, figure: Path, drawing_svg: Path | None = None) -> Page:
           "smaller than 20 mm are also drawn enlarged in a detail view, where their dimensions are. "
           "<code>parts.dxf</code> for CAD and cutters (layers CUT, ENGRAVE, DIMENSION, TITLE and VIEW for views "
           "that are not cut), <code>parts.svg</code> and <code>parts.pdf</code> the same sheets. Every hole carries "
-          f"its diameter and fit (ISO 286: {esc(tol.pin_hole_fit)} where a pin or the shaft turns, {esc(tol.glued_fit)} "
-          f"where a part is glued), the links' pin-centre distances &plusmn;{esc(f'{tol.centre_mm:g}')} mm (they are "
-          f"the model's link lengths), other lengths {esc(tol.standard)}. Issue <code>{esc(pkg.issue)}</code>: a hash "
+          f"its diameter and fit (ISO 286: {esc(tol.pin_hole_fit)} where a pin or the shaft turns, "
+          f"{esc(tol.glued_fit)} where a part is glued), the links' pin-centre distances "
+          f"&plusmn;{esc(f'{tol.centre_mm:g}')} mm (they are the model's link lengths), other lengths {esc(tol.standard)}. Issue <code>{esc(pkg.issue)}</code>: a hash "
           "of the inputs, so the package is the same byte for byte when built again.")
     sec.table(["sheet", "paper", "parts"],
               [[f"{sh.number}: {esc(sh.title.split(':')[0])}", esc(sh.paper),

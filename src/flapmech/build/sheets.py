@@ -25,9 +25,11 @@ from pathlib import Path
 
 from flapmech.build.drawings import LABEL_MM, DrawingTolerances, Part, layout, leader_end, part_extent
 
-__all__ = ["LAYERS", "PAPER", "Sheet", "compose", "inputs_issue", "sheet_png", "write_dxf", "write_pdf", "write_svg"]
+__all__ = ["LAYERS", "PAPER", "Sheet", "compose", "inputs_issue", "sheet_png", "write_dxf", "write_pdf",
+           "write_svg"]
 
-LAYERS = {"CUT": 7, "ENGRAVE": 1, "DIMENSION": 94, "TITLE": 5, "VIEW": 250}  # DXF colours: black, red, dark green, blue, dark grey
+# DXF colours: black, red, dark green, blue, dark grey
+LAYERS = {"CUT": 7, "ENGRAVE": 1, "DIMENSION": 94, "TITLE": 5, "VIEW": 250}
 PAPER = (("A4", 297.0, 210.0), ("A3", 420.0, 297.0), ("A2", 594.0, 420.0), ("A1", 841.0, 594.0))
 DETAIL_BELOW_MM = 20.0  # parts whose larger extent is below this get a detail view
 BORDER_MM = 10.0
@@ -185,7 +187,7 @@ def _part_entities(msp, doc, p: Part, ox: float, oy: float, scale: float, layer:
                                       dimstyle=style,
                                       dxfattribs={"layer": "DIMENSION"})
         else:
-            (cx, cy), (r, ang) = d.p1, d.p2
+            (cx, cy), r = d.p1, d.p2[0]
             lx, ly = leader_end(d)
             # ezdxf writes the diameter sign itself
             dim = msp.add_diameter_dim(center=at(cx, cy), radius=r, location=at(lx, ly),
@@ -203,11 +205,10 @@ def _scale_bar(msp, x, y, length_mm: float, label: str):
     step = length_mm / 5
     for k in range(5):
         pts = [(x + k * step, y), (x + (k + 1) * step, y), (x + (k + 1) * step, y + 1.2), (x + k * step, y + 1.2)]
-        e = msp.add_lwpolyline(pts, close=True, dxfattribs={"layer": "TITLE"})
+        msp.add_lwpolyline(pts, close=True, dxfattribs={"layer": "TITLE"})
         if k % 2 == 0:
             h = msp.add_hatch(color=LAYERS["TITLE"], dxfattribs={"layer": "TITLE"})
             h.paths.add_polyline_path(pts, is_closed=True)
-        del e
     _text(msp, label, (x, y + 2.2), 1.8)
 
 

@@ -52,10 +52,11 @@ def build_command(
              "geometry: torsion wire_diameter_m, mean_coil_diameter_m, active_turns; flexure length_m, width_m, "
              "thickness_m, leaves; material, youngs_modulus_Pa, max_stress_Pa, allowable_stress_Pa, margins, "
              "mass_kg), links (name, length_m, pin_diameter_m, max_force_N, ...), loads, bom (part, material, "
-             "quantity, mass_kg), total_mass_kg, mission_total_mass_kg, lift_margin and files. Default: a "
+             "quantity, mass_kg), total_mass_kg, mission_total_mass_kg, lift_margin, operating_point (start, "
+             "gear_ratio, voltage_V, flywheel_inertia_kg_m2, link_lengths_m), sheets, issue and files. Default: a "
              "summary table.")] = False,
 ) -> None:
-    """Write the build package of a design (see ``_HELP``)."""
+    """Write the build package of a design or a vehicle (see ``_HELP``)."""
     from flapmech.build.package import build_vehicle, prepare_out, write_package
     from flapmech.design import default_design, load_design
     from flapmech.optimize import default_mission, load_mission
