@@ -285,7 +285,7 @@ def test_every_sheet_has_a_title_block_and_a_scale_bar(written, pkg):
     assert sum(t.startswith("material: ") for t in titles) == n and any("scale: 1:1; detail A 10:1" in t
                                                                          for t in titles)
     # the parts labelled in words
-    for words in ("ground plate, 1 off", "wing holder collar", "crank shaft", "motor mount, 1 off"):
+    for words in ("ground plate, 1 off", "wing holder collar", "crank shaft", "detail C: motor mount, 2:1, 1 off"):
         assert any(t.startswith(words) for t in titles), words
     assert not any("_" in t for t in titles if " off" in t)
     # the parts to cut are on CUT, the views and details are not
@@ -450,7 +450,8 @@ def test_a_vehicle_is_built_as_it_is(other_vehicle, tmp_path):
     write_dxf(list(pkg.sheets), tmp_path / "v.dxf", vehicle=pkg.name, issue=pkg.issue)
     doc = ezdxf.readfile(tmp_path / "v.dxf")
     groups = {name: list(g) for name, g in doc.groups}
-    fw = [e for e in groups["flywheel"] if e.dxftype() == "DIMENSION"]
+    fw = [e for e in groups[next((g for g in groups if g.startswith("flywheel_detail")), "flywheel")]
+          if e.dxftype() == "DIMENSION"]
     assert any(_shown(doc, e) == pytest.approx(12.0, abs=1e-9) for e in fw)  # the disc's diameter
     crank = next(g for g in groups if g.startswith("crank_detail"))
     assert [_shown(doc, e) for e in groups[crank] if e.dxftype() == "DIMENSION" and e.dxf.text.endswith(
