@@ -28,10 +28,13 @@ def steady_cmd(
         "mean_loss_power_W, max_drive_torque_Nm, phase_lag_deg, residual, iterations, message and "
         "symmetric_orbit (false: an orbit that breaks the mirror symmetry, solved over the whole period) and "
         "periods (the drive periods after which the orbit repeats: 1, or 2-6 for a subharmonic orbit where "
-        "the wing grazes its lock).")),
+        "the wing grazes its lock), then warnings (flapping past 90 deg, where the wings collide; input power "
+        "above the default mission's actuator share).")),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write one steady period (Fig. 6) to this PNG/SVG."),
 ):
-    """Periodic steady state of one wing by Newton shooting: amplitude, rotation, lift, power, stability."""
+    """Periodic steady state of one wing by Newton shooting: amplitude, rotation, lift, power, stability; a
+    warning where the wing flaps past 90 deg or draws more than the default mission's actuator share."""
+    from flapmech.optimize.problem import default_power_share_W, operating_warnings
     from flapmech.solvers import steady_state
 
     if plot is not None:
@@ -41,12 +44,16 @@ def steady_cmd(
     ss = steady_state(d, freq)
     if plot is not None and ss.converged:
         save_figure(ss.plot(), plot, "--plot", dpi=150)
+    warns = operating_warnings(ss.flap_amplitude_deg, ss.mean_input_power_W, default_power_share_W())
     if json_out:
         s = ss.to_dict()
         out = {k: s[k] for k in STEADY_JSON_KEYS}
         out.update({k: v for k, v in s.items() if k not in out})
+        out["warnings"] = warns
         emit_json(out)
         return
+    for w in warns:
+        typer.echo(f"flapmech: warning: {w}", err=True)
     if not ss.converged:
         raise ConvergenceError(f"{ss.message}; try another --freq near it, or more strips/transient cycles "
                                "through the Python API (flapmech.Shooting)")
@@ -81,17 +88,24 @@ def sweep_cmd(
         "Number of requested frequencies, equally spaced (a count). Where they are more than 3 % apart "
         "the continuation adds points between them; the output marks which points were requested.")),
     out: Optional[Path] = typer.Option(None, "--out", help=(
-        "Write the curve to FILE.csv or FILE.nc: one row per point, then one per frequency that did not converge "
-        "(NaN values), with the columns converged, stable and requested (0: inserted by the continuation).")),
+        "Write the curve to FILE.csv or FILE.nc: one row per point, then one per frequency without a period-1 "
+        "orbit (the motion the wing settles on), then one per frequency that did not converge (NaN values), with "
+        "the columns converged, stable, requested (0: inserted by the continuation) and periods (1 on the curve, "
+        "n for a period-n orbit, 'aperiodic' in the CSV and 0 in the netCDF for a motion that does not repeat).")),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write Fig. 10 (amplitude, lift, power) to this PNG."),
     json_out: bool = typer.Option(False, "--json", help=(
         "Print the curve and its peak as one JSON object: peak_frequency_hz, peak_amplitude_deg, "
         "fold_frequencies_hz, points, n_requested (how many frequencies were asked for), failed_frequencies_hz, "
-        "converged, message, then per point (arclength order) frequency_hz, flap_amplitude_deg, mean_lift_N, "
-        "mean_input_power_W, stable, requested (false: inserted by the continuation), symmetric_orbit, and the "
-        "model. Exit status 0 even where frequencies failed (converged is false); without --json that is 1.")),
+        "settled (per frequency without a period-1 orbit: frequency_hz, periods -- an integer, or 'aperiodic' -- "
+        "flap_amplitude_deg, max_rotation_deg, mean_lift_N, mean_input_power_W, floquet_max_abs, stable, "
+        "message), converged, message, then per point (arclength order) frequency_hz, flap_amplitude_deg, "
+        "mean_lift_N, mean_input_power_W, stable, requested (false: inserted by the continuation), "
+        "symmetric_orbit, periods (1), and the model. Exit status 0 even where the solver failed (converged is "
+        "false); without --json that is 1.")),
 ):
-    """Frequency response of one wing by continuation (Fig. 10), with the resonance peak located."""
+    """Frequency response of one wing by continuation (Fig. 10), with the resonance peak located; where no
+    period-1 orbit exists, the subharmonic orbit or aperiodic motion the wing settles on. Exit status 1 only
+    where the solver failed at a frequency."""
     import numpy as np
 
     from flapmech.solvers import frequency_response
@@ -133,6 +147,11 @@ def sweep_cmd(
     added = f" and {n_pts - int(fr.requested.sum())} the continuation added" if n_pts > fr.requested.sum() else ""
     typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.2f} deg at {fr.peak_frequency_hz:.3f} Hz; "
                f"{int(fr.requested.sum())} of {n_req} requested frequencies solved{added}")
+    for m in fr.settled:
+        what = ("aperiodic (the means and largest amplitudes of its march)" if m.aperiodic else
+                f"a period-{m.periods} orbit{'' if m.stable else ' (unstable)'}")
+        typer.echo(f"no period-1 orbit at {m.frequency_hz:.4g} Hz: the wing settles on {what}: amplitude "
+                   f"{m.flap_amplitude_deg:.2f} deg, mean lift {m.mean_lift_N * 1e3:.2f} mN")
     if not fr.converged:
         failed = ", ".join(f"{x:.4g}" for x in fr.failed_frequencies_hz)
         raise ConvergenceError(f"{fr.message}" + (f" (at {failed} Hz; marked converged = 0 in --out and x in --plot)"

@@ -33,7 +33,7 @@ from flapmech.solvers.arclength import Arc, Arclength
 from flapmech.solvers.newton import MapEvaluation, Newton, newton
 from flapmech.solvers.peak import response_peak
 from flapmech.solvers.response import FrequencyResponse
-from flapmech.solvers.response_curve import HalfPeriodCurve, ResponsePoint, arc_point, fold_gap
+from flapmech.solvers.response_curve import HalfPeriodCurve, ResponsePoint, arc_point, fold_gap, settle
 from flapmech.solvers.shooting import Shooting, steady_state
 
 
@@ -136,11 +136,18 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
     # full Newton in the peak search: the amplitude must be smooth in lambda to ~1e-10
     pk_f, pk_a = response_peak(tracer.points, tracer.folds, tracer.f_ref,
                                lambda lam, g: tracer.natural(lam, g.phase, g.u[:4]), method.peak_rtol)
-    n_fail = len(tracer.failed)
+    # where no period-1 orbit was found: the orbit (or the aperiodic motion) the wing settles on
+    settled = {f: settle(design, f, osc, method.rtol) for f in sorted(set(tracer.failed))}
+    failed = [f for f, m in settled.items() if m is None]
+    off_curve = tuple(m for m in settled.values() if m is not None)
+    n_fail = len(failed)
     notes = list(tracer.notes)
     if tracer.asymmetric:
         notes.insert(0, f"at {len(tracer.asymmetric)} frequencies ({', '.join(f'{x:.4g}' for x in tracer.asymmetric)} Hz) "
                         "the orbit breaks the mirror symmetry (solved over the whole period)")
+    if off_curve:
+        notes.insert(0, f"{len(off_curve)} of {fr.size} frequencies have no period-1 orbit (" + ", ".join(
+            f"{m.frequency_hz:.4g} Hz: {m.periods_text}" for m in off_curve) + ")")
     if n_fail:
         notes.insert(0, f"{n_fail} of {fr.size} frequencies did not converge")
     for q in pts:  # the requested frequencies exactly, not as f_ref * (f / f_ref)
@@ -159,7 +166,7 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
         branch=np.array([q.branch for q in pts], dtype=int),
         at_requested_frequency=np.array([q.requested for q in pts], dtype=bool),
         symmetric_orbit=np.array([q.symmetric for q in pts], dtype=bool),
-        requested_frequencies_hz=asked, failed_frequencies_hz=np.array(sorted(tracer.failed), dtype=float),
+        requested_frequencies_hz=asked, failed_frequencies_hz=np.array(failed, dtype=float), settled=off_curve,
         rhs_evaluations=int(tracer.work[0]), variational_evaluations=int(tracer.work[1]),
         floquet_frequency_hz=np.array([q.info.get("mu_frequency_hz") or q.info["frequency_hz"] for q in pts], float),
         section_time_s=np.array([q.phase / (2 * math.pi * q.info["frequency_hz"]) for q in pts]),

@@ -13,6 +13,47 @@ import numpy as np
 
 from flapmech.results import Result, draw_panels
 
+#: How ``periods`` reads in JSON and CSV where the motion does not repeat (0 in the arrays, NaN in the
+#: netCDF, where a frequency the solver failed at also reads NaN in the CSV)
+APERIODIC = "aperiodic"
+
+
+@dataclass(frozen=True)
+class SettledMotion:
+    """The motion the wing settles on at a drive frequency without a period-1 orbit (SI; one wing).
+
+    ``periods``: the drive periods after which the orbit repeats (2, 3, ...: a subharmonic orbit
+    found by shooting), or 0 where a march from the one-harmonic guess does not repeat itself
+    within ``Shooting.max_periods`` (aperiodic): its means are then over the march's last
+    ``APERIODIC_PERIODS`` periods and its amplitudes the largest there (``floquet_max_abs`` NaN,
+    ``stable`` False). ``message`` says how it was found.
+    """
+
+    frequency_hz: float
+    periods: int
+    flap_amplitude_deg: float
+    max_rotation_deg: float
+    mean_lift_N: float
+    mean_input_power_W: float
+    floquet_max_abs: float
+    stable: bool
+    message: str = ""
+
+    @property
+    def aperiodic(self) -> bool:
+        return self.periods == 0
+
+    @property
+    def periods_text(self) -> str:
+        """``"period 3"`` or ``"aperiodic"``."""
+        return APERIODIC if self.aperiodic else f"period {self.periods}"
+
+    def to_dict(self) -> dict:
+        d = {k: getattr(self, k) for k in ("frequency_hz", "flap_amplitude_deg", "max_rotation_deg", "mean_lift_N",
+                                           "mean_input_power_W", "floquet_max_abs", "stable", "message")}
+        d["periods"] = APERIODIC if self.aperiodic else int(self.periods)
+        return d
+
 @dataclass(frozen=True, repr=False)
 class FrequencyResponse(Result):
     """Steady states along the frequency-response curve of one wing (points in arclength order).
@@ -53,6 +94,7 @@ class FrequencyResponse(Result):
     symmetric_orbit: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
     requested_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
     failed_frequencies_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
+    settled: tuple = ()
     # per point: the frequency whose monodromy gave floquet_max_abs (the point's own; with
     # Continuation.reuse_jacobian, where the point inherited its Jacobian, the neighbour's)
     floquet_frequency_hz: np.ndarray = field(default_factory=lambda: np.zeros(0))
@@ -78,23 +120,32 @@ class FrequencyResponse(Result):
         return near & np.asarray(self.at_requested_frequency, bool)
 
     def table(self) -> dict:
-        """The curve as columns, one row per point, then one row per frequency that did not converge
-        (its values NaN): the per-point ``converged``, ``stable`` and ``requested`` flags with them."""
+        """The curve as columns, one row per point, then one row per frequency without a period-1 orbit
+        (the motion it settles on, :attr:`settled`), then one per frequency that did not converge (its
+        values NaN): the per-point ``converged`` (1: characterized), ``stable``, ``requested`` and
+        ``periods`` (1 on the curve; n for a period-n orbit, 0 for an aperiodic motion, NaN where the
+        solver failed) with them."""
         n, nf = self.frequency_hz.size, len(self.failed_frequencies_hz)
+        st = tuple(self.settled)
+        ns = len(st)
         nan = np.full(nf, np.nan)
-        cols = {"frequency_hz": np.concatenate([self.frequency_hz, np.asarray(self.failed_frequencies_hz, float)])}
+        off = lambda key: np.array([getattr(m, key) for m in st], float)  # noqa: E731
+        f_off = np.concatenate([off("frequency_hz"), np.asarray(self.failed_frequencies_hz, float)])
+        cols = {"frequency_hz": np.concatenate([self.frequency_hz, f_off])}
         for c in ("flap_amplitude_deg", "max_rotation_deg", "mean_lift_N", "mean_input_power_W", "floquet_max_abs"):
-            cols[c] = np.concatenate([np.asarray(getattr(self, c), float), nan])
+            cols[c] = np.concatenate([np.asarray(getattr(self, c), float), off(c), nan])
         req = np.asarray(self.requested_frequencies_hz, float)
-        failed_req = (np.array([np.any(np.abs(req - f) <= 1e-9 * f) for f in self.failed_frequencies_hz], bool)
-                      if req.size else np.ones(nf, bool))
-        cols["converged"] = np.concatenate([np.ones(n, bool), np.zeros(nf, bool)])
-        cols["stable"] = np.concatenate([np.asarray(self.stable, bool), np.zeros(nf, bool)])
-        cols["requested"] = np.concatenate([self.requested, failed_req])
+        off_req = (np.array([np.any(np.abs(req - f) <= 1e-9 * f) for f in f_off], bool)
+                   if req.size else np.ones(ns + nf, bool))
+        cols["converged"] = np.concatenate([np.ones(n + ns, bool), np.zeros(nf, bool)])
+        cols["stable"] = np.concatenate([np.asarray(self.stable, bool), np.array([m.stable for m in st], bool),
+                                         np.zeros(nf, bool)])
+        cols["requested"] = np.concatenate([self.requested, off_req])
         br = self.branch if len(self.branch) == n else np.zeros(n, int)
-        cols["branch"] = np.concatenate([br, np.zeros(nf, int)])
+        cols["branch"] = np.concatenate([br, np.zeros(ns + nf, int)])
         sym = self.symmetric_orbit if len(self.symmetric_orbit) == n else np.ones(n, bool)
-        cols["symmetric_orbit"] = np.concatenate([sym, np.zeros(nf, bool)])
+        cols["symmetric_orbit"] = np.concatenate([sym, np.zeros(ns + nf, bool)])
+        cols["periods"] = np.concatenate([np.ones(n), off("periods"), nan])
         return cols
 
     def to_xarray(self):
@@ -108,20 +159,31 @@ class FrequencyResponse(Result):
                          for k, v in cols.items()},
                         coords={"point": np.arange(f.size), "frequency_hz": ("point", f)})
         ds["at_requested_frequency"] = ("point", np.concatenate(
-            [self.at_requested_frequency, np.zeros(len(self.failed_frequencies_hz), bool)]).astype(np.int8))
+            [self.at_requested_frequency, np.zeros(len(self.settled) + len(self.failed_frequencies_hz), bool)]
+        ).astype(np.int8))
+        ds["periods"].attrs["meaning"] = "drive periods after which the motion repeats; 0: aperiodic, NaN: failed"
         ds.attrs.update(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
                         converged=int(self.converged), message=self.message, design=self.design_name,
                         fold_frequencies_hz=np.asarray(self.fold_frequencies_hz, float),
                         requested_frequencies_hz=np.asarray(self.requested_frequencies_hz, float),
                         n_requested=int(len(self.requested_frequencies_hz)),
-                        n_failed=int(len(self.failed_frequencies_hz)))
+                        n_failed=int(len(self.failed_frequencies_hz)), n_settled=int(len(self.settled)))
         return ds
 
     def to_csv(self, path) -> None:
-        """The rows of :meth:`table` (flags 1/0, NaN where a frequency did not converge)."""
+        """The rows of :meth:`table` (flags 1/0, NaN where a frequency did not converge; ``periods``
+        an integer, or ``aperiodic``)."""
         cols = self.table()
+        periods = cols["periods"]
         data = np.column_stack([v.astype(float) for v in cols.values()])
-        np.savetxt(path, data, delimiter=",", header=",".join(cols), comments="", fmt="%.10g")
+        lines = [",".join(cols)]
+        k = list(cols).index("periods")
+        for row, per in zip(data, periods):
+            cells = [f"{v:.10g}" for v in row]
+            cells[k] = "nan" if not np.isfinite(per) else (APERIODIC if per == 0 else str(int(per)))
+            lines.append(",".join(cells))
+        with open(path, "w") as fh:
+            fh.write("\n".join(lines) + "\n")
 
     def summary(self) -> dict:
         return dict(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
@@ -129,6 +191,7 @@ class FrequencyResponse(Result):
                     points=int(self.frequency_hz.size),
                     n_requested=int(len(self.requested_frequencies_hz)),
                     failed_frequencies_hz=[float(x) for x in self.failed_frequencies_hz],
+                    settled=[m.to_dict() for m in self.settled],
                     converged=self.converged, message=self.message)
 
     def _record(self) -> dict:
@@ -137,7 +200,7 @@ class FrequencyResponse(Result):
         return dict(self.summary(), frequency_hz=self.frequency_hz, flap_amplitude_deg=self.flap_amplitude_deg,
                     mean_lift_N=self.mean_lift_N, mean_input_power_W=self.mean_input_power_W,
                     stable=self.stable, requested=self.requested, symmetric_orbit=self.symmetric_orbit,
-                    model=self.model)
+                    periods=np.ones(self.frequency_hz.size, int), model=self.model)
 
     def _repr_title(self) -> str:
         return f"FrequencyResponse of {self.design_name or 'a design'}, {self.frequency_hz.size} points"
@@ -150,8 +213,10 @@ class FrequencyResponse(Result):
         """Fig. 10: amplitude (the main panel), mean lift and input power against frequency.
 
         Stable branches solid, unstable ones dashed; a dot at each requested frequency (the line
-        alone where the continuation inserted points); an x on the frequency axis where a requested
-        frequency did not converge; the amplitude peak labelled above the top panel. ``ax``: one
+        alone where the continuation inserted points); an open diamond where the wing settles on a
+        subharmonic orbit instead (no period-1 orbit there), an open triangle where its motion is
+        aperiodic (the largest amplitude and the means of its march); an x on the frequency axis
+        where a requested frequency did not converge; the amplitude peak labelled above the top panel. ``ax``: one
         Axes (the main panel), three (every panel; e.g. another response's figure's axes, to
         overlay, each response with its ``color`` and ``label``; the legend beside the top panel
         lists them and the line styles), or None for a new Figure (no pyplot). Returns the Figure.
@@ -161,6 +226,9 @@ class FrequencyResponse(Result):
         from flapmech.style import label_vline, legend_outside
 
         req = self.requested
+        key_of = {"flap amplitude (deg)": "flap_amplitude_deg", "mean lift, one wing (mN)": "mean_lift_N",
+                  "input power, one wing (W)": "mean_input_power_W"}
+        scale_of = {"flap amplitude (deg)": 1.0, "mean lift, one wing (mN)": 1e3, "input power, one wing (W)": 1.0}
 
         def panel(v, lab):
             def draw(a):
@@ -168,6 +236,9 @@ class FrequencyResponse(Result):
                     a.plot(self.frequency_hz[idx], v[idx], color=color, lw=2 if seg_stable else 1.4,
                            ls="-" if seg_stable else (0, (4, 2)))
                 a.plot(self.frequency_hz[req], v[req], ".", color=color, ms=3.5)
+                for m in self.settled:
+                    a.plot([m.frequency_hz], [scale_of[lab] * getattr(m, key_of[lab])], "^" if m.aperiodic else "D",
+                           color=color, mfc="white", ms=6, mew=1.4)
                 for f in self.failed_frequencies_hz:
                     a.plot([f], [0.04], "x", color="k", ms=7, mew=1.6, transform=a.get_xaxis_transform(),
                            clip_on=False)
@@ -190,11 +261,20 @@ class FrequencyResponse(Result):
             [], [], color="0.3", ls="none", marker=".", ms=6)}
         if (~np.asarray(self.stable, bool)).any() or "unstable (dashed)" in entries:
             entries["unstable (dashed)"] = Line2D([], [], color="0.3", lw=1.4, ls=(0, (4, 2)))
+        subs = sorted({m.periods for m in self.settled if not m.aperiodic})
+        if subs:
+            entries[f"subharmonic orbit (period {', '.join(map(str, subs))})"] = Line2D(
+                [], [], color="0.3", ls="none", marker="D", mfc="white", ms=6, mew=1.4)
+        if any(m.aperiodic for m in self.settled) or "aperiodic (march)" in entries:
+            entries["aperiodic (march)"] = Line2D([], [], color="0.3", ls="none", marker="^", mfc="white", ms=6,
+                                                  mew=1.4)
         if len(self.failed_frequencies_hz) or "did not converge" in entries:
             entries["did not converge"] = Line2D([], [], color="k", ls="none", marker="x", ms=7, mew=1.6)
         ax0._flapmech_entries = entries
-        shown = {**{k: v for k, v in entries.items() if k not in ("unstable (dashed)", "did not converge")},
-                 **style, **{k: v for k, v in entries.items() if k in ("unstable (dashed)", "did not converge")}}
+        marks = [k for k in entries if k in ("unstable (dashed)", "did not converge", "aperiodic (march)")
+                 or k.startswith("subharmonic orbit")]
+        shown = {**{k: v for k, v in entries.items() if k not in marks},
+                 **style, **{k: entries[k] for k in marks}}
         legend_outside(ax0, list(shown.values()), list(shown))
         axes[-1].set_xlabel("drive frequency (Hz)")
         axes[0].set_title(f"{self.design_name}: frequency response (Fig. 10)" if self.design_name and not label

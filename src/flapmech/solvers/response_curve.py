@@ -4,7 +4,8 @@ u = (z, lambda): z = (theta, psi, theta_dot/omega_ref, psi_dot/omega_ref) at a s
 drive phase, lambda = f/f_ref; G(u) = H_f(y0) + y0 (the half-period map of solvers/shooting.py
 with the mirror symmetry's sign flip). :class:`HalfPeriodCurve` is a curve of the arclength
 engine (``solvers/arclength.py``) and the natural steps' map; :class:`ResponsePoint` is a
-converged point of the frequency response (``solvers/continuation.py``).
+converged point of the frequency response (``solvers/continuation.py``); :func:`settle` is the
+motion the wing settles on where the response has no period-1 orbit.
 """
 
 from __future__ import annotations
@@ -14,12 +15,20 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flapmech.design import Design
 from flapmech.dynamics.model import PSI_STAR, Oscillator
 from flapmech.dynamics.springs import lock_state
 from flapmech.solvers.arclength import ArcPoint
 from flapmech.solvers.newton import MapEvaluation
-from flapmech.solvers.shooting import MAX_STEPS_PER_HALF_PERIOD, _peak
+from flapmech.solvers.response import SettledMotion
+from flapmech.solvers.shooting import (MAX_STEPS_PER_HALF_PERIOD, SUBHARMONIC_MARCH, Shooting, _peak,
+                                       harmonic_guess, steady_state)
 from flapmech.solvers.simulate import run
+
+#: Drive periods, after the subharmonic search's march, over which an aperiodic motion's means and
+#: extremes are taken (the means of a motion that does not repeat converge as 1 / periods)
+APERIODIC_PERIODS = 40
+_SAMPLES_PER_PERIOD = 64
 
 
 class HalfPeriodCurve:
@@ -133,3 +142,35 @@ def arc_point(phase, q: ArcPoint) -> ResponsePoint:
     Jx = q.jacobian_evaluation.J
     return ResponsePoint(phase, q.u, q.evaluation.payload, float(np.linalg.det(Jx)), fold_gap(Jx),
                          1 if q.tangent[4] >= 0 else -1, False, q.tangent, Jx=Jx)
+
+
+def settle(design: Design, frequency_hz: float, osc: Oscillator, rtol: float) -> SettledMotion | None:
+    """The motion the wing settles on at ``frequency_hz`` (Hz) where the response found no period-1 orbit.
+
+    A steady state that looks for subharmonic orbits (``Shooting.max_periods``) gives a period-n
+    orbit; where it finds none that the march repeats, the wing's motion marched from the
+    one-harmonic guess for ``SUBHARMONIC_MARCH`` periods, then ``APERIODIC_PERIODS`` more, is
+    aperiodic: its means (lift, input power) over those periods and its largest flapping and
+    rotation amplitudes there. None where neither the shooting nor the march succeeds (a solver
+    failure). ``osc``: the sweep's kernel model; ``rtol``: the integration tolerance.
+    """
+    ss = steady_state(design, frequency_hz, method=Shooting(rtol=rtol), oscillator=osc)
+    if ss.converged:
+        return SettledMotion(float(frequency_hz), int(ss.periods), ss.flap_amplitude_deg, ss.max_rotation_deg,
+                             ss.mean_lift_N, ss.mean_input_power_W, ss.floquet_max_abs, bool(ss.stable), ss.message)
+    o = osc.at_frequency(frequency_hz)
+    T = 1.0 / frequency_hz
+    t_g, y_g = harmonic_guess(o)
+    t_start = t_g + SUBHARMONIC_MARCH * T
+    n = APERIODIC_PERIODS * _SAMPLES_PER_PERIOD
+    t_out = t_start + np.linspace(0.0, APERIODIC_PERIODS * T, n + 1)
+    tr = run(o, y_g, t_g, t_out[-1], np.concatenate([[t_g], t_out]), rtol=rtol, atol=rtol * 1e-3)
+    if not tr.ok:
+        return None
+    Y = tr.y[1:]
+    means = (Y[-1, 4:] - Y[0, 4:]) / (APERIODIC_PERIODS * T)
+    return SettledMotion(float(frequency_hz), 0, math.degrees(float(np.max(np.abs(Y[:, 0])))),
+                         math.degrees(float(np.max(np.abs(Y[:, 1])))), float(means[0]), float(means[1]),
+                         float("nan"), False,
+                         f"aperiodic: {ss.message}; means and extremes over {APERIODIC_PERIODS} drive periods "
+                         f"after a march of {SUBHARMONIC_MARCH}")
