@@ -28,10 +28,13 @@ def simulate_cmd(
                                          help="Drive frequency, e.g. 9.2 or '9.2 Hz' (default: the design's)."),
     cycles: float = typer.Option(20, "--cycles", parser=quantity("1", "--cycles"),
                                  help="Drive periods to simulate from rest (a number; > 0)."),
-    json_out: bool = typer.Option(False, "--json", help="Print one JSON object (SI) instead of a table."),
+    json_out: bool = typer.Option(False, "--json", help=(
+        "Print one JSON object (SI) instead of a table; its warnings list the limits the last cycle passes.")),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the Fig. 6 time histories to this PNG/SVG."),
 ):
-    """Simulate one wing from rest (Fig. 6) and report its last cycle: amplitude, rotation, lift, power."""
+    """Simulate one wing from rest (Fig. 6) and report its last cycle: amplitude, rotation, lift, power; a warning
+    where the wing flaps past 90 deg or draws more than the default mission's actuator share."""
+    from flapmech.optimize.problem import default_power_share_W, operating_warnings
     from flapmech.solvers.simulate import simulate
     from flapmech.files import check_output_file, save_figure
 
@@ -42,9 +45,12 @@ def simulate_cmd(
     sim = simulate(d, freq, cycles)
     if plot is not None:
         save_figure(sim.plot(), plot, "--plot", dpi=150)
+    warns = operating_warnings(sim.flap_amplitude_deg, sim.mean_input_power_W, default_power_share_W())
     if json_out:
-        emit_json(sim.to_dict())
+        emit_json({**sim.to_dict(), "warnings": warns})
         return
+    for w in warns:
+        typer.echo(f"flapmech: warning: {w}", err=True)
     from rich.console import Console
     from rich.table import Table
 
@@ -189,5 +195,10 @@ def report_cmd(design: Path = typer.Argument(..., help="Design TOML file to repo
         compile_notice()
     with staged_folder(out, "--out") as stage:
         design_report(d, stage, progress=False if quiet else None, source=str(design))
+        import json
+
+        warns = json.loads((stage / "summary.json").read_text()).get("steady_state", {}).get("warnings", [])
+    for w in warns:
+        typer.echo(f"flapmech: warning: {w}", err=True)
     if not quiet:
         typer.echo(f"wrote {out / 'report.html'}")

@@ -21,9 +21,9 @@ MISSION_ARG = typer.Argument(None, metavar="[MISSION]", show_default=False,
                                   "KP-00 at 3.3 V; see `flapmech mission export`).")
 
 #: Keys every ``flapmech optimize --json`` prints first (the rest of the summary follows).
-OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
-                      "frequency_hz", "mean_input_power_W", "actuator_power_W", "flap_amplitude_deg",
-                      "design_file")
+OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "binding", "reason", "bounds_active", "relax", "warnings",
+                      "total_lift_N", "vehicle_weight_N", "frequency_hz", "mean_input_power_W", "actuator_power_W",
+                      "flap_amplitude_deg", "design_file")
 #: Keys both drives print, after ``drive``; the co-design's ``total_lift_N`` is the coupled
 #: drive train's from the mission's start-up, which ``flapmech drivetrain DESIGN_FILE --json`` reproduces.
 SHARED_JSON_KEYS = ("drive", "feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
@@ -79,6 +79,7 @@ def optimize_cmd(
     json_out: bool = typer.Option(
         False, "--json",
         help="Print one JSON object (SI; keys name their units): drive, feasible, binding_constraint, reason, "
+             "(the ideal drive also binding, bounds_active, relax, warnings), "
              "total_lift_N, vehicle_weight_N, mass_budget_kg (each item's mass), mean_crank_speed_hz, "
              "speed_ripple, gear_ratio, flywheel_inertia_kg_m2, flywheel_mass_kg, electrical_power_W, "
              "flight_time_s, flap_amplitude_deg, design_file, then the rest of the summary and the multi-start "
@@ -89,7 +90,8 @@ def optimize_cmd(
     Requirements: the steady amplitude peak at the crank speed, the wing absorbing the actuator power shared
     between the wings, total lift >= margin x m g (wing mass counted), the wing reaching the lock. The optimum is
     re-solved at the design's own resolution and re-checked by a transient from rest. An infeasible mission is
-    reported (feasible=false, the binding constraint named) with exit status 0.
+    reported (feasible=false; the requirement that binds, the bounds pressed against and what would relax it, on
+    stderr and in --json: binding, bounds_active, relax) with exit status 1; its best design is still written.
     """
     from flapmech.files import check_output_file
     from flapmech.optimize import optimize
@@ -151,10 +153,22 @@ def optimize_cmd(
         payload.update({k: d[k] for k in OPTIMIZE_JSON_KEYS})
         payload.update({k: v for k, v in d.items() if k not in payload})
         emit_json(payload)
+    else:
+        _print_summary(res, path)
+    _verdict(s)
+
+
+def _verdict(s) -> None:
+    """The summary's warnings on stderr; an infeasible design exits 1 naming what binds, the bounds
+    pressed against and what would relax it."""
+    for w in s.warnings:
+        typer.echo(f"flapmech: warning: {w}", err=True)
+    if s.feasible:
         return
-    _print_summary(res, path)
-    if not s.feasible:
-        typer.echo(f"warning: not feasible: {s.binding_constraint}: {s.reason}", err=True)
+    pressed = f"; pressed against {', '.join(s.bounds_active)}" if s.bounds_active else ""
+    typer.echo(f"flapmech: not feasible: {s.binding_constraint} binds: {s.reason}{pressed}; to relax it: {s.relax}",
+               err=True)
+    raise typer.Exit(1)
 
 
 def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
@@ -227,6 +241,7 @@ def _print_summary(res, path: Path) -> None:
         ("feasible", "yes" if s.feasible else "NO"),
         ("binding constraint", s.binding_constraint),
         ("why", s.reason),
+        ("bounds pressed against", ", ".join(s.bounds_active) or "none"),
         (f"total lift ({res.mission.vehicle.n_wings} wings)",
          f"{s.total_lift_N * 1e3:.1f} mN = {s.total_lift_gf:.2f} gf"),
         ("vehicle weight (wing mass counted)", f"{s.vehicle_weight_N * 1e3:.1f} mN = {s.vehicle_weight_gf:.2f} gf"),

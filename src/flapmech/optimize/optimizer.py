@@ -27,7 +27,7 @@ from flapmech.results import Result, figure_axes
 from flapmech.optimize.iterative import Iterative, run_iterative
 from flapmech.optimize.mission import Mission, default_mission
 from flapmech.optimize.problem import (Analysis, Evaluator, Problem, actuator_of, electrical_power_W, objective_value,
-                                       violations)
+                                       operating_warnings, violations)
 from flapmech.optimize.simultaneous import (Simultaneous, StartResult, best_start, restore_equalities,
                                             run_simultaneous, slsqp)
 from flapmech.solvers.peak import Peak, refine_peak
@@ -40,9 +40,14 @@ class DesignSummary:
     """The optimized design at one operating point (SI unless a name says otherwise; two wings = n_wings).
 
     ``feasible`` is True when every requirement holds at the design's own resolution and the
-    transient agrees; otherwise ``binding_constraint`` names the one most violated and
-    ``reason`` says by how much. For a feasible design ``binding_constraint`` names what limits
-    the objective (an active requirement, or a variable at its bound) and ``active`` lists all.
+    transient agrees; otherwise ``binding_constraint`` names the one most violated in normalized
+    terms (each as the fraction of its target missed: lift / required lift, power / share, the
+    peak's frequency offset beyond its tolerance, rotation short of the lock over the lock angle,
+    ...) and ``reason`` says by how much. For a feasible design ``binding_constraint`` names what
+    limits the objective (an active requirement, or a variable at its bound) and ``active`` lists
+    all. ``bounds_active`` lists the free variables within 1e-3 of a bound ("span at its 160 mm
+    upper bound"), ``relax`` what would relax an infeasible design (empty when feasible), and
+    ``warnings`` the limits the operating point passes (flapping past 90 deg, power above the share).
     """
 
     operating_point: str
@@ -96,10 +101,16 @@ class DesignSummary:
     verify_lift_rel_diff: float
     verify_power_rel_diff: float
     n_strips: int
+    bounds_active: tuple = ()
+    relax: str = ""
+    warnings: tuple = ()
 
     def to_dict(self) -> dict:
         d = asdict(self)
         d["active"] = list(self.active)
+        d["binding"] = self.binding_constraint
+        d["bounds_active"] = list(self.bounds_active)
+        d["warnings"] = list(self.warnings)
         return d
 
 
@@ -354,11 +365,16 @@ def _summarise(p: Problem, a: Analysis, values: dict, design: Design, peak: Peak
     viol["verification"] = 0.0 if verified else (max(dl, dp) if math.isfinite(max(dl, dp)) else math.inf)
     feasible = bool(a.ok and all(v == 0.0 for v in viol.values()))
     active = _active(p, a, values) if a.ok else ()
+    pressed = bounds_pressed(p, values)
+    relax = ""
     if feasible:
         binding = active[0] if active else "none"
         reason = "all requirements hold" + (f"; limited by {', '.join(active)}" if active else "")
     else:
         binding, reason = _why(p, a, viol, total, weight, power1, offset, dl, dp)
+        relax = _relax(p, binding, pressed)
+    warns = operating_warnings(steady.flap_amplitude_deg if steady is not None else nan, power1,
+                               p.op.power_share_W, power_slack=max(req.power_tolerance, 1e-9))
     wings_power = n * power1
     p_el, volt = electrical_power_W(p.motor, p.op.crank_speed_hz, wings_power) if a.ok else (nan, nan)
     energy = m.battery.energy_J
@@ -385,7 +401,8 @@ def _summarise(p: Problem, a: Analysis, values: dict, design: Design, peak: Peak
         K_r2_Nm_per_rad3=s.K_r2_Nm_per_rad3, K_r3_Nm_per_rad=s.K_r3_Nm_per_rad,
         drive_amplitude_deg=math.degrees(design.drive.amplitude_rad), battery_energy_J=energy,
         endurance_s=endurance, verified=verified, transient_lift_N=tl,
-        transient_power_W=tp, verify_lift_rel_diff=dl, verify_power_rel_diff=dp, n_strips=design.aero.n_strips)
+        transient_power_W=tp, verify_lift_rel_diff=dl, verify_power_rel_diff=dp, n_strips=design.aero.n_strips,
+        bounds_active=tuple(pressed), relax=relax, warnings=tuple(warns))
     return summary, steady
 
 
@@ -417,14 +434,104 @@ def _active(p: Problem, a: Analysis, values: dict) -> list:
     return bounds + [r for r in reqs if r != "power"] + cubic + [r for r in reqs if r == "power"]
 
 
+#: How far off a peak is taken to be (a fraction of the crank speed) where none was found within the
+#: search's window (:func:`flapmech.solvers.peak.refine_peak`, crank speed +- 6 %)
+_PEAK_WINDOW = 0.06
+
+
+def normalized_violations(p: Problem, a: Analysis, viol: dict, offset: float) -> dict:
+    """Each violation as the fraction of its target missed, comparable across requirements.
+
+    lift, power, lock_fraction, amplitude, verification and the re-solved states beyond their bounds
+    are fractions already (:func:`violations`); the peak is its frequency offset beyond the
+    tolerance (a fraction of the crank speed; ``_PEAK_WINDOW`` where no peak was found near it);
+    ``peak_is_maximum`` (the amplitude's curvature at the crank speed, a shape rather than a
+    distance) is judged by the same offset: the refined peak says how far the maximum is; the
+    rotation is its shortfall over the lock angle.
+    """
+    tol = p.mission.requirements.peak_tolerance
+    off = abs(offset) if math.isfinite(offset) else _PEAK_WINDOW
+    out = dict(viol)
+    for k in ("peak", "peak_is_maximum"):
+        if viol.get(k, 0.0) > 0:
+            out[k] = max(0.0, min(off, _PEAK_WINDOW) - tol)
+    if viol.get("rotation", 0.0) > 0 and a.ok:
+        out["rotation"] = viol["rotation"] / max(math.degrees(a.values["lock_angle_rad"]), 1e-9)
+    return out
+
+
+def bounds_pressed(p: Problem, values: dict) -> list[str]:
+    """The free variables within 1e-3 of a bound (relative to the bound, or to the range where the
+    bound is 0), as "span at its 160 mm upper bound"."""
+    from flapmech.optimize.mission import VARIABLES
+
+    meta = {v.name: v.meta for v in VARIABLES}
+    out = []
+    for name in p.free:
+        lo, hi = p.ranges[name]
+        x = values[name]
+        at_lo = x <= lo * (1 + 1e-3) if lo > 0 else x <= lo + 1e-3 * (hi - lo)
+        at_hi = x >= hi * (1 - 1e-3)
+        if at_lo or at_hi:
+            out.append(f"{_variable_label(name)} at its {_quantity(lo if at_lo else hi, meta.get(name, {}))} "
+                       f"{'lower' if at_lo else 'upper'} bound")
+    return out
+
+
+def _variable_label(name: str) -> str:
+    """``span_m`` -> ``span``, ``K_f1_Nm_per_rad`` -> ``K_f1``: the name without its unit."""
+    import re
+
+    return re.sub(r"_(m|rad|kg_m|kg_m2|Nm_per_rad3?)$", "", name)
+
+
+def _quantity(x: float, meta: dict) -> str:
+    """A bound in its file unit (``mm``, ``deg``), else SI with the unit."""
+    unit = meta.get("toml_unit")
+    if unit == "mm":
+        return f"{x * 1e3:g} mm"
+    if unit == "deg":
+        return f"{math.degrees(x):g} deg"
+    si = meta.get("unit", "1")
+    return f"{x:g}" + ("" if si in ("1", "") else f" {si.replace('**', '^').replace('*', ' ')}")
+
+
+def _relax(p: Problem, binding: str, pressed: list[str]) -> str:
+    """What would relax an infeasible design: the mission keys that move the binding requirement, then
+    the bounds it is pressed against."""
+    hints = {
+        "lift": "reduce the payload (vehicle.payload_mass_kg) or requirements.lift_margin, or give the actuator "
+                "more power (actuator.voltage_V, another motor)",
+        "power": "raise requirements.power_tolerance, or actuator.power_match = 'at-most'",
+        "peak": "raise requirements.peak_tolerance, or widen the bounds of holder_inertia_kg_m2 and K_f1_Nm_per_rad",
+        "peak_is_maximum": "raise requirements.peak_tolerance, or widen the bounds of holder_inertia_kg_m2, "
+                           "K_f1_Nm_per_rad and K_f2_Nm_per_rad3",
+        "rotation": "raise requirements.rotation_tolerance_rad, or widen the bounds of the rotation springs K_r1, K_r3",
+        "lock_fraction": "lower requirements.min_lock_fraction, or widen the bounds of the rotation springs",
+        "amplitude": "lower the actuator's power (actuator.voltage_V) or the drive amplitude; "
+                     "requirements.max_flap_amplitude_rad is the wings' collision",
+        "verification": "the wing started from rest settles on another orbit (a hysteretic design): try "
+                        "search.starts, search.seed or --method",
+        "steady state": "another start design (--start) or wider bounds",
+    }
+    text = hints.get(binding, f"widen bounds.{binding}")
+    if pressed:
+        moves = [b.replace(" at its ", " ").replace(" lower bound", "").replace(" upper bound", "") for b in pressed]
+        moves = [f"{m.split(' ', 1)[0]} {'below' if 'lower' in b else 'above'} {m.split(' ', 1)[1]}"
+                 for m, b in zip(moves, pressed)]
+        text += "; or move the bounds it is pressed against ([bounds]: " + ", ".join(moves) + ")"
+    return text
+
+
 def _why(p: Problem, a: Analysis, viol: dict, total, weight, power1, offset, dl, dp) -> tuple[str, str]:
-    """(name, one-line reason) of the most violated requirement."""
+    """(name, one-line reason) of the requirement violated most in normalized terms
+    (:func:`normalized_violations`)."""
     req = p.mission.requirements
     if not a.ok:
         return "steady state", f"no periodic steady state at the crank speed ({a.message})"
-    scale = dict(lift=1.0, power=1.0, peak=10.0, peak_is_maximum=1.0, rotation=1.0, lock_fraction=1.0,
-                 amplitude=1.0, verification=1.0, holder_inertia_kg_m2=1.0, K_f1_Nm_per_rad=1.0)
-    name = max(viol, key=lambda k: scale.get(k, 1.0) * viol[k])
+    norm = normalized_violations(p, a, viol, offset)
+    # the raw violation breaks a tie of normalized ones (e.g. a curvature violated with the peak in place)
+    name = max(viol, key=lambda k: (norm[k], viol[k]))
     n = p.mission.vehicle.n_wings
     if name == "lift":
         text = (f"{n} wings lift {total / GF_N:.1f} gf < {req.lift_margin:g} x weight "

@@ -24,7 +24,7 @@ from flapmech.actuator.motor import MotorGearbox, load_motor
 from flapmech.design import Design
 from flapmech.dynamics.model import Oscillator
 from flapmech.errors import InputError
-from flapmech.optimize.mission import VARIABLE_NAMES, Mission
+from flapmech.optimize.mission import VARIABLE_NAMES, Mission, default_mission
 from flapmech.solvers.shooting import Shooting, steady_state
 
 TWO_PI = 2.0 * math.pi
@@ -448,3 +448,30 @@ def violations(p: Problem, a: Analysis, *, peak_offset: float | None = None) -> 
     out["lock_fraction"] = max(0.0, req.min_lock_fraction - a.lock_fraction - INEQUALITY_SLACK)
     out["amplitude"] = max(0.0, -g["amplitude"] - INEQUALITY_SLACK)
     return out
+
+
+#: Flapping beyond this amplitude (rad) brings the two wings together (Fig. 6: theta within +-90 deg).
+COLLISION_AMPLITUDE_RAD = math.pi / 2
+#: Input power above the actuator's share by more than this fraction is warned of.
+POWER_SHARE_SLACK = 0.005
+
+
+def operating_warnings(flap_amplitude_deg: float, mean_input_power_W: float, power_share_W: float, *,
+                       power_slack: float = POWER_SHARE_SLACK) -> list[str]:
+    """One line per limit a wing's operating point passes: flapping past 90 deg (the wings collide)
+    and an input power (W, one wing) above the actuator's share ``power_share_W`` (W, one wing) by
+    more than ``power_slack``. Empty where neither; NaN inputs warn of nothing."""
+    out = []
+    if math.isfinite(flap_amplitude_deg) and flap_amplitude_deg > math.degrees(COLLISION_AMPLITUDE_RAD):
+        out.append(f"the wing flaps {flap_amplitude_deg:.1f} deg, past 90 deg: the two wings collide")
+    if (math.isfinite(mean_input_power_W) and math.isfinite(power_share_W) and power_share_W > 0
+            and mean_input_power_W > power_share_W * (1 + power_slack)):
+        out.append(f"one wing draws {mean_input_power_W:.4g} W, {100 * (mean_input_power_W / power_share_W - 1):.1f} % "
+                   f"above the actuator's share {power_share_W:.4g} W")
+    return out
+
+
+def default_power_share_W() -> float:
+    """What one wing may draw where no mission is given: the default mission's actuator at its operating
+    point, shared by its wings (W)."""
+    return operating_point(default_mission()).power_share_W

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flapmech.optimize.problem import operating_warnings
 from flapmech.report.response import step_frequency_response
 from flapmech.report.run import Run, write_designs
 from flapmech.report.sections import (step_aerodynamics, step_linkage, step_mission, step_momentum, step_motor,
@@ -131,6 +132,10 @@ def step_steady_state(run) -> None:
     ]
     page.store(S + "stable", bool(ss.stable))
     sec.table(["", esc(d.name)], rows)
+    warns = operating_warnings(ss.flap_amplitude_deg, ss.mean_input_power_W, budget)
+    page.store(S + "warnings", warns)
+    for w in warns:
+        sec.note(f"<b>Warning:</b> {esc(w)}.", "warning")
     png = run.save(ss.plot(), "steady-period")
     sec.figure(png, f"One period of the periodic orbit of {esc(run.label)}: flapping with the drive, rotation "
                "against the lock, lift.", "one steady period: flapping, rotation and lift")
