@@ -84,6 +84,11 @@ def explore_command(
         sys.stderr.write(f"\nflapmech: interrupted; finished points are saved in {out.name}.journal, "
                          "rerun the same command to resume\n")
         raise typer.Exit(130) from None
+    if run.journal_bad_lines:
+        (first, why), more = run.journal_bad_lines[0], len(run.journal_bad_lines) - 1
+        sys.stderr.write(f"flapmech: warning: {run.journal}: line {first}: {why}"
+                         + (f" (and {more} more lines)" if more else "")
+                         + "; not taken as finished, computed again\n")
     ds = run.dataset
     counts = ", ".join(f"{ds.attrs[f'n_{s}']} {s}" for s in ("ok", "not_converged", "invalid_design", "error")
                        if int(ds.attrs.get(f"n_{s}", 0)))

@@ -5,7 +5,9 @@ line is one finished point (``"id"`` and its record). A batch's lines are writte
 ``write``, flushed and fsync'ed before the run moves on, so a run killed at any instant (even by
 SIGKILL) leaves every reported point on disk and at most one torn last line, which the next run
 cuts off. An exclusive ``flock`` keeps two runs from writing the same journal; the kernel drops
-it when the process dies.
+it when the process dies. A complete line that is not a point record (a file edited or damaged
+by hand) is listed in :attr:`Journal.bad_lines` with its line number and the point is not taken
+as finished: the run computes it again.
 """
 
 from __future__ import annotations
@@ -28,19 +30,24 @@ def journal_path(out: Path) -> Path:
 class Journal:
     """An open journal. Use :meth:`open`; ``records`` maps point id -> record of finished points."""
 
-    def __init__(self, path: Path, fh, header: dict, records: dict[int, dict], duplicates: int):
+    def __init__(self, path: Path, fh, header: dict, records: dict[int, dict], duplicates: int,
+                 bad_lines: tuple = ()):
         self.path = path
         self._fh = fh
         self.header = header
         self.records = records
         self.duplicates = duplicates
+        self.bad_lines = bad_lines  # (line number from 1, what is wrong with it) of each line not taken
 
     @classmethod
-    def open(cls, path, header: dict, *, changed_message) -> "Journal":
+    def open(cls, path, header: dict, *, changed_message, check=None) -> "Journal":
         """Open ``path`` for appending, creating it with ``header``, or resume it.
 
         An existing journal whose header has another ``spec_hash`` is refused with
-        ``InputError(changed_message(old_header))``.
+        ``InputError(changed_message(old_header))``. ``check(record)`` returns what is wrong with
+        a parsed point line (a str) or None; a line that does not parse, is not an object with an
+        integer ``id``, or fails ``check`` is left out of :attr:`records` and listed in
+        :attr:`bad_lines`.
         """
         path = Path(path)
         fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
@@ -75,17 +82,19 @@ class Journal:
                 raise InputError(changed_message(old))
             records: dict[int, dict] = {}
             dup = 0
-            for ln in lines[1:]:
-                try:
-                    rec = json.loads(ln)
-                except json.JSONDecodeError:
-                    continue  # a torn line a crash left mid-file cannot happen with one write per batch
+            bad = []
+            for number, ln in enumerate(lines[1:], start=2):
+                why = _line_problem(ln, check)
+                if isinstance(why, str):
+                    bad.append((number, why))
+                    continue
+                rec = why
                 i = int(rec["id"])
                 if i in records:
                     dup += 1
                     continue
                 records[i] = rec
-            return cls(path, fh, old, records, dup)
+            return cls(path, fh, old, records, dup, tuple(bad))
         except BaseException:
             fh.close()
             raise
@@ -110,6 +119,21 @@ class Journal:
 
     def __exit__(self, *exc):
         self.close()
+
+
+def _line_problem(line: bytes, check):
+    """The parsed record of a point line, or (a str) what is wrong with it."""
+    try:
+        rec = json.loads(line)
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError) as err:
+        return f"not JSON ({' '.join(str(err).split())[:80]})"
+    if not isinstance(rec, dict):
+        return f"a JSON {type(rec).__name__}, not a point record"
+    i = rec.get("id")
+    if isinstance(i, bool) or not isinstance(i, int):
+        return f"its id is {i!r}, not an integer point number"
+    why = check(rec) if check is not None else None
+    return why if why else rec
 
 
 def read_journal(path) -> tuple[dict, list[dict]]:

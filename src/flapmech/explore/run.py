@@ -48,6 +48,7 @@ class StudyRun(Result):
     workers: int
     out: Path | None = None
     journal: Path | None = None
+    journal_bad_lines: tuple = ()  # (line number, what is wrong): journal lines not taken, their points recomputed
 
     @property
     def points_per_s(self) -> float:
@@ -158,7 +159,8 @@ def run_study(study, out=None, *, scheduler: Scheduler = Processes(), batch_size
 
         header = dict(kind=MAGIC, spec_hash=study.spec_hash, n_points=n, flapmech_version=__version__,
                       created=time.strftime("%Y-%m-%dT%H:%M:%S%z"), spec_source=str(study.source), spec=study.text)
-        journal = Journal.open(jp, header, changed_message=_changed(out, study.spec_hash))
+        journal = Journal.open(jp, header, changed_message=_changed(out, study.spec_hash),
+                               check=_record_check(study.compute.kind, n))
         records = journal.records
     else:
         records = {}
@@ -168,7 +170,8 @@ def run_study(study, out=None, *, scheduler: Scheduler = Processes(), batch_size
         if pending.size == 0 and out is not None and out.exists():
             ds = open_results(out)
             if ds.attrs.get("spec_hash") == study.spec_hash and int(ds.attrs.get("n_missing", 1)) == 0:
-                return StudyRun(ds, 0, resumed, time.perf_counter() - t_start, scheduler.name, 0, out, journal.path)
+                return StudyRun(ds, 0, resumed, time.perf_counter() - t_start, scheduler.name, 0, out, journal.path,
+                                journal.bad_lines)
         n_workers = 0
         if pending.size:
             new = _compute(study, pending, records, journal, scheduler, batch_size, progress)
@@ -180,7 +183,32 @@ def run_study(study, out=None, *, scheduler: Scheduler = Processes(), batch_size
         if journal is not None:
             journal.close()
     return StudyRun(ds, int(pending.size), resumed, time.perf_counter() - t_start, scheduler.name, n_workers, out,
-                    journal.path if journal is not None else None)
+                    journal.path if journal is not None else None, journal.bad_lines if journal is not None else ())
+
+
+def _record_check(kind: str, n_points: int):
+    """What is wrong with a journal's point record, or None: its id in [0, n_points), a known
+    status, and every output of ``kind`` present with its type (JSON null for a NaN float)."""
+    from flapmech.explore.evaluate import OUTPUTS, PEAK_OUTPUTS, STATUSES, output_names
+
+    meta = {**OUTPUTS, **PEAK_OUTPUTS}
+    types = {"f": (int, float), "i": (int,), "b": (bool,)}
+
+    def check(rec: dict) -> str | None:
+        if not 0 <= rec["id"] < n_points:
+            return f"point {rec['id']} is not one of the study's {n_points}"
+        if rec.get("status") not in STATUSES:
+            return f"status {rec.get('status')!r} is not one of {', '.join(STATUSES)}"
+        for name in output_names(kind):
+            v = rec.get(name, ...)
+            k = meta[name][0]
+            if v is ... or (v is None and k != "f"):
+                return f"point {rec['id']} has no {name}"
+            if v is not None and (not isinstance(v, types[k]) or (k != "b" and isinstance(v, bool))):
+                return f"point {rec['id']}'s {name} is {v!r}, not a {dict(f='number', i='integer', b='boolean')[k]}"
+        return None
+
+    return check
 
 
 def _compute(study, pending, records, journal, scheduler: Scheduler, batch_size, progress) -> int:
