@@ -62,6 +62,9 @@ def read_toml(path, what: str = "a TOML file") -> tuple[dict, str]:
         return tomllib.loads(text), text
     except tomllib.TOMLDecodeError as err:
         raise InputError(f"malformed TOML ({err}); expected {what}", source=str(path)) from None
+    except RecursionError:  # the parser recurses once per level of nested arrays or inline tables
+        raise InputError(f"nests arrays or inline tables too deeply to read; expected {what}",
+                         source=str(path)) from None
 
 
 def _label(p: Path, key: str | None) -> str:

@@ -9,6 +9,7 @@ import typer
 
 from flapmech.cli.app import app, emit_json
 from flapmech.cli.options import quantity
+from flapmech.units import to_si
 from flapmech.errors import InputError
 
 _HELP = (
@@ -41,13 +42,13 @@ def drivetrain_sweep_command(
         help="Continue in this motor field (e.g. gear_ratio), flywheel_inertia_kg_m2 or design key as "
              "section.key (e.g. springs.K_f1_Nm_per_rad) instead of the voltage, with --min/--max.")]
         = "voltage_V",
-    value_min: Annotated[Optional[float], typer.Option(
-        "--min", metavar="X", parser=quantity(None, "--min"),
+    value_min: Annotated[Optional[str], typer.Option(
+        "--min", metavar="X",
         help="With --parameter: the lowest value, in the field's SI unit or with units. "
              "Default: 0.6 x the motor's.")]
         = None,
-    value_max: Annotated[Optional[float], typer.Option(
-        "--max", metavar="X", parser=quantity(None, "--max"),
+    value_max: Annotated[Optional[str], typer.Option(
+        "--max", metavar="X",
         help="With --parameter: the highest value, in the field's SI unit or with units. "
              "Default: 1.4 x the motor's.")] = None,
     out: Annotated[Optional[Path], typer.Option(
@@ -115,7 +116,27 @@ def _value_range(wing, model, parameter, voltage, value):
         base = parameter_start_value(wing, model, 0.0, parameter)
     except InputError as err:
         raise InputError(str(err).split(": ", 1)[-1], key="--parameter") from None
+    if parameter != "voltage_V":  # --min/--max: a bare number in the parameter's SI unit, or a quantity of its kind
+        unit = _unit_of(wing, parameter)
+        lo_v, hi_v = (None if v is None else to_si(v.strip(), unit, key=k) for v, k in zip(value, ("--min", "--max")))
     return base, 0.6 * base if lo_v is None else lo_v, 1.4 * base if hi_v is None else hi_v
+
+
+#: The SI unit of a motor field, by the suffix its name carries (flapmech's naming: value_unit)
+_SUFFIX_UNITS = (("_Nm_per_A", "N*m/A"), ("_V_s_per_rad", "V*s/rad"), ("_Nms_per_rad", "N*m*s/rad"),
+                 ("_kg_m2", "kg*m**2"), ("_ohm", "ohm"), ("_kg", "kg"), ("_V", "V"), ("_A", "A"), ("_hz", "Hz"))
+
+
+def _unit_of(wing, parameter: str) -> str:
+    """The SI unit (pint syntax) of a continuation parameter: a design key's own, else its name's suffix,
+    else dimensionless (a ratio)."""
+    import dataclasses
+
+    if "." in parameter:
+        section, key = parameter.split(".", 1)
+        fields = {f.name: f for f in dataclasses.fields(getattr(wing, section))}
+        return fields[key].metadata.get("unit") or "1"
+    return next((u for suffix, u in _SUFFIX_UNITS if parameter.endswith(suffix)), "1")
 
 
 def _print(wing, model, sweep, parameter, base, value_range, paths) -> None:

@@ -143,14 +143,15 @@ def sweep_cmd(
     if json_out:
         emit_json(fr.to_dict())
         return
+    where = "on the period-1 curve" if len(fr.settled) else "solved"
     n_req, n_pts = len(fr.requested_frequencies_hz), fr.frequency_hz.size
     added = f" and {n_pts - int(fr.requested.sum())} the continuation added" if n_pts > fr.requested.sum() else ""
     typer.echo(f"{d.name}: peak amplitude {fr.peak_amplitude_deg:.2f} deg at {fr.peak_frequency_hz:.3f} Hz; "
-               f"{int(fr.requested.sum())} of {n_req} requested frequencies solved{added}")
+               f"{int(fr.requested.sum())} of {n_req} requested frequencies {where}{added}")
     for m in fr.settled:
-        what = ("aperiodic (the means and largest amplitudes of its march)" if m.aperiodic else
-                f"a period-{m.periods} orbit{'' if m.stable else ' (unstable)'}")
-        typer.echo(f"no period-1 orbit at {m.frequency_hz:.4g} Hz: the wing settles on {what}: amplitude "
+        what = ("the motion is aperiodic (means and largest amplitudes of its march)" if m.aperiodic else
+                f"the wing settles on a period-{m.periods} orbit{'' if m.stable else ' (unstable)'}")
+        typer.echo(f"no period-1 orbit at {m.frequency_hz:.4g} Hz: {what}: amplitude "
                    f"{m.flap_amplitude_deg:.2f} deg, mean lift {m.mean_lift_N * 1e3:.2f} mN")
     if not fr.converged:
         failed = ", ".join(f"{x:.4g}" for x in fr.failed_frequencies_hz)

@@ -61,6 +61,18 @@ class VehicleMasses(Section):
                                           toml_unit="g")
     payload_mass_kg: float = spec("kg", 0, 10, default=0.0, doc="extra mass to carry", toml_unit="g")
 
+    def __post_init__(self):
+        super().__post_init__()
+        # the allowance is part of wings_frame_linkage_mass_kg: more than all of it leaves the frame and
+        # four-bar a negative mass (and the vehicle, with light wings, a negative weight)
+        wings = self.n_wings * self.wing_mass_allowance_kg
+        if wings > self.wings_frame_linkage_mass_kg * (1 + 1e-12):
+            raise InputError(f"n_wings x wing_mass_allowance_kg = {self.n_wings} x {1e3 * self.wing_mass_allowance_kg:g} g "
+                             f"= {1e3 * wings:g} g is more than wings_frame_linkage_mass_kg "
+                             f"{1e3 * self.wings_frame_linkage_mass_kg:g} g, which holds the wings: the frame and "
+                             f"four-bar would weigh {1e3 * (self.wings_frame_linkage_mass_kg - wings):g} g",
+                             key="wing_mass_allowance_kg")
+
     @property
     def fixed_mass_kg(self) -> float:
         """The components' sum (kg): the vehicle mass with wings of exactly the allowance."""
