@@ -18,8 +18,9 @@ HEADER = """# flapmech command reference
 Generated from the command-line program by `python -m flapmech.cli.docgen > docs/cli-reference.md`;
 do not edit by hand. `flapmech COMMAND --help` prints the same text.
 
-Exit status: 0 success, 1 a solver did not converge, 2 invalid input (a bad design file, an unknown
-option, a value out of range): one line on stderr names the file, the key and what is allowed.
+Exit status: 0 success, 1 a solver did not converge or a design is infeasible, 2 invalid input (a
+bad design file, an unknown option, a value out of range): one line on stderr names the file, the
+key and what is allowed.
 Inputs accept SI numbers or strings with units (`"150 mm"`, `"30 deg"`).
 """
 

@@ -79,10 +79,10 @@ def optimize_cmd(
     json_out: bool = typer.Option(
         False, "--json",
         help="Print one JSON object (SI; keys name their units): drive, feasible, binding_constraint, reason, "
-             "(the ideal drive also binding, bounds_active, relax, warnings), "
              "total_lift_N, vehicle_weight_N, mass_budget_kg (each item's mass), mean_crank_speed_hz, "
              "speed_ripple, gear_ratio, flywheel_inertia_kg_m2, flywheel_mass_kg, electrical_power_W, "
-             "flight_time_s, flap_amplitude_deg, design_file, then the rest of the summary and the multi-start "
+             "flight_time_s, flap_amplitude_deg, design_file (the ideal drive: then binding, bounds_active -- the "
+             "variables at a bound --, relax and warnings), then the rest of the summary and the multi-start "
              "results."),
 ):
     """Optimize one wing for a mission at one actuator operating point (the paper's Fig. 3 loop, Sec. IV-A).

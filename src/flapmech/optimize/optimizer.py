@@ -372,7 +372,7 @@ def _summarise(p: Problem, a: Analysis, values: dict, design: Design, peak: Peak
         reason = "all requirements hold" + (f"; limited by {', '.join(active)}" if active else "")
     else:
         binding, reason = _why(p, a, viol, total, weight, power1, offset, dl, dp)
-        relax = _relax(p, binding, pressed)
+        relax = _relax(p, binding, values)
     warns = operating_warnings(steady.flap_amplitude_deg if steady is not None else nan, power1,
                                p.op.power_share_W, power_slack=max(req.power_tolerance, 1e-9))
     wings_power = n * power1
@@ -463,6 +463,12 @@ def normalized_violations(p: Problem, a: Analysis, viol: dict, offset: float) ->
 def bounds_pressed(p: Problem, values: dict) -> list[str]:
     """The free variables within 1e-3 of a bound (relative to the bound, or to the range where the
     bound is 0), as "span at its 160 mm upper bound"."""
+    return [f"{_variable_label(n)} at its {_quantity(b, meta)} {'lower' if low else 'upper'} bound"
+            for n, low, b, meta in _pressed(p, values)]
+
+
+def _pressed(p: Problem, values: dict) -> list[tuple]:
+    """(name, at the lower bound, the bound, the variable's field metadata) of each variable at a bound."""
     from flapmech.optimize.mission import VARIABLES
 
     meta = {v.name: v.meta for v in VARIABLES}
@@ -473,8 +479,7 @@ def bounds_pressed(p: Problem, values: dict) -> list[str]:
         at_lo = x <= lo * (1 + 1e-3) if lo > 0 else x <= lo + 1e-3 * (hi - lo)
         at_hi = x >= hi * (1 - 1e-3)
         if at_lo or at_hi:
-            out.append(f"{_variable_label(name)} at its {_quantity(lo if at_lo else hi, meta.get(name, {}))} "
-                       f"{'lower' if at_lo else 'upper'} bound")
+            out.append((name, at_lo, lo if at_lo else hi, meta.get(name, {})))
     return out
 
 
@@ -496,9 +501,9 @@ def _quantity(x: float, meta: dict) -> str:
     return f"{x:g}" + ("" if si in ("1", "") else f" {si.replace('**', '^').replace('*', ' ')}")
 
 
-def _relax(p: Problem, binding: str, pressed: list[str]) -> str:
+def _relax(p: Problem, binding: str, values: dict) -> str:
     """What would relax an infeasible design: the mission keys that move the binding requirement, then
-    the bounds it is pressed against."""
+    the bounds it is pressed against that a design file allows beyond (a spring at 0 is not one)."""
     hints = {
         "lift": "reduce the payload (vehicle.payload_mass_kg) or requirements.lift_margin, or give the actuator "
                 "more power (actuator.voltage_V, another motor)",
@@ -515,10 +520,11 @@ def _relax(p: Problem, binding: str, pressed: list[str]) -> str:
         "steady state": "another start design (--start) or wider bounds",
     }
     text = hints.get(binding, f"widen bounds.{binding}")
-    if pressed:
-        moves = [b.replace(" at its ", " ").replace(" lower bound", "").replace(" upper bound", "") for b in pressed]
-        moves = [f"{m.split(' ', 1)[0]} {'below' if 'lower' in b else 'above'} {m.split(' ', 1)[1]}"
-                 for m, b in zip(moves, pressed)]
+    moves = [f"{_variable_label(n)} {'below' if low else 'above'} {_quantity(b, meta)}"
+             for n, low, b, meta in _pressed(p, values)
+             if not (low and meta.get("lo") is not None and b <= meta["lo"])
+             and not (not low and meta.get("hi") is not None and b >= meta["hi"])]
+    if moves:
         text += "; or move the bounds it is pressed against ([bounds]: " + ", ".join(moves) + ")"
     return text
 
