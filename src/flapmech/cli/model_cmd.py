@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -45,11 +46,12 @@ def simulate_cmd(
     sim = simulate(d, freq, cycles)
     if plot is not None:
         save_figure(sim.plot(), plot, "--plot", dpi=150)
-    warns = operating_warnings(sim.flap_amplitude_deg, sim.mean_input_power_W, default_power_share_W())
+    sim = replace(sim, warnings=tuple(operating_warnings(sim.flap_amplitude_deg, sim.mean_input_power_W,
+                                                         default_power_share_W())))
     if json_out:
-        emit_json({**sim.to_dict(), "warnings": warns})
+        emit_json(sim.to_dict())
         return
-    for w in warns:
+    for w in sim.warnings:
         typer.echo(f"flapmech: warning: {w}", err=True)
     from rich.console import Console
     from rich.table import Table

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -44,15 +45,15 @@ def steady_cmd(
     ss = steady_state(d, freq)
     if plot is not None and ss.converged:
         save_figure(ss.plot(), plot, "--plot", dpi=150)
-    warns = operating_warnings(ss.flap_amplitude_deg, ss.mean_input_power_W, default_power_share_W())
+    ss = replace(ss, warnings=tuple(operating_warnings(ss.flap_amplitude_deg, ss.mean_input_power_W,
+                                                       default_power_share_W())))
     if json_out:
         s = ss.to_dict()
         out = {k: s[k] for k in STEADY_JSON_KEYS}
         out.update({k: v for k, v in s.items() if k not in out})
-        out["warnings"] = warns
         emit_json(out)
         return
-    for w in warns:
+    for w in ss.warnings:
         typer.echo(f"flapmech: warning: {w}", err=True)
     if not ss.converged:
         raise ConvergenceError(f"{ss.message}; try another --freq near it, or more strips/transient cycles "

@@ -421,13 +421,8 @@ def _active(p: Problem, a: Analysis, values: dict) -> list:
             reqs.append(k)
     if kinds["power"] == "eq":
         reqs.append("power")  # P = P_share holds by requirement
-    for name in p.free:
-        lo, hi = p.ranges[name]
-        x = values[name]
-        at_lo = x <= lo * (1 + 1e-3) if lo > 0 else x <= lo + 1e-3 * (hi - lo)
-        at_hi = x >= hi * (1 - 1e-3)
-        if at_lo or at_hi:
-            bounds.append(f"{name} at its {'lower' if at_lo else 'upper'} bound")
+    for name, at_lo, _, _ in _pressed(p, values):
+        bounds.append(f"{name} at its {'lower' if at_lo else 'upper'} bound")
     # a zero cubic spring at its lower bound of 0 is a choice more than a limit: list it last
     cubic = [b for b in bounds if b.startswith(("K_f2", "K_r2"))]
     bounds = [b for b in bounds if b not in cubic]

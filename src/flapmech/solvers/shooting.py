@@ -110,6 +110,9 @@ class SteadyState(Result):
     rhs_evaluations: int = 0  # right-hand sides the solve evaluated (Newton, transient): its cost
     symmetric_orbit: bool = True  # found as a mirror-symmetric orbit (half-period shooting)
     periods: int = 1  # the orbit repeats after this many drive periods (> 1: a subharmonic)
+    # limits the orbit passes (flapping past 90 deg, power above an actuator's share), one line each;
+    # the solver knows no actuator: the application that judges the orbit fills them in
+    warnings: tuple = ()
 
     def summary(self) -> dict:
         """Scalars, as ``flapmech steady --json`` prints them."""
@@ -120,7 +123,8 @@ class SteadyState(Result):
             mean_loss_power_W=self.mean_loss_power_W, max_drive_torque_Nm=self.max_drive_torque_Nm,
             phase_lag_deg=self.phase_lag_deg, converged=self.converged, stable=self.stable,
             floquet_max_abs=self.floquet_max_abs, residual=self.residual, iterations=self.iterations,
-            message=self.message, symmetric_orbit=self.symmetric_orbit, periods=self.periods, model=self.model)
+            message=self.message, symmetric_orbit=self.symmetric_orbit, periods=self.periods, model=self.model,
+            warnings=list(self.warnings))
 
     def _record(self) -> dict:
         """:meth:`summary`: ``to_dict()`` is what ``flapmech steady --json`` prints."""

@@ -128,6 +128,9 @@ class Simulation(Result):
     message: str
     n_steps: int
     model: dict = field(repr=False, default_factory=dict)
+    # limits the last cycle passes (flapping past 90 deg, power above an actuator's share), one line
+    # each; the solver knows no actuator: the application that judges the cycle fills them in
+    warnings: tuple = ()
 
     @property
     def solver_ok(self) -> bool:
@@ -165,6 +168,7 @@ class Simulation(Result):
             converged=self.converged,
             message=self.message,
             model=self.model,
+            warnings=list(self.warnings),
         )
 
     def to_xarray(self):
