@@ -51,8 +51,6 @@ def simulate_cmd(
     if json_out:
         emit_json(sim.to_dict())
         return
-    for w in sim.warnings:
-        typer.echo(f"flapmech: warning: {w}", err=True)
     from rich.console import Console
     from rich.table import Table
 
@@ -66,6 +64,8 @@ def simulate_cmd(
     tab.add_row("mean aero power", f"{sim.mean_aero_power_W:.4f} W")
     tab.add_row("cycle-to-cycle change", f"{sim.cycle_to_cycle_change:.2e}")
     Console().print(tab)
+    for w in sim.warnings:
+        typer.echo(f"flapmech: warning: {w}", err=True)
     if not sim.converged:
         typer.echo(f"warning: integrator stopped early: {sim.message}", err=True)
 

@@ -53,8 +53,6 @@ def steady_cmd(
         out.update({k: v for k, v in s.items() if k not in out})
         emit_json(out)
         return
-    for w in ss.warnings:
-        typer.echo(f"flapmech: warning: {w}", err=True)
     if not ss.converged:
         raise ConvergenceError(f"{ss.message}; try another --freq near it, or more strips/transient cycles "
                                "through the Python API (flapmech.Shooting)")
@@ -76,6 +74,8 @@ def steady_cmd(
                       ("Newton iterations / residual", f"{ss.iterations} / {ss.residual:.1e}")):
         tab.add_row(name, val)
     Console().print(tab)
+    for w in ss.warnings:
+        typer.echo(f"flapmech: warning: {w}", err=True)
 
 
 @app.command("sweep")

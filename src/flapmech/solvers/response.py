@@ -13,8 +13,8 @@ import numpy as np
 
 from flapmech.results import Result, draw_panels
 
-#: How ``periods`` reads in JSON and CSV where the motion does not repeat (0 in the arrays, NaN in the
-#: netCDF, where a frequency the solver failed at also reads NaN in the CSV)
+#: How ``periods`` reads in JSON and CSV where the motion does not repeat (0 in :meth:`table` and the
+#: netCDF; a frequency the solver failed at is NaN there and in the CSV)
 APERIODIC = "aperiodic"
 
 
@@ -53,6 +53,7 @@ class SettledMotion:
                                            "mean_input_power_W", "floquet_max_abs", "stable", "message")}
         d["periods"] = APERIODIC if self.aperiodic else int(self.periods)
         return d
+
 
 @dataclass(frozen=True, repr=False)
 class FrequencyResponse(Result):
