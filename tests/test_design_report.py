@@ -45,9 +45,12 @@ def test_it_is_about_the_design_given(built):
     ss = flapmech.steady_state(d)
     assert s["steady_state"]["mean_lift_N"] == pytest.approx(ss.mean_lift_N, rel=1e-9)
     assert s["steady_state"]["flap_amplitude_rad"] == pytest.approx(math.radians(ss.flap_amplitude_deg), rel=1e-9)
-    # inside both limits (below 90 deg, within the actuator's share): no warning on the page or in summary.json
-    assert ss.flap_amplitude_deg < 90 and s["steady_state"]["power_to_budget"] < 1.005
-    assert s["steady_state"]["warnings"] == [] and "Warning:" not in built["html"]
+    # the lighter tapered wing on the default springs flaps past 90 deg and draws more than the motor's
+    # share: both limits are warned of, on the page and in summary.json
+    assert ss.flap_amplitude_deg > 90 and s["steady_state"]["power_to_budget"] > 1.005
+    warns = s["steady_state"]["warnings"]
+    assert len(warns) == 2 and "past 90 deg" in warns[0] and "share" in warns[1]
+    assert built["html"].count("<b>Warning:</b>") == 2
     assert flapmech.load_design(built["out"] / "design-my-tapered-wing.toml") == d
     f = s["frequency_response"]["frequencies_hz"]
     assert min(f) < d.drive.frequency_hz < max(f)
