@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Optional
 
@@ -28,10 +29,13 @@ def simulate_cmd(
                                          help="Drive frequency, e.g. 9.2 or '9.2 Hz' (default: the design's)."),
     cycles: float = typer.Option(20, "--cycles", parser=quantity("1", "--cycles"),
                                  help="Drive periods to simulate from rest (a number; > 0)."),
-    json_out: bool = typer.Option(False, "--json", help="Print one JSON object (SI) instead of a table."),
+    json_out: bool = typer.Option(False, "--json", help=(
+        "Print one JSON object (SI) instead of a table; its warnings list the limits the last cycle passes.")),
     plot: Optional[Path] = typer.Option(None, "--plot", help="Write the Fig. 6 time histories to this PNG/SVG."),
 ):
-    """Simulate one wing from rest (Fig. 6) and report its last cycle: amplitude, rotation, lift, power."""
+    """Simulate one wing from rest (Fig. 6) and report its last cycle: amplitude, rotation, lift, power; a warning
+    where the wing flaps past 90 deg or draws more than the default mission's actuator share."""
+    from flapmech.optimize.problem import default_power_share_W, operating_warnings
     from flapmech.solvers.simulate import simulate
     from flapmech.files import check_output_file, save_figure
 
@@ -42,6 +46,8 @@ def simulate_cmd(
     sim = simulate(d, freq, cycles)
     if plot is not None:
         save_figure(sim.plot(), plot, "--plot", dpi=150)
+    sim = replace(sim, warnings=tuple(operating_warnings(sim.flap_amplitude_deg, sim.mean_input_power_W,
+                                                         default_power_share_W())))
     if json_out:
         emit_json(sim.to_dict())
         return
@@ -58,6 +64,8 @@ def simulate_cmd(
     tab.add_row("mean aero power", f"{sim.mean_aero_power_W:.4f} W")
     tab.add_row("cycle-to-cycle change", f"{sim.cycle_to_cycle_change:.2e}")
     Console().print(tab)
+    for w in sim.warnings:
+        typer.echo(f"flapmech: warning: {w}", err=True)
     if not sim.converged:
         typer.echo(f"warning: integrator stopped early: {sim.message}", err=True)
 
@@ -189,5 +197,10 @@ def report_cmd(design: Path = typer.Argument(..., help="Design TOML file to repo
         compile_notice()
     with staged_folder(out, "--out") as stage:
         design_report(d, stage, progress=False if quiet else None, source=str(design))
+        import json
+
+        warns = json.loads((stage / "summary.json").read_text()).get("steady_state", {}).get("warnings", [])
+    for w in warns:
+        typer.echo(f"flapmech: warning: {w}", err=True)
     if not quiet:
         typer.echo(f"wrote {out / 'report.html'}")
