@@ -495,3 +495,84 @@ def test_cli_bad_input_is_one_line_and_exit_2(cli, argv, key):
     assert rc == 2
     assert out == ""
     assert err.count("\n") == 1 and key in err
+
+
+# ---------------------------------------------------------------- motor files: export, datasheet form
+
+def test_export_loads_back_to_the_same_motor(cli, kp00, tmp_path):
+    out = tmp_path / "mine.toml"
+    rc, stdout, err = cli("motor", "export", "kp00", "--out", str(out))
+    assert rc == 0, err
+    text = out.read_text()
+    for f in dataclasses.fields(kp00):
+        if f.name not in ("name", "current_limit_A"):
+            line = next(ln for ln in text.splitlines() if ln.startswith(f"{f.name} = "))
+            assert "#" in line, f"{f.name} has no comment with its unit and meaning"
+    assert load_motor(out) == kp00
+    rc, table, err = cli("motor", str(out))
+    assert rc == 0 and "1.5" in table, err
+
+
+def test_export_of_a_computed_motor_is_tidy_and_round_trips(kp00, tmp_path):
+    from flapmech.actuator.motor.motor_file import motor_toml
+
+    m = dataclasses.replace(kp00, resistance_ohm=0.1 + 0.2, motor_mass_kg=0.004 * 1.1)  # 0.30000000000000004
+    text = motor_toml(m)
+    assert "resistance_ohm = 0.3 " in text
+    for line in text.splitlines():
+        digits = line.split("#")[0].split("=")[-1].strip().split("e")[0].replace(".", "").lstrip("-0")
+        assert len(digits) <= 12, line
+    back = load_motor(_write(tmp_path, text))
+    for f in dataclasses.fields(m):
+        if f.name != "name":
+            assert getattr(back, f.name) == pytest.approx(getattr(m, f.name), rel=1e-11), f.name
+
+
+def _datasheet(**keys):
+    base = {"voltage_V": 3.3, "no_load_speed_rpm": 29440.0, "resistance_ohm": 1.635722,
+            "stall_torque_Nm": 0.002076, "motor_mass_kg": "5 g", "gear_ratio": 25.0}
+    base.update(keys)
+    return "\n".join(f"{k} = {v!r}" if not isinstance(v, str) else f'{k} = "{v}"'
+                     for k, v in base.items() if v is not None) + "\n"
+
+
+def test_datasheet_form_gives_the_datasheet_back(tmp_path):
+    m = load_motor(_write(tmp_path, _datasheet()))
+    cat = m.catalogue()
+    # an independent re-computation from the datasheet: stall torque K_m V / R, no-load speed V / K_b
+    assert cat["stall_torque_Nm"] == pytest.approx(0.002076, rel=1e-12)
+    assert cat["no_load_speed_rad_s"] * 60 / TWO_PI == pytest.approx(29440.0, rel=1e-12)
+    assert cat["stall_current_A"] == pytest.approx(3.3 / 1.635722, rel=1e-12)
+    assert m.motor_mass_kg == pytest.approx(0.005)
+    assert m.intermediate_ratio == pytest.approx(5.0)  # two equal stages of a 25:1 gearbox
+    assert m.gearbox_mass_kg == pytest.approx(0.003)
+    # the same motor near the KP-00 fit: its peak power at the crank within a few per cent of 1.6 W
+    assert operating_points(m).peak_power_W == pytest.approx(1.6, rel=0.03)
+
+
+def test_datasheet_with_stall_current_takes_an_ideal_motor(tmp_path):
+    m = load_motor(_write(tmp_path, _datasheet(stall_torque_Nm=None, stall_current_A=2.0)))
+    assert m.torque_constant_Nm_per_A == pytest.approx(m.back_emf_constant_V_s_per_rad)
+    with pytest.raises(InputError, match="stall_current_A.*10 %"):
+        load_motor(_write(tmp_path, _datasheet(stall_torque_Nm=None, stall_current_A=20.0)))
+
+
+def test_every_missing_and_unknown_key_is_reported_at_once(tmp_path):
+    path = _write(tmp_path, "voltage_V = 3.3\nresistance_ohm = 1.6\nno_load_speed_rpm = 29000\ncolour = 1\n"
+                            "gearbox_mass_kg = true\n")
+    with pytest.raises(InputError) as err:
+        load_motor(path)
+    msg = str(err.value)
+    assert "\n" not in msg and str(path) in msg and "datasheet" in msg
+    for key in ("colour", "gear_ratio", "motor_mass_kg", "stall_torque_Nm", "gearbox_mass_kg"):
+        assert key in msg, key
+
+
+def test_datasheet_template_loads_to_the_preset_motor_speeds(cli, kp00, tmp_path):
+    out = tmp_path / "sheet.toml"
+    rc, _, err = cli("motor", "export", "--form", "datasheet", "--out", str(out))
+    assert rc == 0, err
+    m = load_motor(out)
+    for key, value in kp00.catalogue().items():
+        if key != "no_load_current_A":
+            assert m.catalogue()[key] == pytest.approx(value, rel=1e-4), key

@@ -239,10 +239,11 @@ def test_explore_counts_out_of_range(tmp_path, monkeypatch, capsys, argv):
 
 
 def _motor_tables():
-    from flapmech.actuator.motor.presets import _CATALOGUE_KEYS, _ELECTRICAL_KEYS, _presets_table
+    from flapmech.actuator.motor.motor_file import KEYS
+    from flapmech.actuator.motor.presets import _presets_table
 
     kp00 = _presets_table()["kp00"]
-    keys = st.sampled_from(sorted(set(_ELECTRICAL_KEYS) | set(_CATALOGUE_KEYS) | {"no_load_speed_rpm", "notes"}))
+    keys = st.sampled_from(sorted(set(KEYS) | {"name", "notes"}))
     # the preset with some keys changed, dropped or added: near-valid tables reach the deeper checks
     return st.builds(lambda changes, drop: {k: v for k, v in {**kp00, **changes}.items() if k not in drop},
                      st.dictionaries(st.one_of(keys, st.text(max_size=6)), values, max_size=3),
@@ -252,10 +253,11 @@ def _motor_tables():
 @SETTINGS
 @given(table=_motor_tables())
 def test_motor_file_parser_accepts_or_refuses_in_one_line(table):
-    from flapmech.actuator.motor.presets import MotorGearbox, _motor_from_table
+    from flapmech.actuator.motor import MotorGearbox
+    from flapmech.actuator.motor.motor_file import motor_from_table
 
     try:
-        m = _motor_from_table(table, "motor.toml", "motor")
+        m = motor_from_table(table, "motor.toml", "motor")
     except InputError as err:
         _one_line(err)
         return

@@ -1,4 +1,5 @@
-"""``flapmech motor``: steady-state operating points of a motor + gearbox (paper Sec. IV, Fig. 9)."""
+"""``flapmech motor``: steady-state operating points of a motor + gearbox (paper Sec. IV, Fig. 9), and
+``flapmech motor export``: a motor file to start your own from."""
 
 # No ``from __future__ import annotations``: typer reads the annotations at runtime.
 import sys
@@ -6,9 +7,27 @@ from pathlib import Path
 from typing import Annotated, Optional
 
 import typer
+from typer.core import TyperGroup
 
 from flapmech.cli.app import app, emit_json
 from flapmech.errors import InputError, check_range
+
+
+class _MotorGroup(TyperGroup):
+    """``flapmech motor [PRESET|FILE] [OPTIONS]`` is ``flapmech motor points ...``: the operating
+    points stay one word away while ``export`` sits beside them."""
+
+    def parse_args(self, ctx, args):
+        if not args or (args[0] not in self.commands and args[0] not in ("--help", "-h")):
+            args = ["points", *args]
+        return super().parse_args(ctx, args)
+
+
+motor_app = typer.Typer(
+    cls=_MotorGroup,
+    help="Motor + gearbox: the operating points of Fig. 9 (`flapmech motor [PRESET|FILE]` is "
+         "`flapmech motor points ...`) and a motor file to start your own from (`flapmech motor export`).")
+app.add_typer(motor_app, name="motor")
 
 
 def _parse_voltage(text: str) -> float:
@@ -25,7 +44,7 @@ def _parse_voltage(text: str) -> float:
     return check_range(value, "--voltage", 0.0, float("inf"), lo_open=True, hi_open=True, unit="V")
 
 
-@app.command("motor")
+@motor_app.command("points")
 def motor_command(
     motor: Annotated[str, typer.Argument(
         metavar="[PRESET|FILE]",
@@ -120,3 +139,40 @@ def _print_table(model, op, frictionless_peak_W, params, plot) -> None:
     console.print(table)
     if plot is not None:
         console.print(f"wrote {plot}")
+
+
+FORMS = ("electrical", "datasheet")
+
+
+@motor_app.command("export")
+def motor_export(
+    motor: Annotated[str, typer.Argument(
+        metavar="[PRESET|FILE]", help="Motor preset name (kp00) or motor TOML file to write out.")] = "kp00",
+    form: Annotated[str, typer.Option(
+        "--form", metavar="FORM",
+        help="electrical: every key of the model (R_m, K_m, K_b, the frictions, inertias, masses), each with "
+             "its unit and meaning, loading back to the same motor; datasheet: the six keys a datasheet "
+             "gives (voltage, no-load speed, resistance, stall torque, motor mass, gear ratio) filled in "
+             "from this motor, and every default the form takes for the rest. Default: electrical.")] = "electrical",
+    out: Annotated[Optional[Path], typer.Option(
+        "--out", metavar="FILE.toml", help="Write the file here. Default: print it on stdout.")] = None,
+) -> None:
+    """Write a motor file: every key with its unit and meaning (a comment per key)."""
+    from flapmech.actuator.motor import load_motor
+    from flapmech.actuator.motor.motor_file import datasheet_toml, motor_toml
+    from flapmech.files import check_output_file, write_text
+
+    if form not in FORMS:
+        raise InputError(f"{form!r} is not a form; allowed: {', '.join(FORMS)}", key="--form")
+    if out is not None:
+        check_output_file(out, "--out", (".toml",))
+    model = load_motor(motor)
+    header = (f"# Motor file of {model.name}: flapmech motor export, {form} form.\n"
+              "# Numbers are SI in the unit the key names; strings with units (\"5 g\") are converted at\n"
+              "# load. Use it with `flapmech motor FILE` or as a mission's actuator.motor.\n")
+    text = header + (motor_toml(model) if form == "electrical" else datasheet_toml(model))
+    if out is None:
+        sys.stdout.write(text)
+        return
+    write_text(out, text, "--out")
+    typer.echo(f"wrote {out}")

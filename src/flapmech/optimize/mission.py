@@ -22,6 +22,7 @@ allowance gives the paper's 22.1 g; the embedded default's 0.31 g wings give 22.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field, fields
@@ -50,8 +51,11 @@ class VehicleMasses(Section):
     """Mass budget of the vehicle (Sec. IV-A) and its number of wings."""
 
     n_wings: int = spec("1", 1, 16, default=2, integer=True, doc="wings driven by the one actuator")
-    motor_mass_kg: float = spec("kg", 0, 10, default=0.005, doc="KP-00 motor (Sec. IV-A)", toml_unit="g")
-    gearbox_mass_kg: float = spec("kg", 0, 10, default=0.003, doc="two-stage gearbox (Sec. IV-A)", toml_unit="g")
+    motor_mass_kg: float = spec("kg", 0, 10, default=0.005, toml_unit="g",
+                                doc="the motor (KP-00, Sec. IV-A); a file that names actuator.motor but not this "
+                                    "takes the motor file's motor_mass_kg; given, it overrides the motor file's")
+    gearbox_mass_kg: float = spec("kg", 0, 10, default=0.003, toml_unit="g",
+                                  doc="the two-stage gearbox (Sec. IV-A); from the motor file like motor_mass_kg")
     battery_mass_kg: float = spec("kg", 0, 10, default=0.0036, doc="li-poly cell (Sec. IV-A)", toml_unit="g")
     control_mass_kg: float = spec("kg", 0, 10, default=0.0055, doc="control system (Sec. IV-A)", toml_unit="g")
     wings_frame_linkage_mass_kg: float = spec("kg", 0, 10, default=0.005,
@@ -423,6 +427,20 @@ class Mission(Document):
         if isinstance(motor, str) and (motor.endswith(".toml") or "/" in motor) and not Path(motor).is_absolute():
             data["actuator"]["motor"] = str(path.parent / motor)
         return data, {}
+
+    @classmethod
+    def from_file_table(cls, data, path: Path, *, require_keys: bool = True):
+        """As :meth:`Document.from_file_table`; the motor's and gearbox's masses left out of a file that
+        names its motor are that motor file's (the one place they are kept)."""
+        doc = super().from_file_table(data, path, require_keys=require_keys)
+        keys = doc.keys_from_file or frozenset()
+        if "actuator.motor" not in keys:
+            return doc
+        from flapmech.actuator.motor import load_motor
+
+        motor = load_motor(doc.actuator.motor)
+        masses = {k: getattr(motor, k) for k in ("motor_mass_kg", "gearbox_mass_kg") if f"vehicle.{k}" not in keys}
+        return dataclasses.replace(doc, vehicle=dataclasses.replace(doc.vehicle, **masses)) if masses else doc
 
     def extra_toml(self) -> list[str]:
         lines = ["[bounds]  # [lo, hi]: optimized between; one value: fixed"]

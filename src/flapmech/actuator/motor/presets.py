@@ -3,7 +3,7 @@
 The ``kp00`` preset in ``flapmech/actuator/data/motors.toml`` is fitted to the operating points the
 paper reads off Fig. 9 by :func:`fit_to_operating_points` with the inputs in ``KP00_FIT_INPUTS``;
 ``python -m flapmech.actuator.motor`` prints the preset again. :func:`load_motor` reads a preset or
-a TOML file in electrical or catalogue form; bad files raise a one-line ``InputError`` naming the
+a TOML file in electrical, catalogue or datasheet form; bad files raise a one-line ``InputError`` naming the
 file and the key.
 """
 
@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from flapmech.actuator.motor.model import MotorGearbox
+from flapmech.actuator.motor.motor_file import motor_from_table
 from flapmech.actuator.motor.torque_speed import TWO_PI, in_range
 from flapmech.errors import InputError
 
@@ -122,17 +123,8 @@ KP00_FIT_INPUTS: dict[str, Any] = {
 
 
 # --------------------------------------------------------------------------------------------
-# Catalogue files
+# Motor files
 # --------------------------------------------------------------------------------------------
-
-_ELECTRICAL_KEYS = tuple(f.name for f in fields(MotorGearbox))
-_OPTIONAL_KEYS = ("battery_resistance_ohm", "current_limit_A", "name", "notes")
-_CATALOGUE_ONLY = ("no_load_speed_rad_s", "no_load_speed_rpm", "no_load_current_A", "stall_torque_Nm",
-                   "stall_current_A")
-_ELECTRICAL_ONLY = ("resistance_ohm", "torque_constant_Nm_per_A", "back_emf_constant_V_s_per_rad",
-                    "motor_friction_Nms_per_rad")
-_CATALOGUE_KEYS = tuple(k for k in _ELECTRICAL_KEYS if k not in _ELECTRICAL_ONLY) + _CATALOGUE_ONLY
-
 
 def _presets_table() -> dict[str, Any]:
     text = resources.files("flapmech.actuator").joinpath("data/motors.toml").read_text(encoding="utf-8")
@@ -144,72 +136,21 @@ def motor_presets() -> list[str]:
     return sorted(_presets_table())
 
 
-def _motor_from_table(table: dict[str, Any], source: str, default_name: str) -> MotorGearbox:
-    """Build a ``MotorGearbox`` from a TOML table in electrical or catalogue form."""
-    keys = set(table)
-    is_catalogue = bool(keys & set(_CATALOGUE_ONLY))
-    if is_catalogue and keys & set(_ELECTRICAL_ONLY):
-        cat_key = sorted(keys & set(_CATALOGUE_ONLY))[0]
-        elec_key = sorted(keys & set(_ELECTRICAL_ONLY))[0]
-        raise InputError(f"is a catalogue-form key but {elec_key} is an electrical-form key; use one form",
-                         source=source, key=cat_key)
-    allowed = set(_CATALOGUE_KEYS if is_catalogue else _ELECTRICAL_KEYS) | set(_OPTIONAL_KEYS)
-    for key in sorted(keys):
-        if key not in allowed:
-            form = "catalogue" if is_catalogue else "electrical"
-            raise InputError(f"unknown key for the {form} form; allowed: {', '.join(sorted(allowed))}",
-                             source=source, key=key)
-    if is_catalogue and {"no_load_speed_rad_s", "no_load_speed_rpm"} <= keys:
-        raise InputError("give either no_load_speed_rad_s or no_load_speed_rpm, not both", source=source,
-                         key="no_load_speed_rpm")
-    required = [k for k in (_CATALOGUE_KEYS if is_catalogue else _ELECTRICAL_KEYS)
-                if k not in _OPTIONAL_KEYS and k not in ("no_load_speed_rad_s", "no_load_speed_rpm")]
-    if is_catalogue and not keys & {"no_load_speed_rad_s", "no_load_speed_rpm"}:
-        required.append("no_load_speed_rad_s")
-    for key in required:
-        if key not in keys:
-            raise InputError("missing key", source=source, key=key)
-    values: dict[str, Any] = {}
-    for key, value in table.items():
-        if key in ("name", "notes"):
-            if not isinstance(value, str):
-                raise InputError(f"must be a string, got {value!r}", source=source, key=key)
-        elif isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise InputError(f"must be a number (SI units), got {value!r}", source=source, key=key)
-        values[key] = value
-    values.pop("notes", None)
-    values.setdefault("name", default_name)
-    try:
-        if is_catalogue:
-            if "no_load_speed_rpm" in values:
-                values["no_load_speed_rad_s"] = values.pop("no_load_speed_rpm") * TWO_PI / 60.0
-            return MotorGearbox.from_catalogue(**values)
-        return MotorGearbox(**values)
-    except InputError as err:
-        raise InputError(str(err), source=source) from None
-
-
 def load_motor(name_or_path: str | Path) -> MotorGearbox:
     """A ``MotorGearbox`` from a preset name (see ``motor_presets``) or a TOML file.
 
-    A file holds one motor as top-level keys, in either form:
-
-    * electrical: every ``MotorGearbox`` field (SI), or
-    * catalogue: ``voltage_V``, ``no_load_speed_rad_s`` (or ``no_load_speed_rpm``),
-      ``no_load_current_A``, ``stall_torque_Nm``, ``stall_current_A`` of the bare motor, plus
-      the gearbox fields (``gear_ratio``, ``intermediate_ratio``, inertias, ``B_i``, ``B_s``)
-      and masses (see ``MotorGearbox.from_catalogue``).
-
+    A file holds one motor as top-level keys, in the electrical, catalogue or datasheet form
+    (:mod:`flapmech.actuator.motor.motor_file`; ``flapmech motor export`` writes one).
     ``battery_resistance_ohm``, ``current_limit_A``, ``name`` and a free-text ``notes`` are
-    optional. Unknown keys, missing keys and bad values raise ``InputError`` naming the file
-    and the key.
+    optional. Unknown keys, missing keys and bad values raise one ``InputError`` naming the
+    file and every such key.
     """
     text_name = str(name_or_path)
     presets = _presets_table()
     looks_like_path = isinstance(name_or_path, Path) or text_name.endswith(".toml") or "/" in text_name
     if not looks_like_path and text_name.lower() in presets:
         key = text_name.lower()
-        return _motor_from_table(presets[key], f"motors.toml[{key}]", key)
+        return motor_from_table(presets[key], f"motors.toml[{key}]", key)
     from flapmech.files import read_toml
 
     path = Path(name_or_path)
@@ -217,7 +158,7 @@ def load_motor(name_or_path: str | Path) -> MotorGearbox:
         raise InputError(f"unknown motor preset {text_name!r}; presets: {', '.join(sorted(presets))}, "
                          "or give a path to a .toml file", key="motor")
     table, _ = read_toml(path, "a motor TOML file")
-    return _motor_from_table(table, str(path), path.stem)
+    return motor_from_table(table, str(path), path.stem)
 
 
 def preset_toml(motor: MotorGearbox, key: str) -> str:
