@@ -84,3 +84,25 @@ def test_every_field_is_documented():
         for row in field_table(sec):
             assert row["doc"], f"{sec}.{row['name']} has no documentation"
             assert row["allowed"]
+
+
+def test_written_file_is_tidy_and_reads_back(tmp_path, design):
+    """A value that is a short decimal but for floating-point rounding (an optimizer's 160 mm bound
+    scaled and unscaled) is written short; the file reads back to it within those last bits."""
+    import re
+
+    up2 = math.nextafter(math.nextafter(0.05, 1.0), 1.0)
+    noisy = design.replace(wing=dict(span_m=math.nextafter(0.16, 0.0), chord_m=up2),
+                           springs=dict(K_f1_Nm_per_rad=0.1 + 0.2 - 0.27))
+    assert noisy.wing.span_m != 0.16 and noisy.wing.chord_m != 0.05  # really off in the last bits
+    text = design_to_toml(noisy)
+    assert 'span_m = "160 mm"' in text and 'chord_m = "50 mm"' in text
+    values = [ln.split("#")[0] for ln in text.splitlines() if "=" in ln and not ln.startswith("name")]
+    long = [v for v in values if re.search(r"\d{13,}", v)]
+    assert not long, long
+    p = tmp_path / "noisy.toml"
+    p.write_text(text)
+    back = load_design(p)
+    for sec, field in (("wing", "span_m"), ("wing", "chord_m"), ("springs", "K_f1_Nm_per_rad")):
+        a, b = getattr(getattr(back, sec), field), getattr(getattr(noisy, sec), field)
+        assert abs(a - b) <= 16 * math.ulp(b), field

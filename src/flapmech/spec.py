@@ -239,12 +239,30 @@ def toml_value(value, meta) -> str:
     if meta.get("integer"):
         return str(int(value))
     tu = meta.get("toml_unit")
-    if tu and math.isfinite(value):
-        shown = to_display(value, meta["unit"], tu)
-        for text in (f"{shown:.12g} {tu}", f"{shown!r} {tu}"):
-            if to_si(text, meta["unit"] or "1") == value:  # the file reads back to the same float
-                return f'"{text}"'
-    return repr(float(value))  # SI, exact
+    value = float(value)
+    if not math.isfinite(value):
+        return repr(value)
+    shown = to_display(value, meta["unit"], tu) if tu else value
+    tidy = f"{shown:.12g} {tu}" if tu else None
+    if tu and to_si(tidy, meta["unit"] or "1") == value:  # the file reads back to the same float
+        return f'"{tidy}"'
+    if float(f"{value:.12g}") == value:
+        return repr(value)  # SI, exact and short
+    # a short decimal but for the rounding of the arithmetic that made it: written short
+    if tu and _float_noise(to_si(tidy, meta["unit"] or "1"), value):
+        return f'"{tidy}"'
+    if _float_noise(float(f"{value:.12g}"), value):
+        return repr(float(f"{value:.12g}"))
+    if tu and to_si(f"{shown!r} {tu}", meta["unit"] or "1") == value:
+        return f'"{shown!r} {tu}"'
+    return repr(value)  # SI, exact
+
+
+def _float_noise(tidy: float, value: float) -> bool:
+    """Whether ``value`` is ``tidy`` but for the rounding of a few floating-point operations
+    (0.15999999999999998 m for 160 mm): within 16 units in the last place. Such a value is written
+    tidy; any other keeps every digit, so a written file reads back to the value it holds."""
+    return abs(tidy - value) <= 16 * math.ulp(value)
 
 
 def section_toml(obj, section: str) -> list[str]:
