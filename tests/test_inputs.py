@@ -211,20 +211,19 @@ def test_an_atomic_write_keeps_the_old_file_on_failure(tmp_path):
     assert os.listdir(tmp_path) == ["x.txt"]
 
 
-def test_compile_notice_only_on_a_terminal_and_only_before_the_cache_exists(monkeypatch, capsys):
-    import importlib
+def test_compile_notice_in_logs_too_and_only_before_the_cache_exists(monkeypatch):
     import io
     import sys
 
-    app = importlib.import_module("flapmech.cli.app")  # the module (flapmech.cli.app is also the Typer)
+    from flapmech.cli import progress
 
     class Tty(io.StringIO):
         def isatty(self):
             return True
 
-    for tty, cached, said in ((True, False, True), (True, True, False), (False, False, False)):
+    for tty, cached, said in ((True, False, True), (True, True, False), (False, False, True), (False, True, False)):
         err = Tty() if tty else io.StringIO()
         monkeypatch.setattr(sys, "stderr", err)
-        monkeypatch.setattr(app, "kernels_cached", lambda c=cached: c)
-        app.compile_notice()
-        assert ("compiling kernels, once, ~25 s" in err.getvalue()) == said
+        monkeypatch.setattr(progress, "kernels_cached", lambda c=cached: c)
+        progress.compile_notice()
+        assert ("compiling the kernels once, about a minute" in err.getvalue()) == said

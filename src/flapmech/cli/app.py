@@ -12,7 +12,11 @@ import sys
 
 import typer
 
+from flapmech.cli.progress import compile_notice, kernels_cached, restart_clock, stage
 from flapmech.errors import ConvergenceError, InputError
+
+__all__ = ["app", "compile_notice", "emit_json", "kernels_cached", "note", "progress", "resolve_design",
+           "resolve_mission", "run"]
 
 app = typer.Typer(
     name="flapmech",
@@ -65,34 +69,8 @@ def _load_commands() -> None:
 
 
 def progress(text: str) -> None:
-    """One line on stderr saying what a long command is doing, on a terminal only (never in a pipe)."""
-    if sys.stderr.isatty():
-        sys.stderr.write(f"flapmech: {text}\n")
-        sys.stderr.flush()
-
-
-def kernels_cached() -> bool:
-    """Whether numba's on-disk cache holds the integrator kernel.
-
-    ``@njit(cache=True)`` writes ``__pycache__/integrator.integrate-*.nbi`` beside the source (or
-    under ``NUMBA_CACHE_DIR``) the first time; ``flapmech._kernel_cache`` removes the files at
-    import when any kernel source changed, so a file that is there is current.
-    """
-    import os
-    from pathlib import Path
-
-    import flapmech.hybrid
-
-    roots = [Path(flapmech.hybrid.__file__).parent / "__pycache__"]
-    if os.environ.get("NUMBA_CACHE_DIR"):
-        roots.append(Path(os.environ["NUMBA_CACHE_DIR"]))
-    return any(True for root in roots if root.is_dir() for _ in root.rglob("integrator.integrate-*.nbi"))
-
-
-def compile_notice() -> None:
-    """On a terminal, say so before the first run compiles the kernels (about 25 s, once per install)."""
-    if sys.stderr.isatty() and not kernels_cached():
-        progress("compiling kernels, once, ~25 s (numba caches them for every later run)")
+    """One stage line on stderr (:func:`flapmech.cli.progress.stage`)."""
+    stage(text)
 
 
 _NOTES: list[str] = []
@@ -194,6 +172,7 @@ def run(argv: list[str]) -> int:
     """
     _load_commands()
     _NOTES.clear()
+    restart_clock()
     try:
         status = app(args=argv, prog_name="flapmech", standalone_mode=False)
         _flush_notes(not status)

@@ -59,6 +59,7 @@ def envelope_command(
 ) -> None:
     """Total lift against throttle at several states of charge (see ``_HELP``)."""
     from flapmech.cli.app import compile_notice, resolve_mission
+    from flapmech.cli.progress import stage
     from flapmech.cli.flight_cmd import built_weight_N
     from flapmech.cli.model_cmd import FIGURE_SUFFIXES
     from flapmech.cli.vehicle_cmd import resolve_vehicle
@@ -76,19 +77,19 @@ def envelope_command(
     m = resolve_mission(mission)
     compile_notice()
     t0 = time.perf_counter()
+    stage("the operating point at full charge and full throttle")
     full = drivetrain_steady_state(vehicle_at(v, 1.0, 1.0))  # the start its [startup] names
     if not full.converged:
         raise ConvergenceError(f"at full charge and full throttle no periodic operating point ({full.message})")
     weight = built_weight_N(v, full, m)
-    progress = None
-    if sys.stderr.isatty() and not as_json:
-        def progress(soc, n, d):
-            sys.stderr.write(f"\rflapmech: state of charge {soc:.3g}, {n} points, throttle {d:.3f}   ")
-            sys.stderr.flush()
+    seen = set()
+
+    def progress(soc, n, d):
+        if soc not in seen:
+            seen.add(soc)
+            stage(f"state of charge {soc:.3g} ({len(seen)} of {len(socs)}): throttling down from full")
 
     env = envelope(v, weight, states_of_charge=socs, min_throttle=lo, progress=progress)
-    if progress is not None:
-        sys.stderr.write("\n")
     if plot is not None:
         save_figure(env.plot(), plot, "--plot", dpi=150)
     if as_json:

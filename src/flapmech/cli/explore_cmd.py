@@ -2,7 +2,6 @@
 
 # No ``from __future__ import annotations``: typer reads the annotations at runtime.
 import sys
-import time
 from pathlib import Path
 from typing import Annotated, Optional
 
@@ -10,23 +9,6 @@ import typer
 
 from flapmech.cli.app import app
 from flapmech.errors import InputError
-
-
-def _progress(enabled: bool):
-    """A progress callback: a line on stderr at most every 2 s (and at the end)."""
-    last = [0.0]
-    t0 = time.perf_counter()
-
-    def report(done: int, total: int) -> None:
-        now = time.perf_counter()
-        if not enabled or (now - last[0] < 2.0 and done < total):
-            return
-        last[0] = now
-        end = "\n" if done >= total or not sys.stderr.isatty() else ""
-        sys.stderr.write(f"\rexplore: {done}/{total} points ({now - t0:.0f} s)" + end)
-        sys.stderr.flush()
-
-    return report
 
 
 @app.command("explore")
@@ -63,6 +45,7 @@ def explore_command(
     if batch_size is not None and not 1 <= batch_size <= 100_000:
         raise InputError(f"{batch_size} is out of range; allowed [1, 100000]", key="--batch-size")
     from flapmech.cli.app import compile_notice, note, progress
+    from flapmech.cli.progress import counter
 
     where = scheduler_from_text(scheduler, workers)
     study = load_study(spec)
@@ -76,7 +59,7 @@ def explore_command(
         progress(f"{study.name}: {study.n_points} points ({study.compute.kind}) on {scheduler}")
     try:
         run = run_study(study, out, scheduler=where, batch_size=batch_size,
-                        progress=_progress(not quiet))
+                        progress=counter("points done", quiet=quiet))
     except ExploreError as err:
         sys.stderr.write(f"flapmech: error: {err}\n")
         raise typer.Exit(1) from None

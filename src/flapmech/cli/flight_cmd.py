@@ -72,6 +72,7 @@ def flight_command(
 ) -> None:
     """Hovering flight from full charge to cutoff (see ``_HELP``)."""
     from flapmech.cli.app import compile_notice, resolve_mission
+    from flapmech.cli.progress import stage
     from flapmech.cli.model_cmd import FIGURE_SUFFIXES
     from flapmech.cli.vehicle_cmd import resolve_vehicle
     from flapmech.errors import ConvergenceError, check_range
@@ -87,10 +88,12 @@ def flight_command(
     m = resolve_mission(mission)
     compile_notice()
     start = start_from(v.startup.mode, v.startup.ramp_revolutions)
+    stage(f"the operating point at full charge and full throttle (from {v.startup.mode})")
     full = drivetrain_steady_state(vehicle_at(v, 1.0, 1.0), start=start)
     if not full.converged:
         raise ConvergenceError(f"at full charge and full throttle no periodic operating point ({full.message})")
     weight = built_weight_N(v, full, m)
+    stage(f"flying from full charge to cutoff ({n} samples)")
     flight = hover_flight(v, weight, samples=n, initial=full)
     if plot is not None and flight.hover:
         save_figure(flight.plot(), plot, "--plot", dpi=150)

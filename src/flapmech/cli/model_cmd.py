@@ -160,7 +160,7 @@ def design_validate(design: Path = typer.Argument(..., help="Design TOML file to
 
 @app.command("reproduce")
 def reproduce_cmd(out: Path = typer.Option(Path("flapmech-report"), "--out", help="Output folder."),
-                  quiet: bool = typer.Option(False, "--quiet", help="No progress output.")):
+                  quiet: bool = typer.Option(False, "--quiet", help="No progress lines on stderr (one a step, with the time since the start).")):
     """Reproduce the paper's method on the embedded default and write figures and numbers to OUT."""
     from flapmech.files import staged_folder
     from flapmech.report.reproduce import reproduce
@@ -170,7 +170,7 @@ def reproduce_cmd(out: Path = typer.Option(Path("flapmech-report"), "--out", hel
     if not quiet:
         compile_notice()
     with staged_folder(out, "--out") as stage:
-        reproduce(stage, progress=False if quiet else None)
+        reproduce(stage, progress=not quiet)
     if not quiet:
         typer.echo(f"wrote {out / 'report.html'}")
 
@@ -178,7 +178,7 @@ def reproduce_cmd(out: Path = typer.Option(Path("flapmech-report"), "--out", hel
 @app.command("report")
 def report_cmd(design: Path = typer.Argument(..., help="Design TOML file to report on."),
                out: Path = typer.Option(Path("flapmech-report"), "--out", help="Output folder."),
-               quiet: bool = typer.Option(False, "--quiet", help="No progress output.")):
+               quiet: bool = typer.Option(False, "--quiet", help="No progress lines on stderr (one a step, with the time since the start).")):
     """Write the report of any design to OUT: mass budget, aerodynamics, its steady state, frequency response,
     time simulation, motor, linkage, drive train, the design table and the paper's numbers that apply."""
     from flapmech.files import staged_folder
@@ -188,6 +188,6 @@ def report_cmd(design: Path = typer.Argument(..., help="Design TOML file to repo
     if not quiet:
         compile_notice()
     with staged_folder(out, "--out") as stage:
-        design_report(d, stage, progress=False if quiet else None, source=str(design))
+        design_report(d, stage, progress=not quiet, source=str(design))
     if not quiet:
         typer.echo(f"wrote {out / 'report.html'}")

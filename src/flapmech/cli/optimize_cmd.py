@@ -10,6 +10,7 @@ from typing import Optional
 import typer
 
 from flapmech.cli.app import app, compile_notice, emit_json, progress, resolve_design, resolve_mission
+from flapmech.cli.progress import stage_bar
 from flapmech.errors import InputError
 
 mission_app = typer.Typer(help="Show, export or validate a mission file (what the optimizer designs for).",
@@ -29,17 +30,6 @@ OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "reason", "total_lift_N"
 SHARED_JSON_KEYS = ("drive", "feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
                     "mass_budget_kg", "mean_crank_speed_hz", "speed_ripple", "gear_ratio", "flywheel_inertia_kg_m2",
                     "flywheel_mass_kg", "electrical_power_W", "flight_time_s", "flap_amplitude_deg", "design_file")
-
-
-def _progress_bar():
-    """A rich progress line on the terminal, or None when stdout is not a terminal."""
-    if not sys.stdout.isatty():
-        return None
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
-
-    return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
-                    console=Console(stderr=True), transient=True)
 
 
 @app.command("optimize")
@@ -130,17 +120,9 @@ def optimize_cmd(
     compile_notice()
     progress(f"optimizing {m.name} at {operating_point or m.actuator.operating_point} "
              f"({method or m.search.method}, {m.search.starts} starts, {m.search.workers} workers)")
-    bar = None if json_out else _progress_bar()
-    if bar is not None:
-        with bar:
-            task = bar.add_task("optimizing", total=1.0)
-
-            def on_progress(msg, frac):
-                bar.update(task, description=msg, **({} if frac is None else {"completed": frac}))
-
-            res = optimize(m, operating_point, method=strategy, start=start_design, progress=on_progress)
-    else:
-        res = optimize(m, operating_point, method=strategy, start=start_design)
+    with stage_bar("optimizing") as on_progress:
+        res = optimize(m, operating_point, method=strategy, start=start_design, progress=on_progress)
+    progress("optimized; writing the design")
     path = out if out is not None else Path(f"{res.design.name}.toml")
     res.save(path)
     s = res.summary
@@ -170,7 +152,9 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
     compile_notice()
     progress(f"co-designing {m.name} on the coupled drive train ({m.search.starts} starts on {scheduler}, from "
              f"{m.codesign.startup})")
-    res = codesign(m, start=start_design, scheduler=where)
+    with stage_bar("co-designing") as on_progress:
+        res = codesign(m, start=start_design, scheduler=where, progress=on_progress)
+    progress("co-designed; writing the vehicle")
     res.save(path)
     d = res.to_dict()
     d["design_file"] = str(path)

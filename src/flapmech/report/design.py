@@ -33,7 +33,7 @@ from flapmech.report.html import Page, esc
 def design_report(design, out="flapmech-report", progress: bool | None = None, source: str | None = None) -> Path:
     """Write the report of ``design`` (a Design or a design TOML file) to the folder ``out``.
 
-    Returns the path of ``report.html``. ``progress``: one line per step on stdout (default: only
+    Returns the path of ``report.html``. ``progress``: one line per step on stderr (default: only
     when stdout is a terminal). ``source``: the file the design came from, named on the page.
     """
     import matplotlib

@@ -44,7 +44,8 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
     out : str or Path
         Output folder, created if missing; existing report files in it are overwritten.
     progress : bool, optional
-        Print one line per step on stdout. Default: only when stdout is a terminal.
+        Print one line per step, with the time since the start, on stderr (``flapmech reproduce`` does
+        unless --quiet). Default: only when stdout is a terminal.
     """
     import matplotlib
 

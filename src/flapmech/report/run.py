@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flapmech.cli.progress import stage
 from flapmech.report.html import Page
 
 SIMULATION_CYCLES = 30
@@ -40,7 +41,7 @@ class Run:
 
     def say(self, msg: str) -> None:
         if self.progress:
-            print(f"[{time.perf_counter() - self.t0:5.1f} s] {msg}", flush=True)
+            stage(msg)
 
     def save(self, fig, name: str) -> Path:
         from flapmech.report.figures import save
