@@ -536,7 +536,7 @@ def _datasheet(**keys):
                      for k, v in base.items() if v is not None) + "\n"
 
 
-def test_datasheet_form_gives_the_datasheet_back(tmp_path):
+def test_datasheet_form_gives_the_datasheet_back(kp00, tmp_path):
     m = load_motor(_write(tmp_path, _datasheet()))
     cat = m.catalogue()
     # an independent re-computation from the datasheet: stall torque K_m V / R, no-load speed V / K_b
@@ -546,8 +546,11 @@ def test_datasheet_form_gives_the_datasheet_back(tmp_path):
     assert m.motor_mass_kg == pytest.approx(0.005)
     assert m.intermediate_ratio == pytest.approx(5.0)  # two equal stages of a 25:1 gearbox
     assert m.gearbox_mass_kg == pytest.approx(0.003)
-    # the same motor near the KP-00 fit: its peak power at the crank within a few per cent of 1.6 W
-    assert operating_points(m).peak_power_W == pytest.approx(1.6, rel=0.03)
+    assert cat["no_load_current_A"] == pytest.approx(0.039 * 3.3 / 1.635722, rel=1e-12)
+    # the KP-00's datasheet (to four digits) with the stated defaults is the KP-00: Fig. 9's points
+    op, ref = operating_points(m), operating_points(kp00)
+    assert op.peak_power_W == pytest.approx(ref.peak_power_W, rel=1e-3)
+    assert op.peak_efficiency_crank_hz == pytest.approx(ref.peak_efficiency_crank_hz, rel=1e-3)
 
 
 def test_datasheet_with_stall_current_takes_an_ideal_motor(tmp_path):
@@ -574,5 +577,17 @@ def test_datasheet_template_loads_to_the_preset_motor_speeds(cli, kp00, tmp_path
     assert rc == 0, err
     m = load_motor(out)
     for key, value in kp00.catalogue().items():
-        if key != "no_load_current_A":
-            assert m.catalogue()[key] == pytest.approx(value, rel=1e-4), key
+        assert m.catalogue()[key] == pytest.approx(value, rel=1e-2 if key == "no_load_current_A" else 1e-5), key
+
+
+def test_a_mission_takes_its_motor_files_masses_unless_it_gives_them(tmp_path):
+    from flapmech.optimize.mission import default_mission, load_mission
+
+    (tmp_path / "sheet.toml").write_text(_datasheet(motor_mass_kg="7 g"))
+    (tmp_path / "m.toml").write_text('[actuator]\nmotor = "sheet.toml"\n')
+    (tmp_path / "own.toml").write_text('[vehicle]\nmotor_mass_kg = "6 g"\n[actuator]\nmotor = "sheet.toml"\n')
+    base = default_mission().vehicle
+    took = load_mission(tmp_path / "m.toml").vehicle
+    assert took.motor_mass_kg == pytest.approx(0.007) and took.gearbox_mass_kg == pytest.approx(0.003)
+    assert took.fixed_mass_kg == pytest.approx(base.fixed_mass_kg + 0.002)
+    assert load_mission(tmp_path / "own.toml").vehicle.motor_mass_kg == pytest.approx(0.006)  # the override

@@ -256,26 +256,59 @@ def mission_show(
     from rich.console import Console
     from rich.table import Table
 
-    given = m.keys_from_file
-    tab = Table(title=f"mission {m.name}" + ("" if given is None else f" ({mission})"))
-    tab.add_column("key")
-    tab.add_column("value (SI)", justify="right")
+    tab = Table(title=f"mission {m.name}" + ("" if m.keys_from_file is None else f" ({mission})"))
+    tab.add_column("key", no_wrap=True)
+    tab.add_column("value", justify="right")
     tab.add_column("from")
-    for sec, vals in m.to_dict().items():
-        if isinstance(vals, dict):
-            for k, v in vals.items():
-                key = f"{sec}.{k}"
-                src = "embedded default" if given is None else ("file" if key in given else "default")
-                tab.add_row(key, f"{v:.6g}" if isinstance(v, float) else str(v), src)
-        else:
-            tab.add_row(sec, str(vals), "")
-    tab.add_row("vehicle mass with wings of the allowance", f"{mass * 1e3:.2f} g", "derived")
+    for key, value, src in mission_rows(m):
+        tab.add_row(key, value, src)
+    tab.add_row("vehicle mass (wings of the allowance)", f"{mass * 1e3:.2f} g", "derived")
+    tab.add_row("vehicle weight", f"{mass * 1e3:.2f} gf = {mass * g * 1e3:.1f} mN", "derived")
     tab.add_row("battery energy", f"{m.battery.energy_J:.0f} J", "derived")
     for name, op in ops.items():
-        tab.add_row(f"{name}: crank speed, output power, per wing",
-                    f"{op['crank_speed_hz']:.3f} Hz, {op['actuator_power_W']:.3f} W, {op['power_share_W']:.3f} W",
+        tab.add_row(f"{name}: crank speed", f"{op['crank_speed_hz']:.3f} Hz", "derived")
+        tab.add_row(f"{name}: output, per wing", f"{op['actuator_power_W']:.3f} W, {op['power_share_W']:.3f} W",
                     "derived")
     Console().print(tab)
+
+
+def mission_rows(m) -> list[tuple[str, str, str]]:
+    """(key, value in its file unit, where it came from) for every key of the mission ``m``."""
+    from dataclasses import fields
+
+    from flapmech.cli.model_cmd import _with_unit
+    from flapmech.optimize.mission import ALL_VARIABLE_NAMES, _VAR
+    from flapmech.spec import to_display
+
+    given = m.keys_from_file
+
+    def source(key):
+        if given is None:
+            return "default"
+        if key in given:
+            return "file"
+        if key in ("vehicle.motor_mass_kg", "vehicle.gearbox_mass_kg") and "actuator.motor" in given:
+            return "motor"
+        return "default"
+
+    rows = [("name", m.name, "")]
+    for sec in m.SECTIONS:
+        obj = getattr(m, sec)
+        for f in fields(obj):
+            v = getattr(obj, f.name)
+            if v is None:
+                continue
+            rows.append((f"{sec}.{f.name}", _with_unit(v, f.metadata, to_display), source(f"{sec}.{f.name}")))
+    for name in ALL_VARIABLE_NAMES:
+        r, meta = m.bounds[name], _VAR[name].meta
+        if r is None:
+            text = "auto"
+        elif r[0] == r[1]:
+            text = _with_unit(r[0], meta, to_display)
+        else:
+            text = f"{_with_unit(r[0], meta, to_display).split(' ')[0]} to {_with_unit(r[1], meta, to_display)}"
+        rows.append((f"bounds.{name}", text, source(f"bounds.{name}")))
+    return rows
 
 
 @mission_app.command("export")

@@ -60,17 +60,19 @@ _CATALOGUE = ("voltage_V", "no_load_current_A", "stall_torque_Nm", "stall_curren
               "intermediate_friction_Nms_per_rad", "shaft_friction_Nms_per_rad", "motor_mass_kg", "gearbox_mass_kg")
 
 #: What the datasheet form takes for every key it does not give: the KP-00 preset's gearbox,
-#: inertias and masses (``KP00_FIT_INPUTS``), no motor friction, two equal spur stages.
+#: inertias, frictions and masses (``data/motors.toml``), and its no-load current as a share of
+#: the stall current (3.9 %; with none, the efficiency would peak at no load, at zero power).
 DATASHEET_DEFAULTS: dict[str, tuple[Any, str]] = {
-    "no_load_current_A": (0.0, "no rotor friction (B_m = K_m I_nl / w_nl = 0)"),
+    "no_load_current_A": (None, "0.039 x the stall current V / R_m (the KP-00's share)"),
     "intermediate_ratio": (None, "sqrt(gear_ratio): two equal spur stages"),
     "motor_inertia_kg_m2": (5.0e-9, "the KP-00's rotor"),
     "intermediate_inertia_kg_m2": (2.0e-9, "the KP-00's intermediate gear"),
     "shaft_inertia_kg_m2": (1.0e-8, "the KP-00's crank shaft and gear"),
-    "intermediate_friction_Nms_per_rad": (0.0, "a frictionless gearbox"),
-    "shaft_friction_Nms_per_rad": (0.0, "a frictionless gearbox"),
+    "intermediate_friction_Nms_per_rad": (5.611331e-07, "the KP-00's gearbox"),
+    "shaft_friction_Nms_per_rad": (1.402833e-05, "the KP-00's gearbox"),
     "gearbox_mass_kg": (0.003, "the KP-00's two-stage gearbox"),
 }
+_NO_LOAD_CURRENT_SHARE = 0.039
 #: Stall current and V / R of a datasheet agree to this (rounding, a hot winding).
 _STALL_CURRENT_TOLERANCE = 0.1
 
@@ -189,7 +191,9 @@ def from_datasheet(*, voltage_V: float, no_load_speed_rad_s: float, resistance_o
     opts = {k: given.get(k, d) for k, (d, _) in DATASHEET_DEFAULTS.items()}
     if opts["intermediate_ratio"] is None:
         opts["intermediate_ratio"] = math.sqrt(gear_ratio) if gear_ratio > 0 else gear_ratio
-    i_nl = in_range(opts.pop("no_load_current_A"), "no_load_current_A", 0.0, v / r, hi_open=True, unit="A")
+    i_nl = opts.pop("no_load_current_A")
+    i_nl = in_range(_NO_LOAD_CURRENT_SHARE * v / r if i_nl is None else i_nl, "no_load_current_A", 0.0, v / r,
+                    hi_open=True, unit="A")
     if stall_current_A is not None:
         i_s = in_range(stall_current_A, "stall_current_A", 0.0, lo_open=True, unit="A")
         if abs(i_s * r / v - 1.0) > _STALL_CURRENT_TOLERANCE:
@@ -256,7 +260,8 @@ def datasheet_toml(motor: MotorGearbox) -> str:
     lines += [f"{k} = {tidy_number(float(f'{v:.6g}'))}".ljust(40) + f"  # {c}" for k, v, c in rows]
     lines.append("# Defaults of every other key (uncomment to set):")
     for k, (d, why) in DATASHEET_DEFAULTS.items():
-        shown = "sqrt(gear_ratio)" if d is None else tidy_number(d)
+        shown = {"intermediate_ratio": "sqrt(gear_ratio)", "no_load_current_A": "0.039 V / R_m"}.get(k) \
+            if d is None else tidy_number(d)
         lines.append(f"# {k} = {shown}".ljust(40) + f"  # {why}")
     return "\n".join(lines) + "\n"
 
