@@ -93,9 +93,11 @@ def _print_summary(pkg, files) -> None:
 
     console = Console(file=sys.stdout)
     t = Table(title=f"{pkg.design.name}: springs")
-    for col in ("spring", "rate (N m/rad)", "part", "stress / allowable (MPa)", "margins static / fatigue",
+    # the part's description is a line of its own below the table: the columns fit 80 characters
+    for col in ("spring", "rate (N m/rad)", "stress / allowable (MPa)", "margins static / fatigue",
                 "mass each (mg)", ""):
-        t.add_column(col)
+        t.add_column(col, justify="left" if col in ("spring", "") else "right")
+    parts = []
     for s in pkg.springs:
         if s.kind == "torsion":
             part = (f"torsion, {s.material.key}: d {1e3 * s.wire_diameter_m:.2f} mm, "
@@ -106,11 +108,14 @@ def _print_summary(pkg, files) -> None:
                     f"{1e3 * s.thickness_m:.3g} mm")
         else:
             part = "none"
-        t.add_row(f"{s.name} x{s.duty.quantity}", f"{s.stiffness_Nm_per_rad:.4g}", part,
+        parts.append(f"  {s.name}: {part}")
+        t.add_row(f"{s.name} x{s.duty.quantity}", f"{s.stiffness_Nm_per_rad:.4g}",
                   f"{s.max_stress_Pa / 1e6:.4g} / {s.allowable_stress_Pa / 1e6:.4g}",
                   f"{s.stress_margin:.2f} / {s.fatigue_margin:.2f}", f"{1e6 * s.mass_kg:.4g}",
                   "ok" if s.feasible else "CANNOT BE MADE")
     console.print(t)
+    for line in parts:
+        console.print(line, highlight=False)
     L = pkg.loads
     mu_lo, mu_hi = L.transmission_angle_range_rad
     peak = L.max_coupler_force_N

@@ -148,7 +148,7 @@ def explore_plot_command(
     save_figure(fig, fig_path, "--out", dpi=130)
     rows, feasible = best_designs(ds, weight_kg=weight_kg, power_W=power_W, wings=wings, top=top)
     keys = parameter_keys(ds)
-    title = (f"best feasible designs (lift >= {weight_kg * 1e3:g} g, power <= {power_W:g} W per wing), "
+    title = (f"best feasible designs (lift >= {weight_kg * 1e3:g} gf, power <= {power_W:g} W per wing), "
              "least power first" if feasible else "no feasible design; the closest (largest worst margin)")
     tab = Table(title=title)
     for k in keys:

@@ -27,6 +27,9 @@ OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "reason", "total_lift_N"
                       "design_file")
 #: Keys both drives print, after ``drive``; the co-design's ``total_lift_N`` is the coupled
 #: drive train's from the mission's start-up, which ``flapmech drivetrain DESIGN_FILE --json`` reproduces.
+#: One gram-force (N): the weight of a gram at standard gravity.
+GRAM_FORCE_N = 9.80665e-3
+
 SHARED_JSON_KEYS = ("drive", "feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
                     "mass_budget_kg", "mean_crank_speed_hz", "speed_ripple", "gear_ratio", "flywheel_inertia_kg_m2",
                     "flywheel_mass_kg", "electrical_power_W", "flight_time_s", "flap_amplitude_deg", "design_file")
@@ -177,7 +180,7 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
         w = res.analysis.weight_N
         rows += [
             (f"total lift (from {m.codesign.startup})", f"{1e3 * st.total_lift_N:.1f} mN"),
-            ("vehicle weight (built parts, flywheel)", f"{1e3 * w:.1f} mN = {1e3 * w / 9.81:.2f} g"),
+            ("vehicle weight (built parts, flywheel)", f"{1e3 * w:.1f} mN = {w / GRAM_FORCE_N:.2f} gf"),
             ("lift / weight", f"{st.total_lift_N / w:.3f}"),
             ("crank speed, ripple", f"{st.mean_crank_speed_hz:.3f} Hz, {100 * st.speed_ripple:.1f} %"),
             ("gear ratio", f"{d['gear_ratio']:.2f}"),
@@ -263,7 +266,7 @@ def mission_show(
     for key, value, src in mission_rows(m):
         tab.add_row(key, value, src)
     tab.add_row("vehicle mass (wings of the allowance)", f"{mass * 1e3:.2f} g", "derived")
-    tab.add_row("vehicle weight", f"{mass * 1e3:.2f} gf = {mass * g * 1e3:.1f} mN", "derived")
+    tab.add_row("vehicle weight", f"{mass * g / GRAM_FORCE_N:.2f} gf = {mass * g * 1e3:.1f} mN", "derived")
     tab.add_row("battery energy", f"{m.battery.energy_J:.0f} J", "derived")
     for name, op in ops.items():
         tab.add_row(f"{name}: crank speed", f"{op['crank_speed_hz']:.3f} Hz", "derived")
