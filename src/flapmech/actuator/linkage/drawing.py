@@ -46,14 +46,16 @@ def draw_angles(pair, ax):
     theta = shaft_angles()
     left, right = pair.flap_angles(theta)
     deg = np.degrees(theta)
-    ax.plot(deg, np.degrees(right), color="tab:red", lw=2, label="right rocker")
-    ax.plot(deg, np.degrees(left), color="tab:blue", lw=1.5, ls="--", label="left rocker")
+    # the paper's names: phi the rocker (the drive of the wing's flapping), theta_1 the crank;
+    # theta alone is the wing's flapping angle everywhere else
+    ax.plot(deg, np.degrees(right), color="tab:red", lw=2, label=r"right rocker $\phi_R$")
+    ax.plot(deg, np.degrees(left), color="tab:blue", lw=1.5, ls="--", label=r"left rocker $\phi_L$")
     ax.plot(deg, np.degrees(pair.amplitude_rad * np.sin(theta)), color="k", lw=0.8, ls=":",
-            label=r"$\Phi_o \sin\theta$")
+            label=r"ideal $\Phi_o \sin\theta_1$")
     ax.set_xlim(0, 360)
     ax.set_xticks(range(0, 361, 90))
-    ax.set_xlabel("crank shaft angle (deg)")
-    ax.set_ylabel("flapping angle about mean, wing up (deg)")
+    ax.set_xlabel(r"crank shaft angle $\theta_1$ (deg)")
+    ax.set_ylabel(r"rocker angle $\phi$ about mean, wing up (deg)")
     ax.figure.suptitle(f"Double four-bar (Fig. 8): harmonic distortion {100 * pair.harmonic_distortion:.2f} %, "
                        f"left - right up to {pair.symmetry_error_deg:.3f} deg", fontsize="medium")
     ax.grid(True, alpha=0.3)
@@ -77,9 +79,9 @@ def plot_pair(pair, ax=None, crank_angle_rad: float = math.pi / 4):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(10, 4.2), layout="constrained")
+        fig = Figure(figsize=(12, 4.2), layout="constrained")
         FigureCanvasAgg(fig)
-        axes = fig.subplots(1, 2, width_ratios=[2.2, 1.0])
+        axes = fig.subplots(1, 3, width_ratios=[2.2, 1.0, 1.0])
     else:
         axes = list(ax) if np.iterable(ax) else [ax]
         fig = axes[0].figure
@@ -88,7 +90,31 @@ def plot_pair(pair, ax=None, crank_angle_rad: float = math.pi / 4):
         draw_linkage(pair, axes[1], crank_angle_rad)
         axes[1].set_title(f"shaft angle {math.degrees(crank_angle_rad):.0f} deg",
                           fontsize="medium")
+        draw_crank_detail(pair, axes[2] if len(axes) > 2 else axes[1].inset_axes((0.52, 0.3, 0.46, 0.34)),
+                          crank_angle_rad)
     return fig
+
+
+def draw_crank_detail(pair, inset, crank_angle_rad: float):
+    """The crank magnified on the axes ``inset``: at the scale of the 40 mm couplers a crank of a
+    millimetre or two is a dot. Shows the crank circles, both crank pins and the start of the
+    couplers at ``crank_angle_rad``; returns the axes."""
+    crank_m = max(pair.left.crank_m, pair.right.crank_m)
+    half = 2.2 * crank_m * 1e3
+    centre = np.array(pair.right.ground_crank_xy_m) * 1e3
+    turn = np.linspace(0.0, 2.0 * np.pi, 121)
+    for side, jl, color in zip((pair.left, pair.right), pair.joints(crank_angle_rad), ("tab:blue", "tab:red")):
+        r = side.crank_m * 1e3
+        inset.plot(centre[0] + r * np.cos(turn), centre[1] + r * np.sin(turn), color=color, lw=0.6, ls=":")
+        pts = np.array([jl.crank_pivot, jl.crank_pin, jl.rocker_pin]) * 1e3
+        inset.plot(pts[:, 0], pts[:, 1], "-o", color=color, lw=1.5, ms=3)
+    inset.plot(*centre, "ks", ms=5)
+    inset.set_xlim(centre[0] - half, centre[0] + half)
+    inset.set_ylim(centre[1] - half, centre[1] + half)
+    inset.set_aspect("equal")
+    inset.set_xlabel("x (mm)")
+    inset.set_title(f"the crank, magnified ({crank_m * 1e3:.3g} mm)", fontsize="medium")
+    return inset
 
 
 def animate_pair(pair, path, n_frames: int = 36, fps: int = 12, dpi: int = 60):
