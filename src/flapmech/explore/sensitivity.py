@@ -130,11 +130,18 @@ class AeroSensitivity(Result):
         colors = ["C0" if c.model == "paper" else "C1" if c.model == "dickinson1999" else "C2" for c in self.cases]
         labels = [c.label for c in self.cases]
 
+        from matplotlib.lines import Line2D
+        from matplotlib.patches import Patch
+
         def lifts(ax):
             ax.bar(x, lift * 1e3, color=colors)
-            ax.axhline(self.weight_N * 1e3, color="k", ls="--", lw=1, label="vehicle weight")
+            weight = ax.axhline(self.weight_N * 1e3, color="k", ls="--", lw=1)
             ax.set_ylabel("lift, all wings (mN)")
-            ax.legend(frameon=False)
+            models = [Patch(color="C0", label="paper (Eqs. 7-9)"), Patch(color="C1", label="Dickinson 1999"),
+                      Patch(color="C2", label="Whitney & Wood 2010")]
+            ax.legend([*models, weight], [*(m.get_label() for m in models), "vehicle weight"], frameon=False,
+                      fontsize="small", ncol=2, loc="upper right")
+            ax.set_ylim(0, 1.45 * max(float(lift.max()), self.weight_N) * 1e3)  # room for the legend
             for i, c in enumerate(self.cases):
                 if not c.converged:
                     ax.annotate("no steady state", (i, 0), rotation=90, ha="center", va="bottom",
@@ -143,6 +150,12 @@ class AeroSensitivity(Result):
         def powers(ax):
             ax.bar(x, power, color=colors)
             ax.set_ylabel("input power, all wings (W)")
+            # the labels' abbreviations of the quasi-steady terms summed
+            terms = ["T translation", "RC rotational circulation", "RD rotational damping", "AM added mass"]
+            ax.legend([Line2D([], [], ls="none")] * len(terms), terms, title="terms in [ ]", frameon=False,
+                      fontsize="small", title_fontsize="small", handlelength=0, handletextpad=0, ncol=2,
+                      loc="upper right")
+            ax.set_ylim(0, 1.6 * max(float(power.max()), 1e-9))
 
         fig, axes = draw_panels(ax, (lifts, powers), figsize=(8, 5.5), sharex=True)
         axes[-1].set_xticks(x, labels, rotation=60, ha="right", fontsize="small")
