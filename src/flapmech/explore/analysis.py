@@ -147,6 +147,30 @@ def _map_values(ds, name, fz):
     return v * fac, f"{_NAMES.get(name, name)} ({lab})"
 
 
+#: Points along each axis from which a map's feasible region is a contour of the interpolated
+#: worst margin; on a coarser grid it is the cells of the feasible points.
+FINE_GRID = 8
+
+
+def _edges(centres: np.ndarray) -> np.ndarray:
+    """Cell edges around grid points: midway between neighbours, the end cells as wide as their neighbour."""
+    c = np.asarray(centres, dtype=float)
+    if c.size == 1:
+        return np.array([c[0] - 0.5, c[0] + 0.5])
+    mid = 0.5 * (c[1:] + c[:-1])
+    return np.concatenate([[2 * c[0] - mid[0]], mid, [2 * c[-1] - mid[-1]]])
+
+
+def _shade_cells(ax, xs, ys, feasible, region: dict) -> None:
+    """Hatch the grid cell of every feasible point (``feasible`` shaped (len(ys), len(xs)))."""
+    from matplotlib.patches import Rectangle
+
+    ex, ey = _edges(xs), _edges(ys)
+    for j, i in zip(*np.nonzero(feasible)):
+        ax.add_patch(Rectangle((ex[i], ey[j]), ex[i + 1] - ex[i], ey[j + 1] - ey[j], fill=False,
+                               hatch=region["hatches"][0], edgecolor="0.2", lw=0))
+
+
 def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None, weight_kg=0.022, power_W=0.75,
                wings=2, ax=None):
     """Maps of ``variables`` over parameters ``x`` and ``y`` with the feasible region outlined, and
@@ -215,7 +239,11 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
         if grid:
             m = ax.pcolormesh(X, Y, np.ma.masked_invalid(V), shading="nearest", cmap="viridis")
             M = fz["margin"]
-            if np.isfinite(M).sum() >= 4 and min(M.shape) >= 2 and np.nanmax(M) >= 0:
+            if min(M.shape) < FINE_GRID:
+                # a coarse grid: interpolating the margin between a few points draws spiky regions
+                # that miss feasible points; shade the cells of the feasible points instead
+                _shade_cells(ax, X[0, :], Y[:, 0], fz["feasible"], region)
+            elif np.isfinite(M).sum() >= 4 and np.nanmax(M) >= 0:
                 # the feasible region: where the interpolated worst margin is >= 0 (contains every
                 # feasible grid point by construction)
                 Mm = np.ma.masked_invalid(M)
@@ -237,7 +265,7 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
                 ax.plot(X[fe], Y[fe], "r+", ms=9, mew=2)
             M = fz["margin"]
             good = np.isfinite(M)
-            if good.sum() >= 4 and np.nanmax(M) >= 0:
+            if good.sum() >= FINE_GRID ** 2 and np.nanmax(M) >= 0:  # scattered: a contour only through many points
                 try:
                     tr = mtri.Triangulation(X[good], Y[good])
                     ax.tricontourf(tr, M[good], levels=[0.0, max(float(np.nanmax(M)), 1e-12) * 1.001], **region)
@@ -264,7 +292,7 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
             f3 = pareto_mask(np.where(ok, L, np.nan), np.where(ok, P, np.nan), np.where(ok, mass, np.nan))
             ax.scatter(P[f3], L[f3], s=70, facecolors="none", edgecolors="k", lw=0.8)
         w_gf = weight_kg * 1e3 * float(ds.attrs.get("gravity_m_s2", 9.81)) / 9.80665
-        label_hline(ax, w_gf, f"weight\n{weight_kg * 1e3:g} g", color="r", ls="--", lw=1)
+        label_hline(ax, w_gf, f"weight\n{w_gf:.3g} gf", color="r", ls="--", lw=1)
         label_vline(ax, power_W, f"{power_W:g} W", color="r", ls="--", lw=1)
         xlo, xhi = ax.get_xlim()
         ylo, yhi = ax.get_ylim()
@@ -280,8 +308,8 @@ def plot_study(ds, x: str, y: str, *, variables=MAP_VARS, at: dict | None = None
 
     fig, _ = draw_panels(ax, [partial(draw_map, name) for name in variables] + [pareto], ncols=ncol,
                          figsize=(11, 3.9 * nrow + 0.6))
-    keys = [(Patch(facecolor="none", edgecolor="0.2", hatch="///"), "feasible region (worst margin >= 0, "
-             "interpolated)"), (Line2D([], [], color="r", lw=1.5), "its boundary"),
+    keys = [(Patch(facecolor="none", edgecolor="0.2", hatch="///"), f"feasible region (the feasible points' cells; "
+             f"on a grid of {FINE_GRID} x {FINE_GRID} or finer, worst margin >= 0 interpolated)"), (Line2D([], [], color="r", lw=1.5), "its boundary"),
             (Line2D([], [], color="r", marker="+", ms=9, mew=2, ls="none"), "feasible design"),
             (Line2D([], [], color="k", marker="x", ms=7, ls="none"), "not solved or unstable"),
             (Line2D([], [], color="k", lw=1.5), "Pareto front (lift, power)"),

@@ -140,43 +140,69 @@ class DriveTrainSweep(Result):
         return xr.Dataset(data, attrs=dict(parameter=self.parameter, converged=int(self.converged),
                                            message=self.message, fold_values=self.fold_values))
 
-    def plot(self, ax=None):
+    def plot(self, ax=None, *, value_range=None, weight_N: float | None = None, title: str | None = None):
         """Mean crank speed (the main panel), total lift and electrical power against the parameter;
-        unstable points dashed, folds marked. ``ax``: one Axes (the main panel), three (every
-        panel), or None for a new Figure (no pyplot). Returns the Figure."""
+        unstable stretches dashed, folds marked.
+
+        ``ax``: one Axes (the main panel), three (every panel), or None for a new Figure (no
+        pyplot). ``value_range``: (lo, hi) of the axis, the range asked for (default: the points').
+        ``weight_N``: the vehicle's weight (N), drawn on the lift panel. ``title``: what the sweep
+        is of (a design's name). Returns the Figure.
+        """
         from matplotlib.lines import Line2D
 
         from flapmech.style import legend_outside
 
         v = self.parameter_value
 
-        def panel(y, label):
+        def runs():
+            """Index ranges [i, j] of neighbouring points on one branch with one stability: a dash
+            pattern drawn along a whole stretch shows, one restarted on every short segment does not."""
+            i = 0
+            while i < v.size - 1:
+                st = bool(self.stable[i] and self.stable[i + 1])
+                j = i + 1
+                while (j < v.size - 1 and self.branch[j] == self.branch[j + 1] == self.branch[i]
+                       and bool(self.stable[j] and self.stable[j + 1]) == st):
+                    j += 1
+                if self.branch[i] == self.branch[i + 1]:
+                    yield i, j, st
+                i = j
+
+        def panel(y, label, weight=None):
             def draw(ax):
-                for i in range(v.size - 1):
-                    if self.branch[i] != self.branch[i + 1]:
-                        continue
-                    st = bool(self.stable[i] and self.stable[i + 1])
-                    ax.plot(v[i:i + 2], y[i:i + 2], color="C0" if st else "C3", ls="-" if st else "--", lw=1.8)
+                for i, j, st in runs():
+                    ax.plot(v[i:j + 1], y[i:j + 1], color="C0" if st else "C3", ls="-" if st else "--", lw=1.8)
                 for fv in self.fold_values:
                     ax.axvline(fv, color="0.6", lw=0.8, ls=":")
+                if weight is not None:
+                    ax.axhline(weight, color="k", lw=1.0, ls="-.")
                 ax.set_ylabel(label)
                 ax.grid(alpha=0.3)
             return draw
 
         fig, axes = draw_panels(ax, (panel(self.mean_crank_speed_hz, "mean crank speed (Hz)"),
-                                     panel(1e3 * self.total_lift_N, "total mean lift (mN)"),
+                                     panel(1e3 * self.total_lift_N, "total mean lift (mN)",
+                                           None if weight_N is None else 1e3 * weight_N),
                                      panel(self.electrical_power_W, "electrical power (W)")),
                                 figsize=(7, 7.5), sharex=True)
+        if value_range is not None:
+            axes[-1].set_xlim(*value_range)
         for k, fv in enumerate(self.fold_values):
             axes[0].annotate(f"fold {k + 1}", xy=(fv, 1.0), xycoords=("data", "axes fraction"), xytext=(0, 3),
                              textcoords="offset points", ha="center", va="bottom", fontsize=8, color="0.4")
-        legend_outside(axes[0], [Line2D([], [], color="C0", lw=1.8), Line2D([], [], color="C3", ls="--", lw=1.8),
-                                 Line2D([], [], color="0.6", ls=":")], ["stable", "unstable", "fold"])
+        handles = [Line2D([], [], color="C0", lw=1.8), Line2D([], [], color="C3", ls="--", lw=1.8),
+                   Line2D([], [], color="0.6", ls=":")]
+        labels = ["stable", "unstable", "fold"]
+        if weight_N is not None:
+            handles.append(Line2D([], [], color="k", ls="-.", lw=1.0))
+            labels.append(f"vehicle weight ({1e3 * weight_N:.0f} mN)")
+        legend_outside(axes[0], handles, labels)
         names = {"voltage_V": "supply voltage (V)", "flywheel_inertia_kg_m2": "flywheel inertia (kg m^2)",
                  "gear_ratio": "gear ratio (-)", "throttle": "throttle (-)"}
         axes[-1].set_xlabel(names.get(self.parameter, f"{self.parameter} (SI)"))
-        axes[0].set_title("coupled drive train: periodic operating points" + ("" if self.converged
-                                                                              else " (stopped early)"), pad=16)
+        axes[0].set_title((f"{title}: " if title else "coupled drive train: ") + "periodic operating points"
+                          + ("" if self.converged else " (stopped early)"), pad=16)
         return fig
 
 
