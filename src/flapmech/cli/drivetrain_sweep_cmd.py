@@ -95,7 +95,7 @@ def drivetrain_sweep_command(
         # the default mission's vehicle with two wings of this design (the optimizer's weight)
         weight = (default_mission().vehicle.mass_kg(Oscillator.from_design(wing).mass.mass_kg)
                   * wing.environment.gravity_m_s2)
-        save_figure(sweep.plot(value_range=(lo_v, hi_v), weight_N=weight, title=f"{wing.name} on {model.name}"),
+        save_figure(sweep.plot(value_range=(lo_v, hi_v), weight_N=weight, title=wing.name),
                     plot, "--plot", dpi=150)
     if as_json:
         emit_json(sweep.to_dict())

@@ -44,7 +44,7 @@ def explore_command(
 
     if batch_size is not None and not 1 <= batch_size <= 100_000:
         raise InputError(f"{batch_size} is out of range; allowed [1, 100000]", key="--batch-size")
-    from flapmech.cli.app import compile_notice, note, progress
+    from flapmech.cli.app import compile_notice, note
     from flapmech.cli.progress import counter
 
     where = scheduler_from_text(scheduler, workers)
@@ -56,10 +56,10 @@ def explore_command(
         note(f"{spec}: not given, so " + "; ".join(meaning[k] for k in study.defaults_taken))
     if not quiet:
         compile_notice()
-        progress(f"{study.name}: {study.n_points} points ({study.compute.kind}) on {scheduler}")
     try:
         run = run_study(study, out, scheduler=where, batch_size=batch_size,
-                        progress=counter("points done", quiet=quiet))
+                        progress=counter(f"{study.name} ({study.compute.kind} on {scheduler}): points done",
+                                         quiet=quiet))
     except ExploreError as err:
         sys.stderr.write(f"flapmech: error: {err}\n")
         raise typer.Exit(1) from None

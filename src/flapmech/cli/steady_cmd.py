@@ -125,7 +125,7 @@ def sweep_cmd(
             else:
                 fr.to_xarray().to_netcdf(tmp)
     if plot is not None:
-        save_figure(fr.plot(), plot, "--plot", dpi=150)
+        save_figure(fr.plot(**_limits(d)), plot, "--plot", dpi=150)
     if json_out:
         emit_json(fr.to_dict())
         return
@@ -137,3 +137,16 @@ def sweep_cmd(
         failed = ", ".join(f"{x:.4g}" for x in fr.failed_frequencies_hz)
         raise ConvergenceError(f"{fr.message}" + (f" (at {failed} Hz; marked converged = 0 in --out and x in --plot)"
                                                   if failed else ""))
+
+
+def _limits(design) -> dict:
+    """Fig. 10's limit lines for ``design`` on the default mission's vehicle: the lift one wing must
+    give, the power share one wing may draw, and the drive frequency."""
+    from flapmech.dynamics.model import Oscillator
+    from flapmech.optimize.mission import default_mission
+    from flapmech.optimize.problem import operating_point
+
+    m = default_mission()
+    weight = m.vehicle.mass_kg(Oscillator.from_design(design).mass.mass_kg) * design.environment.gravity_m_s2
+    share = operating_point(m, m.actuator.operating_point).power_share_W
+    return dict(lift_needed_N=weight / m.vehicle.n_wings, power_share_W=share, drive_hz=design.drive.frequency_hz)

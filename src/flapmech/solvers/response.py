@@ -146,7 +146,8 @@ class FrequencyResponse(Result):
         return dict(peak_frequency_hz=self.peak_frequency_hz, peak_amplitude_deg=self.peak_amplitude_deg,
                     folds=len(self.fold_frequencies_hz))
 
-    def plot(self, ax=None, color="C3", label=None):
+    def plot(self, ax=None, color="C3", label=None, *, lift_needed_N: float | None = None,
+             power_share_W: float | None = None, drive_hz: float | None = None):
         """Fig. 10: amplitude (the main panel), mean lift and input power against frequency.
 
         Stable branches solid, unstable ones dashed; a dot at each requested frequency (the line
@@ -155,6 +156,11 @@ class FrequencyResponse(Result):
         Axes (the main panel), three (every panel; e.g. another response's figure's axes, to
         overlay, each response with its ``color`` and ``label``; the legend beside the top panel
         lists them and the line styles), or None for a new Figure (no pyplot). Returns the Figure.
+
+        Limit lines: 90 deg on the amplitude panel (beyond it the two wings meet), and where given
+        the lift one wing must give (``lift_needed_N``, N: the weight over the wings), the power one
+        wing may draw (``power_share_W``, W: its share of the actuator's) and the drive frequency
+        (``drive_hz``, Hz: the crank speed the design runs at).
         """
         from matplotlib.lines import Line2D
 
@@ -179,6 +185,23 @@ class FrequencyResponse(Result):
                                      panel(self.mean_lift_N * 1e3, "mean lift, one wing (mN)"),
                                      panel(self.mean_input_power_W, "input power, one wing (W)")),
                                 figsize=(7.5, 7), sharex=True)
+        limit = dict(color="0.35", lw=0.9, ls=(0, (1, 2)))
+        lo, hi = axes[0].get_ylim()
+        if hi > 0.8 * 90.0:  # only where the amplitude comes near it
+            axes[0].axhline(90.0, **limit)
+            axes[0].annotate("90 deg: the wings meet", (0.01, 90.0), xycoords=("axes fraction", "data"),
+                             xytext=(0, 2), textcoords="offset points", fontsize=7, color="0.35")
+        for a, value, text in ((axes[1], None if lift_needed_N is None else 1e3 * lift_needed_N, "lift needed"),
+                               (axes[2], power_share_W, "power share")):
+            if value is not None and math.isfinite(value):
+                a.axhline(value, **limit)
+                a.annotate(text, (0.01, value), xycoords=("axes fraction", "data"), xytext=(0, 2),
+                           textcoords="offset points", fontsize=7, color="0.35")
+        if drive_hz is not None and math.isfinite(drive_hz):
+            for a in axes:
+                a.axvline(drive_hz, **limit)
+            axes[-1].annotate(f"drive {drive_hz:.4g} Hz", (drive_hz, 0.02), xycoords=("data", "axes fraction"),
+                              xytext=(3, 0), textcoords="offset points", fontsize=7, color="0.35")
         if math.isfinite(self.peak_frequency_hz):
             label_vline(axes[0], self.peak_frequency_hz, f"peak {self.peak_frequency_hz:.3f} Hz", color=color)
         # the legend: one entry per response drawn on these axes, then the line styles once
@@ -186,10 +209,14 @@ class FrequencyResponse(Result):
         entries = getattr(ax0, "_flapmech_entries", {})
         if label:
             entries[label] = Line2D([], [], color=color, lw=2)
-        style = {"stable": Line2D([], [], color="0.3", lw=2), "requested frequency": Line2D(
-            [], [], color="0.3", ls="none", marker=".", ms=6)}
+        # one response: the styles in its colour; several: in grey, the colours naming the responses
+        sw = "0.3" if entries else color
+        style = {"stable": Line2D([], [], color=sw, lw=2), "requested frequency": Line2D(
+            [], [], color=sw, ls="none", marker=".", ms=6)}
         if (~np.asarray(self.stable, bool)).any() or "unstable (dashed)" in entries:
-            entries["unstable (dashed)"] = Line2D([], [], color="0.3", lw=1.4, ls=(0, (4, 2)))
+            entries["unstable (dashed)"] = Line2D([], [], color=sw, lw=1.4, ls=(0, (4, 2)))
+        if lift_needed_N is not None or power_share_W is not None or drive_hz is not None:
+            style["limits (labelled)"] = Line2D([], [], **limit)
         if len(self.failed_frequencies_hz) or "did not converge" in entries:
             entries["did not converge"] = Line2D([], [], color="k", ls="none", marker="x", ms=7, mew=1.6)
         ax0._flapmech_entries = entries

@@ -79,7 +79,7 @@ def plot_pair(pair, ax=None, crank_angle_rad: float = math.pi / 4):
         from matplotlib.backends.backend_agg import FigureCanvasAgg
         from matplotlib.figure import Figure
 
-        fig = Figure(figsize=(12, 4.2), layout="constrained")
+        fig = Figure(figsize=(11.5, 4.6), layout="constrained")
         FigureCanvasAgg(fig)
         axes = fig.subplots(1, 3, width_ratios=[2.2, 1.0, 1.0])
     else:
@@ -113,6 +113,7 @@ def draw_crank_detail(pair, inset, crank_angle_rad: float):
     inset.set_ylim(centre[1] - half, centre[1] + half)
     inset.set_aspect("equal")
     inset.set_xlabel("x (mm)")
+    inset.set_ylabel("y (mm)")
     inset.set_title(f"the crank, magnified ({crank_m * 1e3:.3g} mm)", fontsize="medium")
     return inset
 

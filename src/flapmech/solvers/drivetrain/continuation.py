@@ -202,7 +202,7 @@ class DriveTrainSweep(Result):
                  "gear_ratio": "gear ratio (-)", "throttle": "throttle (-)"}
         axes[-1].set_xlabel(names.get(self.parameter, f"{self.parameter} (SI)"))
         axes[0].set_title((f"{title}: " if title else "coupled drive train: ") + "periodic operating points"
-                          + ("" if self.converged else " (stopped early)"), pad=16)
+                          + ("" if self.converged else " (stopped early)"), pad=16, fontsize="medium")
         return fig
 
 
