@@ -200,7 +200,12 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
     ax.set_ylim(-lim, lim)
     ax.set_zlim(z_lo, z_hi)
     ax.set_box_aspect((2 * lim, 2 * lim, z_hi - z_lo), zoom=1.25)
-    ax.view_init(elev=32, azim=25)  # from ahead and above, a little to the right
+    # from straight ahead and above: the two wings are mirror images on the screen too, so the
+    # left one is never seen edge-on while the right one is not
+    ax.view_init(elev=50, azim=0)
+    # draw in the order added, the lift arrows last: depth sorting put them behind the
+    # translucent plates, which tinted them in the wings' colours
+    ax.computed_zorder = False
     # No 3-D axes: their ticks cost most of the drawing time. The stroke plane and the body's
     # axes give the scale instead.
     ax.set_axis_off()
@@ -209,9 +214,9 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
     ax.plot([-lim, lim], [0, 0], [0, 0], color="0.8", lw=0.6)
     ax.plot([0, 0], [-lim, lim], [0, 0], color="0.8", lw=0.6)
     ax.plot([0, 0], [0, 0], [z_lo, 0.15 * r_tip], color="0.3", lw=3)  # the body
-    ax.text(lim, 0, 0, "x forward", fontsize=8, color="0.4")
-    ax.text(0, 0, 0.18 * r_tip, "z up", fontsize=8, color="0.4")
-    ax.text(0, lim, 0, "right", fontsize=8, color="0.4")
+    ax.text(lim, 0, 0, "x forward", fontsize=10, color="0.4")
+    ax.text(0, 0, 0.18 * r_tip, "z up", fontsize=10, color="0.4")
+    ax.text(0, lim, 0, "right", fontsize=10, color="0.4")
 
     plates, spars, levers = [], [], []
     for side, color in ((1, "tab:red"), (-1, "tab:blue")):
@@ -224,10 +229,10 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
         (lever,) = ax.plot([0, 0], [0, 0], [0, 0], color="0.45", lw=4)
         levers.append(lever)
     arrows = []
-    title = fig.text(0.02, 0.95, "", fontsize=9)
-    fig.text(0.02, 0.87, f"red: right wing, blue: left (its mirror image)\n"
-             f"green: lift, {lift_max * 1e3:.0f} mN drawn {0.6 * r_tip * 1e3:.0f} mm long; "
-             f"dotted: tip circle, R = {r_tip * 1e3:.0f} mm", fontsize=8, color="0.35")
+    title = fig.text(0.02, 0.95, "", fontsize=11)
+    fig.text(0.02, 0.83, f"red: right wing, blue: left (its mirror image)\n"
+             f"green arrows: lift, {lift_max * 1e3:.0f} mN drawn {0.6 * r_tip * 1e3:.0f} mm long\n"
+             f"dotted: tip circle, R = {r_tip * 1e3:.0f} mm", fontsize=10, color="0.3")
 
     # --- top view of the drive: lever (rocker, phi) and holder (theta) -----------------------
     ax_top.set_aspect("equal")
@@ -235,7 +240,7 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
     ax_top.set_ylim(-0.25, 1.15)
     ax_top.set_xticks([])
     ax_top.set_yticks([])
-    ax_top.set_title("drive, right wing, top view", fontsize=8)
+    ax_top.set_title("drive, right wing, top view", fontsize=10)
     amp = math.radians(np.max(np.abs(trace["theta"])))
     arc = np.linspace(-amp, amp, 60)
     ax_top.plot(-np.sin(arc), np.cos(arc), color="0.8", lw=0.8)
@@ -246,22 +251,22 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
     (holder2d,) = ax_top.plot([], [], color="tab:red", lw=2, label="wing θ")
     (spring2d,) = ax_top.plot([], [], color="tab:orange", lw=1.2, label="spring δ = φ − θ")
     ax_top.plot([0], [0], "ko", ms=4)
-    ax_top.legend(loc="lower center", fontsize=7.5, frameon=False, ncol=3, handlelength=1.2,
-                  bbox_to_anchor=(0.5, -0.28))
-    angle_text = ax_top.text(0.0, -0.18, "", ha="center", fontsize=8)
+    ax_top.legend(loc="lower center", fontsize=9, frameon=False, ncol=3, handlelength=1.0, columnspacing=0.8,
+                  handletextpad=0.4, bbox_to_anchor=(0.5, -0.36))
+    angle_text = ax_top.text(0.0, -0.2, "", ha="center", fontsize=10)
 
     # --- time histories --------------------------------------------------------------------
     ax_t.plot(trace["tc"], trace["theta"], color="tab:red", lw=1.5, label="θ")
     ax_t.plot(trace["tc"], trace["phi"], color="0.45", lw=1, ls="--", label="φ")
     ax_t.plot(trace["tc"], trace["psi"], color="tab:purple", lw=1.2, label="ψ")
     ax_t.set_xlim(0, 1)
-    ax_t.set_xlabel("time in the last cycle (periods)", fontsize=8)
-    ax_t.set_ylabel("angle (deg)", fontsize=8)
-    ax_t.tick_params(labelsize=7.5)
+    ax_t.set_xlabel("time in the last cycle (periods)", fontsize=10)
+    ax_t.set_ylabel("angle (deg)", fontsize=10)
+    ax_t.tick_params(labelsize=9)
     ax_t.set_xticks([0, 0.5, 1])
     ax_t.set_yticks([-90, 0, 90])
     ax_t.grid(alpha=0.3)
-    ax_t.legend(fontsize=7.5, frameon=False, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3,
+    ax_t.legend(fontsize=9.5, frameon=False, loc="lower left", bbox_to_anchor=(0.0, 1.0), ncol=3,
                 borderaxespad=0.2)
     cursor = ax_t.axvline(0, color="k", lw=0.8)
 
@@ -284,7 +289,7 @@ def _build_figure(design, sim, series, trace, n_frames, dpi):
             p = np.array([-st, ct, 0.0]) * r_c + chord * c_c
             p[1] *= side
             arrows.append(ax.quiver(p[0], p[1], p[2], 0.0, 0.0, lift * arrow_scale, color="tab:green",
-                                    lw=2, arrow_length_ratio=0.25))
+                                    lw=2.5, arrow_length_ratio=0.25, zorder=10))
         lever2d.set_data([0, -0.55 * math.sin(ph)], [0, 0.55 * math.cos(ph)])
         holder2d.set_data([0, -math.sin(th)], [0, math.cos(th)])
         spring2d.set_data(-0.4 * np.sin(np.linspace(ph, th, 20)), 0.4 * np.cos(np.linspace(ph, th, 20)))
