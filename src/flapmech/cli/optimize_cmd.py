@@ -226,7 +226,8 @@ def _print_summary(res, path: Path) -> None:
                                          f"{s.wing_mass_kg * 1e3:.3f} g"),
         ("holder inertia J_h", f"{s.holder_inertia_kg_m2:.4g} kg m^2"),
         ("K_f1, K_f2", f"{s.K_f1_Nm_per_rad:.4g} N m/rad, {s.K_f2_Nm_per_rad3:.4g} N m/rad^3"),
-        ("K_r1, K_r2, K_r3", f"{s.K_r1_Nm_per_rad:.4g}, {s.K_r2_Nm_per_rad3:.4g}, {s.K_r3_Nm_per_rad:.4g}"),
+        ("K_r1, K_r3 (rotation, lock)", f"{s.K_r1_Nm_per_rad:.4g} N m/rad, {s.K_r3_Nm_per_rad:.4g} N m/rad"),
+        ("K_r2", f"{s.K_r2_Nm_per_rad3:.4g} N m/rad^3"),
         ("endurance on the battery", f"{s.endurance_s / 60.0:.2f} min"),
         ("transient re-check", f"{'agrees' if s.verified else 'DISAGREES'} (lift {s.verify_lift_rel_diff:.1e}, "
                                f"power {s.verify_power_rel_diff:.1e})"),
