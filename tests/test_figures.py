@@ -146,3 +146,49 @@ def test_readable_size(figures, name):
     small = {t.get_text() for t in fig.findobj(lambda a: hasattr(a, "get_fontsize") and hasattr(a, "get_text"))
              if t.get_visible() and t.get_text().strip() and t.get_fontsize() < MIN_FONT_PT}
     assert not small, f"{name}: text smaller than {MIN_FONT_PT} pt: {sorted(small)[:5]}"
+
+
+def test_drivetrain_sweep_draws_each_unstable_stretch_as_one_dashed_line():
+    """A dash pattern restarted on every two-point segment looks solid: each run of one stability
+    on one branch is one line; the axis spans the range asked for; the weight is drawn."""
+    from flapmech.solvers.drivetrain.continuation import DriveTrainSweep
+
+    v = np.linspace(2.0, 4.0, 6)
+    ones = np.ones(6)
+    sweep = DriveTrainSweep(parameter="voltage_V", parameter_value=v, mean_crank_speed_hz=5 * v,
+                            total_lift_N=0.1 * v, electrical_power_W=v, speed_ripple=0.01 * ones,
+                            flap_amplitude_deg=30 * ones, floquet_max_abs=0.5 * ones,
+                            stable=np.array([True, True, False, False, False, True]), branch=ones.astype(int),
+                            fold_values=np.array([]), converged=True, message="")
+    fig = sweep.plot(value_range=(1.5, 4.5), weight_N=0.3, title="test-design")
+    ax = fig.axes[0]
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--"]
+    solid = [ln for ln in ax.get_lines() if ln.get_linestyle() == "-" and len(ln.get_xdata()) > 1]
+    assert len(dashed) == 1 and list(dashed[0].get_xdata()) == list(v[1:])
+    assert len(solid) == 1 and list(solid[0].get_xdata()) == list(v[:2])
+    assert ax.get_xlim() == (1.5, 4.5)
+    assert any(ln.get_linestyle() == "-." and ln.get_ydata()[0] == pytest.approx(300.0) for ln in fig.axes[1].get_lines())
+    assert ax.get_title().startswith("test-design")
+
+
+def test_fig10_legend_swatches_are_the_curve_colour_and_limits_are_drawn():
+    from matplotlib.colors import to_rgba
+
+    from flapmech.solvers.response import FrequencyResponse
+
+    f = np.linspace(8.0, 10.0, 5)
+    fr = FrequencyResponse(frequency_hz=f, flap_amplitude_deg=np.array([60.0, 80, 88, 80, 60]),
+                           max_rotation_deg=30 * np.ones(5), mean_lift_N=np.array([0.05, 0.1, 0.14, 0.1, 0.05]),
+                           mean_input_power_W=np.array([0.3, 0.6, 0.9, 0.6, 0.3]), floquet_max_abs=0.5 * np.ones(5),
+                           stable=np.ones(5, bool), fold_frequencies_hz=np.array([]), peak_frequency_hz=9.0,
+                           peak_amplitude_deg=88.0, converged=True, message="", design_name="d",
+                           requested_frequencies_hz=f, at_requested_frequency=np.ones(5, bool),
+                           branch=np.ones(5, int), symmetric_orbit=np.ones(5, bool))
+    fig = fr.plot(color="C3", lift_needed_N=0.108, power_share_W=0.75, drive_hz=9.2)
+    legend = next(a for a in fig.findobj() if type(a).__name__ == "Legend")
+    swatch = dict(zip([t.get_text() for t in legend.get_texts()], legend.legend_handles))["stable"]
+    assert to_rgba(swatch.get_color()) == to_rgba("C3")  # the curve's red, not grey
+    hlines = {a: [ln.get_ydata()[0] for ln in a.get_lines() if len(set(ln.get_ydata())) == 1] for a in fig.axes[:3]}
+    assert 90.0 in hlines[fig.axes[0]] and pytest.approx(108.0) in hlines[fig.axes[1]]
+    assert 0.75 in hlines[fig.axes[2]]
+    assert any(list(ln.get_xdata()) == [9.2, 9.2] for ln in fig.axes[2].get_lines())
