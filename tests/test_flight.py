@@ -114,7 +114,8 @@ def test_flight_cli_json(files, capsys):
 
 def test_a_heavy_vehicle_does_not_hover_and_says_why_in_one_line(files, capsys):
     assert main(["flight", str(files / "flat.toml"), "--mission", str(files / "heavy.toml"), "--samples", "10"]) == 1
-    err = capsys.readouterr().err.strip().splitlines()
+    lines = capsys.readouterr().err.strip().splitlines()
+    err = [ln for ln in lines if not ln.startswith("flapmech: [")]  # the stage lines, with their times
     assert len(err) == 1 and err[0].startswith("flapmech: flight: does not hover: at state of charge 1")
 
 
