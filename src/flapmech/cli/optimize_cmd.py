@@ -10,6 +10,7 @@ from typing import Optional
 import typer
 
 from flapmech.cli.app import app, compile_notice, emit_json, progress, resolve_design, resolve_mission
+from flapmech.cli.progress import stage_bar
 from flapmech.errors import InputError
 
 mission_app = typer.Typer(help="Show, export or validate a mission file (what the optimizer designs for).",
@@ -26,20 +27,12 @@ OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "binding", "reason", "bo
                       "flap_amplitude_deg", "design_file")
 #: Keys both drives print, after ``drive``; the co-design's ``total_lift_N`` is the coupled
 #: drive train's from the mission's start-up, which ``flapmech drivetrain DESIGN_FILE --json`` reproduces.
+#: One gram-force (N): the weight of a gram at standard gravity.
+GRAM_FORCE_N = 9.80665e-3
+
 SHARED_JSON_KEYS = ("drive", "feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
                     "mass_budget_kg", "mean_crank_speed_hz", "speed_ripple", "gear_ratio", "flywheel_inertia_kg_m2",
                     "flywheel_mass_kg", "electrical_power_W", "flight_time_s", "flap_amplitude_deg", "design_file")
-
-
-def _progress_bar():
-    """A rich progress line on the terminal, or None when stdout is not a terminal."""
-    if not sys.stdout.isatty():
-        return None
-    from rich.console import Console
-    from rich.progress import BarColumn, Progress, SpinnerColumn, TextColumn, TimeElapsedColumn
-
-    return Progress(SpinnerColumn(), TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
-                    console=Console(stderr=True), transient=True)
 
 
 @app.command("optimize")
@@ -132,17 +125,9 @@ def optimize_cmd(
     compile_notice()
     progress(f"optimizing {m.name} at {operating_point or m.actuator.operating_point} "
              f"({method or m.search.method}, {m.search.starts} starts, {m.search.workers} workers)")
-    bar = None if json_out else _progress_bar()
-    if bar is not None:
-        with bar:
-            task = bar.add_task("optimizing", total=1.0)
-
-            def on_progress(msg, frac):
-                bar.update(task, description=msg, **({} if frac is None else {"completed": frac}))
-
-            res = optimize(m, operating_point, method=strategy, start=start_design, progress=on_progress)
-    else:
-        res = optimize(m, operating_point, method=strategy, start=start_design)
+    with stage_bar("optimizing") as on_progress:
+        res = optimize(m, operating_point, method=strategy, start=start_design, progress=on_progress)
+    progress("optimized; writing the design")
     path = out if out is not None else Path(f"{res.design.name}.toml")
     res.save(path)
     s = res.summary
@@ -184,7 +169,9 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
     compile_notice()
     progress(f"co-designing {m.name} on the coupled drive train ({m.search.starts} starts on {scheduler}, from "
              f"{m.codesign.startup})")
-    res = codesign(m, start=start_design, scheduler=where)
+    with stage_bar("co-designing") as on_progress:
+        res = codesign(m, start=start_design, scheduler=where, progress=on_progress)
+    progress("co-designed; writing the vehicle")
     res.save(path)
     d = res.to_dict()
     d["design_file"] = str(path)
@@ -207,7 +194,7 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
         w = res.analysis.weight_N
         rows += [
             (f"total lift (from {m.codesign.startup})", f"{1e3 * st.total_lift_N:.1f} mN"),
-            ("vehicle weight (built parts, flywheel)", f"{1e3 * w:.1f} mN = {1e3 * w / 9.81:.2f} g"),
+            ("vehicle weight (built parts, flywheel)", f"{1e3 * w:.1f} mN = {w / GRAM_FORCE_N:.2f} gf"),
             ("lift / weight", f"{st.total_lift_N / w:.3f}"),
             ("crank speed, ripple", f"{st.mean_crank_speed_hz:.3f} Hz, {100 * st.speed_ripple:.1f} %"),
             ("gear ratio", f"{d['gear_ratio']:.2f}"),
@@ -254,7 +241,8 @@ def _print_summary(res, path: Path) -> None:
                                          f"{s.wing_mass_kg * 1e3:.3f} g"),
         ("holder inertia J_h", f"{s.holder_inertia_kg_m2:.4g} kg m^2"),
         ("K_f1, K_f2", f"{s.K_f1_Nm_per_rad:.4g} N m/rad, {s.K_f2_Nm_per_rad3:.4g} N m/rad^3"),
-        ("K_r1, K_r2, K_r3", f"{s.K_r1_Nm_per_rad:.4g}, {s.K_r2_Nm_per_rad3:.4g}, {s.K_r3_Nm_per_rad:.4g}"),
+        ("K_r1, K_r3 (rotation, lock)", f"{s.K_r1_Nm_per_rad:.4g} N m/rad, {s.K_r3_Nm_per_rad:.4g} N m/rad"),
+        ("K_r2", f"{s.K_r2_Nm_per_rad3:.4g} N m/rad^3"),
         ("endurance on the battery", f"{s.endurance_s / 60.0:.2f} min"),
         ("transient re-check", f"{'agrees' if s.verified else 'DISAGREES'} (lift {s.verify_lift_rel_diff:.1e}, "
                                f"power {s.verify_power_rel_diff:.1e})"),
@@ -287,26 +275,59 @@ def mission_show(
     from rich.console import Console
     from rich.table import Table
 
-    given = m.keys_from_file
-    tab = Table(title=f"mission {m.name}" + ("" if given is None else f" ({mission})"))
-    tab.add_column("key")
-    tab.add_column("value (SI)", justify="right")
+    tab = Table(title=f"mission {m.name}" + ("" if m.keys_from_file is None else f" ({mission})"))
+    tab.add_column("key", no_wrap=True)
+    tab.add_column("value", justify="right")
     tab.add_column("from")
-    for sec, vals in m.to_dict().items():
-        if isinstance(vals, dict):
-            for k, v in vals.items():
-                key = f"{sec}.{k}"
-                src = "embedded default" if given is None else ("file" if key in given else "default")
-                tab.add_row(key, f"{v:.6g}" if isinstance(v, float) else str(v), src)
-        else:
-            tab.add_row(sec, str(vals), "")
-    tab.add_row("vehicle mass with wings of the allowance", f"{mass * 1e3:.2f} g", "derived")
+    for key, value, src in mission_rows(m):
+        tab.add_row(key, value, src)
+    tab.add_row("vehicle mass (wings of the allowance)", f"{mass * 1e3:.2f} g", "derived")
+    tab.add_row("vehicle weight", f"{mass * g / GRAM_FORCE_N:.2f} gf = {mass * g * 1e3:.1f} mN", "derived")
     tab.add_row("battery energy", f"{m.battery.energy_J:.0f} J", "derived")
     for name, op in ops.items():
-        tab.add_row(f"{name}: crank speed, output power, per wing",
-                    f"{op['crank_speed_hz']:.3f} Hz, {op['actuator_power_W']:.3f} W, {op['power_share_W']:.3f} W",
+        tab.add_row(f"{name}: crank speed", f"{op['crank_speed_hz']:.3f} Hz", "derived")
+        tab.add_row(f"{name}: output, per wing", f"{op['actuator_power_W']:.3f} W, {op['power_share_W']:.3f} W",
                     "derived")
     Console().print(tab)
+
+
+def mission_rows(m) -> list[tuple[str, str, str]]:
+    """(key, value in its file unit, where it came from) for every key of the mission ``m``."""
+    from dataclasses import fields
+
+    from flapmech.cli.model_cmd import _with_unit
+    from flapmech.optimize.mission import ALL_VARIABLE_NAMES, _VAR
+    from flapmech.spec import to_display
+
+    given = m.keys_from_file
+
+    def source(key):
+        if given is None:
+            return "default"
+        if key in given:
+            return "file"
+        if key in ("vehicle.motor_mass_kg", "vehicle.gearbox_mass_kg") and "actuator.motor" in given:
+            return "motor"
+        return "default"
+
+    rows = [("name", m.name, "")]
+    for sec in m.SECTIONS:
+        obj = getattr(m, sec)
+        for f in fields(obj):
+            v = getattr(obj, f.name)
+            if v is None:
+                continue
+            rows.append((f"{sec}.{f.name}", _with_unit(v, f.metadata, to_display), source(f"{sec}.{f.name}")))
+    for name in ALL_VARIABLE_NAMES:
+        r, meta = m.bounds[name], _VAR[name].meta
+        if r is None:
+            text = "auto"
+        elif r[0] == r[1]:
+            text = _with_unit(r[0], meta, to_display)
+        else:
+            text = f"{_with_unit(r[0], meta, to_display).split(' ')[0]} to {_with_unit(r[1], meta, to_display)}"
+        rows.append((f"bounds.{name}", text, source(f"bounds.{name}")))
+    return rows
 
 
 @mission_app.command("export")
