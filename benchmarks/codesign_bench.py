@@ -1,19 +1,23 @@
 """Co-design benchmark: the default mission co-designed on the coupled drive train.
 
-``python benchmarks/codesign_bench.py [--repeats N] [--scheduler serial|processes]``
+``python benchmarks/codesign_bench.py [--repeats N] [--scheduler serial|processes] [--power-source battery|supply]``
 
 Each run is what ``flapmech optimize --drive coupled`` does: the multi-start COBYLA search (every
 candidate solved from rest, built and weighed), the best start re-solved from the mission's
-start-up. Prints the median wall and CPU time against the 120 s target, and the requirements
-on the result: feasible, lift / weight with the whole mass budget (>= 1.1), crank-speed
-ripple (<= 10 %), reached from rest, and the vehicle. Results must not change between repeats or
-schedulers (the search is deterministic). Numba loading is done before timing. Machines are shared:
-wall time counts other jobs too, CPU time (this process and its finished children) does not.
+start-up. ``battery`` (the default mission's ``codesign.power_source``): every candidate on the
+mission's cell, at full charge, mid charge and cutoff, and the optimum's hovering flight from full
+charge to cutoff; target 180 s. ``supply``: the paper's fixed 3.3 V, the search of ``flapmech
+reproduce`` (4 starts of 160 operating points); target 120 s. Prints the median wall and CPU time
+against the target with the load average, and the requirements on the result. Results must not
+change between repeats or schedulers (the search is deterministic). Numba loading is done before
+timing. Machines are shared: wall time counts other jobs too, CPU time (this process and its
+finished children) does not.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import sys
 import time
@@ -23,15 +27,20 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from optimize_bench import _cpu  # noqa: E402  (CPU seconds of this process and its finished children)
 
-TARGET_S = 120.0
+TARGET_S = dict(battery=180.0, supply=120.0)
 LIFT_TO_WEIGHT = 1.1
 RIPPLE = 0.10
+
+
+def _met(ok: bool) -> str:
+    return "met" if ok else "NOT met"
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=1)
     ap.add_argument("--scheduler", default="serial")
+    ap.add_argument("--power-source", choices=tuple(TARGET_S), default="battery")
     args = ap.parse_args(argv)
 
     import flapmech  # noqa: F401  (numba cache load)
@@ -42,6 +51,10 @@ def main(argv=None) -> int:
 
     drivetrain_steady_state(default_vehicle())  # compile / load the kernels before timing
     mission = default_mission().replace(actuator=dict(drive="coupled"))
+    if args.power_source == "supply":  # flapmech reproduce's co-design (report/codesign.py)
+        mission = mission.replace(codesign=dict(power_source="supply", starts=4, max_evaluations=160))
+    target = TARGET_S[args.power_source]
+    load0 = os.getloadavg()[0]
     walls, cpus, results = [], [], []
     for _ in range(args.repeats):
         t0, c0 = time.perf_counter(), _cpu()
@@ -53,27 +66,45 @@ def main(argv=None) -> int:
         results.append(d)
     d = results[-1]
     same = all(r == d for r in results)
-    lw = d["total_lift_N"] / d["vehicle_weight_N"]
-    rest = drivetrain_steady_state(res.vehicle, start=Rest())
-    resonant = drivetrain_steady_state(res.vehicle, start=Resonant())
-    print(f"co-design of {mission.name} on the coupled drive train, {mission.search.starts} starts on "
+    wall = statistics.median(walls)
+    starts = mission.codesign.starts or mission.search.starts
+    print(f"co-design of {mission.name} on the coupled drive train ({args.power_source}), {starts} starts on "
           f"{args.scheduler}, {args.repeats} run(s)")
-    print(f"  wall median {statistics.median(walls):.1f} s, cpu median {statistics.median(cpus):.1f} s, "
-          f"{d['evaluations']} operating points; target <= {TARGET_S:.0f} s: "
-          f"{'met' if statistics.median(walls) <= TARGET_S else 'NOT met'} "
-          f"(ratio {statistics.median(walls) / TARGET_S:.2f}); {'deterministic' if same else 'RESULTS DIFFER'}")
+    print(f"  wall median {wall:.1f} s, cpu median {statistics.median(cpus):.1f} s, {d['evaluations']} candidates; "
+          f"target <= {target:.0f} s: {_met(wall <= target)} (ratio {wall / target:.2f}); load average "
+          f"{load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; "
+          f"{'deterministic' if same else 'RESULTS DIFFER'}")
     print(f"  {res.message}")
-    print(f"  lift / weight {lw:.3f} (target >= {LIFT_TO_WEIGHT}: {'met' if lw >= LIFT_TO_WEIGHT else 'NOT met'}); "
-          f"lift {1e3 * d['total_lift_N']:.1f} mN, weight {1e3 * d['vehicle_weight_N']:.1f} mN "
-          f"({1e3 * d['vehicle_weight_N'] / 9.81:.2f} g, every part)")
-    print(f"  ripple {100 * d['speed_ripple']:.2f} % (target <= {100 * RIPPLE:.0f} %: "
-          f"{'met' if d['speed_ripple'] <= RIPPLE * (1 + 1e-9) else 'NOT met'}); crank {d['mean_crank_speed_hz']:.3f} Hz "
-          f"from rest, {resonant.mean_crank_speed_hz:.3f} Hz from the resonant start "
-          f"({'the same point' if abs(rest.mean_crank_speed_hz / resonant.mean_crank_speed_hz - 1) < 1e-4 else 'DIFFERENT'})")
+    if d["total_lift_N"] is None:
+        return 0
+    g = res.vehicle.environment.gravity_m_s2
     print(f"  gear ratio {d['gear_ratio']:.2f}, flywheel {1e3 * d['flywheel_radius_m']:.2f} mm "
           f"({1e3 * d['flywheel_mass_kg']:.3f} g, {d['flywheel_inertia_kg_m2']:.3g} kg m^2), span "
           f"{1e3 * d['span_m']:.1f} mm x chord {1e3 * d['chord_m']:.1f} mm, flap {d['flap_amplitude_deg']:.1f} deg, "
-          f"{d['electrical_power_W']:.3f} W, {d['flight_time_s'] / 60:.2f} min on the battery")
+          f"weight {1e3 * d['vehicle_weight_N']:.1f} mN ({1e3 * d['vehicle_weight_N'] / g:.2f} g, every part)")
+    if args.power_source == "battery":
+        margin = mission.requirements.lift_margin
+        print(f"  start-up from rest at full charge: lift / weight {d['full_charge_startup_lift_to_weight']:.3f}, at "
+              f"cutoff (state of charge {d['cutoff_state_of_charge']:.3g}): "
+              f"{d['cutoff_startup_lift_to_weight']:.3f} (target > {margin:g}: "
+              f"{_met(min(d['full_charge_startup_lift_to_weight'], d['cutoff_startup_lift_to_weight']) > margin)})")
+        print(f"  least climb margin {d['min_climb_margin']:.3f} (target >= {d['climb_margin']:g}: "
+              f"{_met(d['min_climb_margin'] >= d['climb_margin'])}); full throttle: "
+              + ", ".join(f"{p['how']} at {p['state_of_charge']:.3g}: {p['mean_crank_speed_hz']:.3f} Hz, "
+                          f"L/W {p['lift_to_weight']:.3f}" for p in d["cell_checks"] if p["total_lift_N"] is not None))
+        flight = d["flight"]
+        print(f"  flight: {flight['message'] if flight else 'not flown (a requirement fails)'}")
+        return 0
+    lw = d["total_lift_N"] / d["vehicle_weight_N"]
+    rest = drivetrain_steady_state(res.vehicle, start=Rest())
+    resonant = drivetrain_steady_state(res.vehicle, start=Resonant())
+    print(f"  lift / weight {lw:.3f} (target >= {LIFT_TO_WEIGHT}: {_met(lw >= LIFT_TO_WEIGHT)}); "
+          f"lift {1e3 * d['total_lift_N']:.1f} mN")
+    print(f"  ripple {100 * d['speed_ripple']:.2f} % (target <= {100 * RIPPLE:.0f} %: "
+          f"{_met(d['speed_ripple'] <= RIPPLE * (1 + 1e-9))}); crank {d['mean_crank_speed_hz']:.3f} Hz "
+          f"from rest, {resonant.mean_crank_speed_hz:.3f} Hz from the resonant start "
+          f"({'the same point' if abs(rest.mean_crank_speed_hz / resonant.mean_crank_speed_hz - 1) < 1e-4 else 'DIFFERENT'})"
+          f"; {d['electrical_power_W']:.3f} W, {d['flight_time_s'] / 60:.2f} min on the battery")
     return 0
 
 

@@ -1,4 +1,5 @@
-"""Co-design of the vehicle on the coupled drive train: flapmech.optimize.codesign."""
+"""Co-design of the vehicle on the coupled drive train at a fixed supply voltage:
+flapmech.optimize.codesign (on the battery: tests/test_codesign_battery.py)."""
 
 from __future__ import annotations
 
@@ -15,8 +16,9 @@ from flapmech.optimize.coupled import REQUIREMENTS, CoupledProblem, analyse, see
 from flapmech.solvers.drivetrain import Resonant, Rest, drivetrain_steady_state
 from flapmech.vehicle import FLYWHEEL_MATERIALS, default_vehicle, load_vehicle
 
-#: A short co-design: one start, few operating points (the default mission's is benchmarks/codesign_bench.py).
-SHORT = dict(search=dict(starts=1), codesign=dict(max_evaluations=40))
+#: A short co-design at the mission's 3.3 V: one start, few operating points (the default mission's,
+#: on the battery, is benchmarks/codesign_bench.py).
+SHORT = dict(codesign=dict(power_source="supply", starts=1, max_evaluations=40))
 
 
 def coupled_mission(**changes):
@@ -154,7 +156,7 @@ def test_a_mission_no_vehicle_can_lift_is_infeasible_with_the_lift_named():
 
 
 def test_the_starts_give_the_same_result_on_every_scheduler():
-    m = coupled_mission(search=dict(starts=2), codesign=dict(max_evaluations=16))
+    m = coupled_mission(codesign=dict(starts=2, max_evaluations=16))
     a, b = (codesign(m, scheduler=s).to_dict() for s in (Serial(), Processes(2)))
     for d in (a, b):
         d.pop("elapsed_s")

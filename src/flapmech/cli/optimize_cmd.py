@@ -168,8 +168,10 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
     check_output_file(path, "--out", (".toml",), "vehicle file")
     start_design = resolve_design(start) if start is not None else None
     compile_notice()
-    progress(f"co-designing {m.name} on the coupled drive train ({m.search.starts} starts on {scheduler}, from "
-             f"{m.codesign.startup})")
+    on = "its [battery], full charge to cutoff" if m.codesign.power_source == "battery" else \
+        f"{m.actuator.voltage_V:g} V"
+    progress(f"co-designing {m.name} on the coupled drive train on {on} ({m.codesign.starts or m.search.starts} "
+             f"starts on {scheduler}, from {m.codesign.startup})")
     res = codesign(m, start=start_design, scheduler=where)
     res.save(path)
     d = res.to_dict()
@@ -178,6 +180,7 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
         payload = {k: d[k] for k in SHARED_JSON_KEYS}
         payload.update({k: v for k, v in d.items() if k not in payload})
         emit_json(payload)
+        _exit_if_infeasible(res)
         return
     from rich.console import Console
     from rich.table import Table
@@ -201,18 +204,54 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
              f"{1e3 * d['flywheel_radius_m']:.2f} mm {m.codesign.flywheel_material} disc, "
              f"{1e3 * d['flywheel_mass_kg']:.3f} g, {d['flywheel_inertia_kg_m2']:.3g} kg m^2"),
             ("flap amplitude", f"{d['flap_amplitude_deg']:.1f} deg"),
-            ("electrical power, flight time", f"{d['electrical_power_W']:.3f} W, {d['flight_time_s'] / 60:.2f} min"),
+            ("electrical power, flight time", _power_and_time(d, res.analysis.cell is not None)),
             ("wing span x chord", f"{1e3 * res.vehicle.wing.span_m:.1f} x {1e3 * res.vehicle.wing.chord_m:.1f} mm"),
             ("four-bar crank / coupler / rocker, amplitude", f"{1e3 * res.vehicle.linkage.right_crank_m:.2f} / "
              f"{1e3 * res.vehicle.linkage.right_coupler_m:.2f} / {1e3 * res.vehicle.linkage.right_rocker_m:.2f} mm, "
              f"{math.degrees(d['linkage']['drive_amplitude_rad']):.1f} deg"),
         ]
+    if res.analysis.cell is not None:
+        rows += _cell_rows(res, d)
     rows.append(("vehicle file", str(path)))
     for k, v in rows:
         tab.add_row(k, v)
     Console().print(tab)
+    _exit_if_infeasible(res)
+
+
+def _power_and_time(d, on_battery: bool) -> str:
+    power, t = d["electrical_power_W"], d["flight_time_s"]
+    text = "no hover" if power is None else f"{power:.3f} W"
+    if t is not None:
+        text += f", {t / 60:.2f} min" + (" (hovering, full charge to cutoff)" if on_battery else "")
+    return text
+
+
+def _cell_rows(res, d) -> list:
+    """The co-design on the battery: the cell, the start-ups at full charge and cutoff, the climb."""
+    b, checks = d["battery"], res.analysis.cell
+    rows = [("battery", f"{b['name']}: {b['capacity_mAh']:.0f} mAh, {b['internal_resistance_ohm']:g} ohm, cutoff "
+                        f"{b['cutoff_voltage_V']:g} V, {1e3 * b['mass_kg']:.2f} g"),
+            ("start-up at full charge / at cutoff: lift / weight",
+             f"{d['full_charge_startup_lift_to_weight']:.3f} / {d['cutoff_startup_lift_to_weight']:.3f}")]
+    w = checks.weight_N
+    for q in checks.flown:
+        st = q.steady
+        rows.append((f"full throttle at state of charge {q.state_of_charge:.3g} (flown)",
+                     "no operating point" if st is None else
+                     f"{st.mean_crank_speed_hz:.3f} Hz, lift / weight {q.lift_N / w:.3f}"))
+    rows.append(("least climb margin (full-throttle lift / weight)",
+                 f"{d['min_climb_margin']:.3f} (required {d['climb_margin']:g})"))
+    if d["flight"] is not None:
+        rows.append(("hovering flight", d["flight"]["message"]))
+    return rows
+
+
+def _exit_if_infeasible(res) -> None:
+    """A co-design that found no vehicle meeting every requirement exits 1 with the one-line reason."""
     if not res.feasible:
-        typer.echo(f"warning: not feasible: {res.binding_constraint}: {res.reason}", err=True)
+        sys.stderr.write(f"flapmech: optimize: not feasible: {res.binding_constraint}: {res.reason}\n")
+        raise typer.Exit(1)
 
 
 def _print_summary(res, path: Path) -> None:

@@ -1,15 +1,19 @@
 """``flapmech.optimize.codesign``: the vehicle co-designed on the coupled drive train.
 
 1. Starts: the start design's wing with the seeded gear ratio and flywheel
-   (:meth:`CoupledProblem.start_values`), and ``search.starts - 1`` random points around it (seeded).
+   (:meth:`CoupledProblem.start_values`), and ``codesign.starts - 1`` (default ``search.starts - 1``)
+   random points around it (seeded).
 2. Each start: COBYLA on the scaled free variables (wing, springs, holder inertia, gear ratio,
    flywheel radius), every requirement of :data:`coupled.REQUIREMENTS` an inequality, at most
    ``codesign.max_evaluations`` candidates. Starts run on the study schedulers
    (``scheduler=Serial() | Processes(workers) | LocalCluster(workers) | Cluster(address)``); each start is deterministic, so the
    result does not depend on where it ran.
 3. The best start (feasible first, then objective) is re-solved from the mission's start-up (the
-   ramp itself for ``startup = "ramp"``), rebuilt and re-weighed; the summary says whether it still meets every requirement and, if not, which one
-   binds. A mission no vehicle meets is reported infeasible with the requirement that binds.
+   ramp itself for ``startup = "ramp"``), rebuilt and re-weighed; on the battery
+   (``codesign.power_source = "battery"``, :mod:`flapmech.optimize.cell`) it also flies the hover
+   from full charge to cutoff (``hover_flight``). The summary says whether it still meets every
+   requirement and, if not, which one binds. A mission no vehicle meets is reported infeasible with
+   the requirement that binds and what would relax it.
 """
 
 from __future__ import annotations
@@ -23,8 +27,8 @@ import numpy as np
 
 from flapmech.design import Design
 from flapmech.explore.schedulers import Scheduler, Serial, map_on
-from flapmech.optimize.coupled import (REQUIREMENTS, CoupledAnalysis, CoupledProblem, analyse, constraint_vector,
-                                       flight_time_s, violation)
+from flapmech.optimize.coupled import (CoupledAnalysis, CoupledProblem, analyse, constraint_vector, flight_time_s,
+                                       violation)
 from flapmech.optimize.mission import Mission, default_mission
 from flapmech.results import Result
 
@@ -82,7 +86,7 @@ def run_start(mission: Mission, start: Design | None, index: int, values: dict, 
 
     # each requirement held with the slack to spare, so that the optimum meets it outright
     cons = [{"type": "ineq", "fun": (lambda u, k=k: float(constraint_vector(get(u))[k]) - SLACK)}
-            for k in range(len(REQUIREMENTS))]
+            for k in range(len(p.requirement_names))]
     cons += [{"type": "ineq", "fun": (lambda u, i=i: float(u[i]))} for i in range(len(p.free))]
     cons += [{"type": "ineq", "fun": (lambda u, i=i: float(1.0 - u[i]))} for i in range(len(p.free))]
     u0 = p.u_of(values)
@@ -190,7 +194,22 @@ class CoDesignResult(Result):
             holder_inertia_kg_m2=veh.wing.holder_inertia_kg_m2,
             design_name=veh.name, mission=m.name, evaluations=self.evaluations, elapsed_s=self.elapsed_s,
             starts=[s.to_dict() for s in self.starts], message=self.message,
+            power_source=m.codesign.power_source,
         )
+        if a.cell is not None:  # on the battery: full charge to cutoff, and the flight
+            b, f = veh.battery, a.flight
+            checks = a.cell.to_dict()
+            d.update(
+                flight_time_s=math.nan if f is None else f.flight_time_s,
+                electrical_power_W=(f.hover[0].electrical_power_W if f is not None and f.hover else power),
+                battery=dict(name=b.name, capacity_mAh=b.capacity_mAh, internal_resistance_ohm=b.internal_resistance_ohm,
+                             cutoff_voltage_V=b.cutoff_voltage_V, mass_kg=b.mass_kg),
+                full_charge_startup_lift_to_weight=checks["full_charge_startup_lift_to_weight"],
+                cutoff_startup_lift_to_weight=checks["cutoff_startup_lift_to_weight"],
+                min_climb_margin=checks["min_lift_to_weight"], cutoff_state_of_charge=checks["cutoff_state_of_charge"],
+                cell_checks=checks["points"], climb_margin=_climb_margin(m),
+                flight=None if f is None else dict(feasible=f.feasible, message=f.message, end=f.end,
+                                                   samples=len(f.hover)))
         return d
 
     def save(self, path) -> Path:
@@ -237,7 +256,7 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
     t0 = time.perf_counter()
     mission = default_mission().replace(actuator=dict(drive="coupled")) if mission is None else mission
     p = CoupledProblem.create(mission, start)
-    points = start_points(p, mission.search.starts, mission.search.seed)
+    points = start_points(p, mission.codesign.starts or mission.search.starts, mission.search.seed)
     if progress:
         progress(f"{len(points)} starts of at most {mission.codesign.max_evaluations} coupled operating points", 0.05)
     outcomes = map_on(scheduler, run_start,
@@ -249,7 +268,7 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
     for o in order:  # the best start that still meets every requirement at full resolution
         a = final_analysis(p, o.values)
         result = result or a
-        if a.ok and violation(a) == 0.0:
+        if a.ok and violation(a) == 0.0 and (a.flight is None or a.flight.feasible):
             result = a
             break
         if not o.feasible:
@@ -265,11 +284,17 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
 
 def final_analysis(p: CoupledProblem, values: dict) -> CoupledAnalysis:
     """``values`` from the mission's own start-up (the ramp itself for ``startup = "ramp"``), its
-    wing part driven at the operating point's crank speed (what the wing commands read)."""
+    wing part driven at the operating point's crank speed (what the wing commands read). On the
+    battery the hovering flight from full charge to cutoff is flown too
+    (:func:`flapmech.solvers.drivetrain.hover_flight`, holding lift_margin x the built weight)."""
+    from flapmech.solvers.drivetrain import hover_flight
+
     start = "rest" if p.mission.codesign.startup == "rest" else "ramp"
     a = analyse(p, values, start=start)
     if a.ok:
         a.vehicle = p.vehicle(values, frequency_hz=a.steady.mean_crank_speed_hz)
+        if p.on_battery and violation(a) == 0.0:
+            a.flight = hover_flight(a.vehicle, p.mission.requirements.lift_margin * a.weight_N, initial=a.steady)
     return a
 
 
@@ -279,28 +304,75 @@ _WHAT = dict(linkage="crank-rocker four-bars with the transmission angle within 
              stability="a stable operating point (Floquet multipliers inside the unit circle)",
              lift="total lift >= margin x weight", speed_ripple="crank-speed ripple <= the limit",
              amplitude="flap amplitude <= the limit", current="peak motor current <= the motor's limit",
-             rotation="the wing reaches and rests on the lock", bearing_stress="pin bearing stress <= the limit")
+             rotation="the wing reaches and rests on the lock", bearing_stress="pin bearing stress <= the limit",
+             hover="full-throttle lift >= margin x weight on the branch it flies on, full charge to cutoff",
+             startup_cutoff="switched on at cutoff, the start-up reaches a branch lifting >= margin x weight",
+             climb="full-throttle lift / weight >= codesign.climb_margin at every state of charge checked",
+             flight="hovers from full charge to cutoff (hover_flight)")
+
+#: What would relax each requirement, for the reason of an infeasible mission.
+_RELAX = dict(
+    linkage="relax: wider bounds.linkage_crank_m / linkage_rocker_m or a smaller codesign.transmission_angle_min_rad",
+    operating_point="relax: codesign.startup = 'ramp' or wider bounds.gear_ratio / flywheel_radius_m",
+    stability="relax: wider bounds.flywheel_radius_m or bounds.gear_ratio",
+    lift="relax: a lower requirements.lift_margin or payload, wider bounds.span_m, or codesign.startup = 'ramp' "
+         "(a soft start that stays on the resonant branch at full charge)",
+    speed_ripple="relax: a larger codesign.max_speed_ripple or bounds.flywheel_radius_m",
+    amplitude="relax: a larger requirements.max_flap_amplitude_rad",
+    current="relax: a motor with a higher current limit",
+    rotation="relax: a smaller requirements.min_lock_fraction or a larger rotation_tolerance_rad",
+    bearing_stress="relax: a larger codesign.pin_diameter_m or link_thickness_m",
+    hover="relax: a cell that holds its voltage to cutoff (battery.ocv_table, less internal_resistance_ohm), "
+          "a lower requirements.lift_margin, or wider bounds.span_m / gear_ratio",
+    startup_cutoff="relax: a cell that holds its voltage to cutoff (battery.ocv_table, less "
+                   "internal_resistance_ohm) or a lower requirements.lift_margin",
+    climb="relax: a lower codesign.climb_margin, a cell that holds its voltage to cutoff (battery.ocv_table, less "
+          "internal_resistance_ohm), or wider bounds.span_m / gear_ratio",
+    flight="relax: as for hover; the flight's own line says at which state of charge it fails")
+
+
+def _climb_margin(mission: Mission) -> float:
+    cm = mission.codesign.climb_margin
+    return mission.requirements.lift_margin if cm is None else cm
+
+
+def _cell_details(p: CoupledProblem, a: CoupledAnalysis) -> dict:
+    """The battery requirements' numbers, for the one-line reason."""
+    if a.cell is None:
+        return {}
+    w, checks = a.weight_N, a.cell
+    worst = min(checks.points, key=lambda q: q.lift_N)
+    flown = min(checks.flown, key=lambda q: q.lift_N)
+    return dict(
+        hover=f"full-throttle lift {flown.lift_N / w:.3f} x weight at state of charge {flown.state_of_charge:.3g}",
+        startup_cutoff=f"switched on at cutoff (state of charge {checks.cutoff_state_of_charge:.3g}) it lifts "
+                       f"{checks.cutoff_start.lift_N / w:.3f} x weight",
+        climb=f"least full-throttle lift / weight {worst.lift_N / w:.3f} ({worst.how} at state of charge "
+              f"{worst.state_of_charge:.3g}) vs climb margin {_climb_margin(p.mission):g}")
 
 
 def judge(p: CoupledProblem, a: CoupledAnalysis) -> tuple[bool, str, str]:
     """(feasible, binding requirement, one-line reason)."""
     if not a.ok:
         key = "linkage" if a.requirements.get("linkage", 0.0) < 0 else "operating_point"
-        return False, key, f"the best candidate fails: {_WHAT[key]}: {a.message}"
+        return False, key, f"the best candidate fails: {_WHAT[key]}: {a.message}; {_RELAX[key]}"
     c = constraint_vector(a)
     k = int(np.argmin(c))
-    name = REQUIREMENTS[k]
+    name = a.names[k]
     st, m = a.steady, p.mission
     detail = dict(lift=f"lift {1e3 * st.total_lift_N:.1f} mN vs {m.requirements.lift_margin:g} x weight "
                        f"{1e3 * a.weight_N:.1f} mN",
                   speed_ripple=f"ripple {100 * st.speed_ripple:.1f} % (limit {100 * m.codesign.max_speed_ripple:g} %)",
                   amplitude=f"flap amplitude {max(st.left.flap_amplitude_deg, st.right.flap_amplitude_deg):.1f} deg",
                   current=f"peak current {st.max_current_A:.3f} A",
-                  stability=f"largest |Floquet multiplier| {st.floquet_max_abs:.3g}").get(name, f"margin {c[k]:+.3g}")
+                  stability=f"largest |Floquet multiplier| {st.floquet_max_abs:.3g}",
+                  **_cell_details(p, a)).get(name, f"margin {c[k]:+.3g}")
     if c[k] < 0.0:
-        return False, name, f"{_WHAT[name]} fails: {detail}"
+        return False, name, f"{_WHAT[name]} fails: {detail}; {_RELAX[name]}"
     if not a.package.feasible:
         return False, "build", "; ".join(a.package.problems)
+    if a.flight is not None and not a.flight.feasible:
+        return False, "flight", f"{_WHAT['flight']} fails: {a.flight.message}; {_RELAX['flight']}"
     u = p.u_of(a.values)
     at = [f"{n} at its {'upper' if u[i] > 0.5 else 'lower'} bound" for i, n in enumerate(p.free)
           if min(u[i], 1.0 - u[i]) < 1e-3]

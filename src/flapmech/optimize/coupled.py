@@ -9,7 +9,10 @@ gear ratio, a flywheel disc and the double four-bar) and is judged where it real
 
 1. the periodic steady state a start from rest at full voltage reaches
    (``drivetrain_steady_state(vehicle, start=Rest())``; with ``codesign.startup = "ramp"`` the search uses
-   the resonant operating point and the optimum is re-checked along the ramp);
+   the resonant operating point and the optimum is re-checked along the ramp). On the battery
+   (``codesign.power_source = "battery"``, the default) "full voltage" is the mission's cell at
+   full charge and full throttle behind the motor driver (:func:`flapmech.vehicle.vehicle_at`),
+   and the vehicle is also checked down to cutoff (:func:`cell_checks`);
 2. its loads and parts (:func:`flapmech.build.package.build_vehicle`): the springs chosen from the
    catalogue, the links, plate and pins; the mass budget is the built one plus the flywheel;
 3. the requirements, each a number >= 0 when it holds (:func:`requirement_values`).
@@ -33,11 +36,15 @@ from flapmech.errors import ConvergenceError, InputError
 from flapmech.optimize.mission import DRIVE_VARIABLE_NAMES, VARIABLE_NAMES, Mission
 from flapmech.optimize.problem import Scaling, actuator_of, build_design, lock_fraction, values_of
 from flapmech.solvers.drivetrain import Warm, drivetrain_steady_state, start_from
-from flapmech.vehicle import VehicleParts
+from flapmech.optimize.cell import cell_checks, cell_hover, cell_requirement_values, estimated_flight_time_s
+from flapmech.vehicle import VehicleParts, vehicle_at
 
 #: The requirements of a co-designed vehicle, in the order of the search's constraint vector.
 REQUIREMENTS = ("linkage", "operating_point", "stability", "lift", "speed_ripple", "amplitude", "current",
                 "rotation", "bearing_stress")
+#: ... and on the battery: the full-throttle lift on the branch it flies on down to cutoff, the
+#: start-up at cutoff, the climb margin (:func:`cell_requirement_values`).
+CELL_REQUIREMENTS = REQUIREMENTS + ("hover", "startup_cutoff", "climb")
 
 #: Seed of a start's gear ratio: the crank's no-load speed this many times the wings' resonance
 #: (a motor that cannot spin the crank far above the resonance has no fast operating point).
@@ -86,6 +93,16 @@ class CoupledProblem:
             linkage = buildable_linkage(mission)
         return cls(mission=mission, base=base, template=_template(mission), linkage=linkage, ranges=ranges,
                    fixed=fixed, free=free, scaling=Scaling.from_ranges(ranges, free))
+
+    @property
+    def on_battery(self) -> bool:
+        """Whether the candidates fly on the mission's cell (``codesign.power_source = "battery"``)."""
+        return self.mission.codesign.power_source == "battery"
+
+    @property
+    def requirement_names(self) -> tuple:
+        """The search's constraints, in order."""
+        return CELL_REQUIREMENTS if self.on_battery else REQUIREMENTS
 
     def values(self, u) -> dict:
         return {**self.fixed, **dict(zip(self.free, self.scaling.to_x(u)))}
@@ -148,13 +165,15 @@ class CoupledProblem:
 
 
 def _template(mission: Mission):
-    """The default vehicle with the mission's motor and voltage and the co-design's start-up."""
+    """The default vehicle with the mission's motor, voltage (its bench ``[supply]``), cell and the
+    co-design's start-up."""
     from flapmech.vehicle import default_vehicle
 
     mode = "rest" if mission.codesign.startup == "rest" else "ramp"
     return default_vehicle().replace(motor=dict(preset=mission.actuator.motor, gear_ratio=None),
                                      supply=dict(voltage_V=mission.actuator.voltage_V),
-                                     startup=dict(mode=mode, ramp_revolutions=mission.codesign.ramp_revolutions))
+                                     startup=dict(mode=mode, ramp_revolutions=mission.codesign.ramp_revolutions),
+                                     battery=mission.battery.cell)
 
 
 def linkage_fields(linkage) -> dict:
@@ -194,7 +213,8 @@ def buildable_linkage(mission: Mission):
 def seed_gear_ratio(mission: Mission, design: Design) -> float:
     """The gear ratio whose no-load crank speed (``MotorGearbox.operating_points``, friction
     included) is ``NO_LOAD_OVER_RESONANCE`` x the wings' flapping resonance with the rotation at
-    the lock (``drivetrain.startup.wing_resonance_hz``), clipped to the mission's bounds."""
+    the lock (``drivetrain.startup.wing_resonance_hz``), clipped to the mission's bounds; at the
+    mission's voltage, or on the battery at the cell's full-charge open-circuit voltage."""
     from dataclasses import replace
 
     from flapmech.actuator.drivetrain.kinematics import SinusoidalLinkage
@@ -202,6 +222,8 @@ def seed_gear_ratio(mission: Mission, design: Design) -> float:
     from flapmech.solvers.drivetrain.startup import wing_resonance_hz
 
     motor = actuator_of(mission)
+    if mission.codesign.power_source == "battery":  # the fast branch is furthest out at full charge
+        motor = motor.with_voltage(mission.battery.cell.open_circuit_voltage_V(1.0))
     target = NO_LOAD_OVER_RESONANCE * wing_resonance_hz(Train(design, motor, SinusoidalLinkage(
         design.drive.amplitude_rad), 0.0, 1e-7, 1e-3))
     n = motor.voltage_V / (motor.back_emf_constant_V_s_per_rad * 2 * math.pi * target)  # frictionless
@@ -232,8 +254,13 @@ class CoupledAnalysis:
     budget: object = field(default=None, repr=False)  # MassBudget with the flywheel
     hover: object = field(default=None, repr=False)  # DriveTrainSteadyState at lift = margin x weight
     hover_voltage_V: float = math.nan
+    hover_throttle: float = math.nan  # on the battery: the hover's throttle at cell.hover_state_of_charge
     requirements: dict = field(default_factory=dict)
     objective: float = math.inf
+    names: tuple = REQUIREMENTS  # the requirements of the search, in its order
+    # on the battery (CellChecks): the flown branch from full charge to cutoff, the start-up at cutoff
+    cell: object = field(default=None, repr=False)
+    flight: object = field(default=None, repr=False)  # HoverFlight of the final candidate
 
     @property
     def weight_N(self) -> float:
@@ -283,24 +310,36 @@ def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, sta
     from flapmech.build.package import build_vehicle
 
     m = p.mission
+    names = p.requirement_names
     margin = p.linkage_margin(values)
     try:
         veh = p.vehicle(values, n_strips)
     except InputError as err:  # the four-bars do not assemble or their cranks do not turn
         return CoupledAnalysis(values, None, False, f"the four-bar cannot be built ({err})",
-                               requirements=dict(linkage=min(margin, -1e-3)))
+                               requirements=dict(linkage=min(margin, -1e-3)), names=names)
     if start is None:
         start = "rest" if m.codesign.startup == "rest" else "resonant"
-    st = solve_vehicle(veh, start_from(start, veh.startup.ramp_revolutions) if warm is None else Warm(warm))
+    how = start_from(start, veh.startup.ramp_revolutions) if warm is None else Warm(warm)
+    st = solve_vehicle(vehicle_at(veh, 1.0, 1.0) if p.on_battery else veh, how)
     if st is None or not st.converged:
         why = "the crank stalls" if st is None else f"no periodic operating point ({st.message})"
-        return CoupledAnalysis(values, veh, False, why, steady=st, requirements=dict(linkage=margin))
+        return CoupledAnalysis(values, veh, False, why, steady=st, requirements=dict(linkage=margin), names=names)
     try:
         pkg = build_vehicle(steady=st, mission=m, rules=build_rules(m))
     except (InputError, ConvergenceError) as err:
         return CoupledAnalysis(values, veh, False, f"cannot be built ({err})", steady=st,
-                               requirements=dict(linkage=margin))
-    a = CoupledAnalysis(values, veh, True, "ok", steady=st, package=pkg, budget=vehicle_budget(pkg, veh))
+                               requirements=dict(linkage=margin), names=names)
+    a = CoupledAnalysis(values, veh, True, "ok", steady=st, package=pkg, budget=vehicle_budget(pkg, veh), names=names)
+    if p.on_battery:
+        a.cell = cell_checks(veh, st, start_from(start, veh.startup.ramp_revolutions), a.weight_N)
+        a.requirements = {**requirement_values(p, a), **cell_requirement_values(m, a.cell)}
+        if m.requirements.objective == "max-flight-time" and a.requirements["hover"] >= 0.0:
+            a.hover, a.hover_throttle = cell_hover(veh, a.cell, m.requirements.lift_margin * a.weight_N)
+            if a.hover is not None:
+                a.requirements["speed_ripple"] = min(a.requirements["speed_ripple"],
+                                                     1.0 - a.hover.speed_ripple / m.codesign.max_speed_ripple)
+        a.objective = objective_value(p, a)
+        return a
     if m.requirements.objective == "max-flight-time":
         a.hover, a.hover_voltage_V = hover_point(veh, st, m.requirements.lift_margin * a.weight_N)
     a.requirements = requirement_values(p, a)
@@ -385,19 +424,27 @@ def flight_time_s(mission: Mission, electrical_power_W: float) -> float:
 
 
 def objective_value(p: CoupledProblem, a: CoupledAnalysis) -> float:
-    """What the search minimises: -(lift / weight), or -(flight time at hover) / 1 min."""
+    """What the search minimises: -(lift / weight), or -(flight time at hover) / 1 min.
+
+    On the battery: -(the least full-throttle lift / weight of :func:`cell_checks`, the worst climb
+    margin), or -(the estimated flight, :func:`estimated_flight_time_s`) / 1 min.
+    """
     if p.mission.requirements.objective == "max-flight-time":
         if a.hover is None:
             return 0.0
+        if p.on_battery:
+            return -estimated_flight_time_s(a.vehicle, a.hover, a.hover_throttle, a.cell.hover_state_of_charge) / 60.0
         return -flight_time_s(p.mission, a.hover.electrical_power_W) / 60.0
+    if p.on_battery:
+        return -a.cell.min_lift_N / a.weight_N
     return -a.steady.total_lift_N / a.weight_N
 
 
 def constraint_vector(a: CoupledAnalysis) -> np.ndarray:
-    """The requirements in ``REQUIREMENTS`` order (>= 0 holds); without an operating point -1 for
-    each one that could not be evaluated (the linkage's is evaluated first, from the lengths)."""
+    """The requirements in the search's order (``a.names``; >= 0 holds); without an operating point
+    -1 for each one that could not be evaluated (the linkage's is evaluated first, from the lengths)."""
     return np.array([a.requirements.get(k, -1.0) if a.ok or k in a.requirements else -1.0
-                     for k in REQUIREMENTS], float)
+                     for k in a.names], float)
 
 
 def violation(a: CoupledAnalysis) -> float:

@@ -7,7 +7,7 @@ field declares its unit, range and meaning once, in its metadata (``design._spec
 the validation and the TOML writer read. A bad file gets one line naming the file and the key.
 
 Sections: ``[vehicle]`` (mass budget, Sec. IV-A), ``[actuator]`` (motor preset, voltage, the
-operating point of Fig. 9), ``[battery]``, ``[requirements]`` (Sec. IV-A: the peak at the crank
+operating point of Fig. 9), ``[battery]`` (the cell, :class:`MissionBattery`), ``[requirements]`` (Sec. IV-A: the peak at the crank
 speed, P = P_o, L >= m g, the lock reached), ``[search]`` (optimizer settings) and ``[bounds]``
 (the range of every design variable, or its fixed value).
 
@@ -18,17 +18,24 @@ docs/default-design.md). A design's vehicle mass is the sum of the components pl
 ``n_wings x (M_w - allowance)``, with M_w the design's wing mass (``wing.geometry.mass_properties``):
 a heavier wing adds its excess, a lighter one saves the difference. A wing of exactly the
 allowance gives the paper's 22.1 g; the embedded default's 0.31 g wings give 22.29 g.
+
+The battery's mass is the cell's (``[battery]``: a preset of ``actuator/data/batteries.toml``,
+default the 3.6 g one-cell LiPo ``lipo-1s-50mah``, with any of its keys replaced), counted once:
+``vehicle.battery_mass_kg`` mirrors it. A file may give ``vehicle.battery_mass_kg`` instead of
+``battery.mass_kg`` (it then replaces the preset's mass), not both.
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field, fields, replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from flapmech.actuator.battery import DEFAULT_BATTERY, battery_from_table, battery_toml, load_battery
+from flapmech.actuator.battery import Battery as Cell
 from flapmech.design import Drive, Springs, Wing
 from flapmech.document import Document
 from flapmech.errors import InputError
@@ -44,6 +51,7 @@ OBJECTIVES = ("max-lift-margin", "min-power", "max-flight-time")
 METHODS = ("simultaneous", "iterative")
 DRIVES = ("ideal", "coupled")
 CODESIGN_STARTUPS = ("rest", "ramp")
+POWER_SOURCES = ("battery", "supply")
 
 @dataclass(frozen=True)
 class VehicleMasses(Section):
@@ -52,7 +60,10 @@ class VehicleMasses(Section):
     n_wings: int = spec("1", 1, 16, default=2, integer=True, doc="wings driven by the one actuator")
     motor_mass_kg: float = spec("kg", 0, 10, default=0.005, doc="KP-00 motor (Sec. IV-A)", toml_unit="g")
     gearbox_mass_kg: float = spec("kg", 0, 10, default=0.003, doc="two-stage gearbox (Sec. IV-A)", toml_unit="g")
-    battery_mass_kg: float = spec("kg", 0, 10, default=0.0036, doc="li-poly cell (Sec. IV-A)", toml_unit="g")
+    battery_mass_kg: float | None = spec("kg", 0, 10, default=None, toml_unit="g",
+                                         doc="the cell's mass: [battery] mass_kg (its preset's, 3.6 g: Sec. IV-A); "
+                                             "given here it replaces that, and [battery] may then give neither "
+                                             "mass_kg nor preset")
     control_mass_kg: float = spec("kg", 0, 10, default=0.0055, doc="control system (Sec. IV-A)", toml_unit="g")
     wings_frame_linkage_mass_kg: float = spec("kg", 0, 10, default=0.005,
                                                doc="wings + frame + four-bar (Sec. IV-A)", toml_unit="g")
@@ -63,8 +74,9 @@ class VehicleMasses(Section):
 
     @property
     def fixed_mass_kg(self) -> float:
-        """The components' sum (kg): the vehicle mass with wings of exactly the allowance."""
-        return (self.motor_mass_kg + self.gearbox_mass_kg + self.battery_mass_kg + self.control_mass_kg
+        """The components' sum (kg): the vehicle mass with wings of exactly the allowance (the
+        battery's is the mission's cell, :class:`Mission` sets it)."""
+        return (self.motor_mass_kg + self.gearbox_mass_kg + (self.battery_mass_kg or 0.0) + self.control_mass_kg
                 + self.wings_frame_linkage_mass_kg + self.payload_mass_kg)
 
     def mass_kg(self, wing_mass_kg: float) -> float:
@@ -87,24 +99,84 @@ class Actuator(Section):
                           "flywheel and double four-bar as they run (design the vehicle, [codesign])")
 
 
-@dataclass(frozen=True)
-class Battery(Section):
-    """The li-poly cell, for the endurance estimate only.
+#: The mission-only key of ``[battery]`` (the others are the cell's, :class:`flapmech.actuator.battery.Battery`).
+NOMINAL_VOLTAGE_DEFAULT = 3.7
+NOMINAL_VOLTAGE = spec("V", 0, 100, lo_open=True, default=NOMINAL_VOLTAGE_DEFAULT,
+                       doc="the ideal drive's endurance: capacity x this voltage / electrical power (an ideal "
+                           "converter to the motor's fixed voltage)").metadata
 
-    Assumption, not in the paper: a 3.6 g single-cell li-poly holds about 50 mAh at 3.7 V
-    nominal (0.185 Wh, 51 Wh/kg), the figure of the smallest hobby cells of that mass with their
-    leads and wrapping (bare cells reach 100-150 Wh/kg in larger sizes). Endurance =
-    capacity x nominal voltage / electrical input power, i.e. an ideal converter to the motor
-    voltage and the whole capacity usable.
+
+@dataclass(frozen=True)
+class MissionBattery:
+    """The vehicle's cell (``[battery]``) and the nominal voltage of the ideal drive's endurance.
+
+    ``cell`` is what a co-designed vehicle flies on (``actuator.drive = "coupled"``, its
+    ``[battery]``): open-circuit voltage against state of charge, internal resistance, cutoff,
+    capacity, mass. The ideal drive runs the motor at the fixed ``actuator.voltage_V`` and has no
+    cell model; its endurance is :attr:`energy_J` / electrical power, with ``energy_J`` =
+    capacity x ``nominal_voltage_V`` (assumption, not in the paper: 50 mAh at 3.7 V, 0.185 Wh,
+    51 Wh/kg, the smallest hobby cells of 3.6 g with their leads and wrapping).
     """
 
-    capacity_C: float = spec("C", 0, 1e7, lo_open=True, default=180.0, doc="charge capacity (50 mAh = 180 C)",
-                              toml_unit="mA*h")
-    nominal_voltage_V: float = spec("V", 0, 100, lo_open=True, default=3.7, doc="cell nominal voltage")
+    cell: Cell = field(default_factory=lambda: load_battery(DEFAULT_BATTERY))
+    nominal_voltage_V: float = NOMINAL_VOLTAGE_DEFAULT
+
+    def __post_init__(self):
+        if not isinstance(self.cell, Cell):
+            raise InputError(f"must be a Battery, got {type(self.cell).__name__}", key="battery")
+        object.__setattr__(self, "nominal_voltage_V", check_value(self.nominal_voltage_V, NOMINAL_VOLTAGE,
+                                                                  "battery.nominal_voltage_V"))
+
+    @property
+    def capacity_C(self) -> float:
+        """The cell's capacity (C)."""
+        return self.cell.capacity_C
+
+    @property
+    def mass_kg(self) -> float:
+        """The cell's mass (kg), the mass budget's battery."""
+        return self.cell.mass_kg
 
     @property
     def energy_J(self) -> float:
-        return self.capacity_C * self.nominal_voltage_V
+        """The ideal drive's battery energy (J): capacity x nominal voltage."""
+        return self.cell.capacity_C * self.nominal_voltage_V
+
+    def to_dict(self) -> dict:
+        b = self.cell
+        out = {f.name: getattr(b, f.name) for f in fields(b) if f.init and getattr(b, f.name) is not None}
+        out["ocv_table"] = [list(point) for point in b.ocv_table]
+        return {**out, "nominal_voltage_V": self.nominal_voltage_V}
+
+
+def _battery_from_table(data: dict, source: str | None) -> MissionBattery:
+    """``[battery]`` over its preset, the mass from ``vehicle.battery_mass_kg`` when that is given instead."""
+    raw = data.get("battery", {})
+    if not isinstance(raw, dict):
+        raise InputError("must be a table", key="battery", source=source)
+    raw = dict(raw)
+    nominal = raw.pop("nominal_voltage_V", NOMINAL_VOLTAGE_DEFAULT)
+    nominal = check_value(to_si(nominal, "V", key="battery.nominal_voltage_V", source=source), NOMINAL_VOLTAGE,
+                          "battery.nominal_voltage_V")
+    allowed = ("preset", *(f.name for f in fields(Cell) if f.init))
+    for key in raw:
+        if key not in allowed:
+            raise InputError(f"unknown key; allowed keys in [battery]: {', '.join(sorted((*allowed, 'nominal_voltage_V')))}",
+                             key=f"battery.{key}", source=source)
+    vehicle = data.get("vehicle", {})
+    if isinstance(vehicle, dict) and "battery_mass_kg" in vehicle:
+        given = [k for k in ("mass_kg", "preset") if k in raw]
+        if given:
+            raise InputError(f"the battery's mass is given twice: here and by battery.{given[0]}; give only "
+                             "battery.mass_kg (or battery.preset)", key="vehicle.battery_mass_kg", source=source)
+        raw["mass_kg"] = vehicle["battery_mass_kg"]
+    try:
+        cell = battery_from_table(raw, "battery", source)
+    except InputError as err:  # the mass came from [vehicle]: name it there
+        if err.key == "battery.mass_kg" and "mass_kg" not in data.get("battery", {}):
+            raise InputError(err.message, key="vehicle.battery_mass_kg", source=source) from None
+        raise
+    return MissionBattery(cell, float(nominal))
 
 
 @dataclass(frozen=True)
@@ -187,6 +259,15 @@ class Codesign(Section):
     transmission_angle_min_rad: float = spec("rad", 0, math.pi / 2, lo_open=True, default=math.radians(40.0),
                                              toml_unit="deg", doc="the four-bars' transmission angle stays within "
                                                                   "[this, 180 deg - this] over a turn")
+    power_source: str = spec("", choices=POWER_SOURCES, default="battery",
+                             doc="battery: the mission's [battery] cell behind the motor driver, checked from full "
+                                 "charge to cutoff; supply: the fixed actuator.voltage_V")
+    climb_margin: float | None = spec("1", 0, 100, default=None,
+                                      doc="battery: least full-throttle lift / weight at every state of charge "
+                                          "checked, on the branch the vehicle flies on and from a start-up at cutoff "
+                                          "(default: requirements.lift_margin)")
+    starts: int | None = spec("1", 1, 100, integer=True, default=None,
+                              doc="starts of the co-design's search (default: search.starts)")
     max_evaluations: int = spec("1", 16, 100000, integer=True, default=160,
                                 doc="coupled operating points per start of the derivative-free search (at least "
                                     "the free variables + 2)")
@@ -349,12 +430,31 @@ def _normalise_bounds(raw: dict, source: str | None = None) -> dict:
 # The mission
 # --------------------------------------------------------------------------------------------
 
-_SECTIONS = {"vehicle": VehicleMasses, "actuator": Actuator, "battery": Battery, "requirements": Requirements,
+_SECTIONS = {"vehicle": VehicleMasses, "actuator": Actuator, "requirements": Requirements,
              "search": Search, "codesign": Codesign}
 
 
 def _replace_bounds(mission, val):
     return val if isinstance(val, Bounds) else Bounds({**mission.bounds.ranges, **val})
+
+
+def _replace_battery(mission, val) -> MissionBattery:
+    """A MissionBattery, a cell (:class:`flapmech.actuator.battery.Battery`), or a dict of their fields."""
+    if isinstance(val, MissionBattery):
+        return val
+    if isinstance(val, Cell):
+        return MissionBattery(val, mission.battery.nominal_voltage_V)
+    if not isinstance(val, dict):
+        raise InputError(f"must be a Battery or a dict of its fields, got {type(val).__name__}", key="battery")
+    val = dict(val)
+    nominal = val.pop("nominal_voltage_V", mission.battery.nominal_voltage_V)
+    try:
+        cell = mission.battery.cell.with_changes(**val) if val else mission.battery.cell
+    except TypeError:
+        raise InputError(f"unknown key among {', '.join(sorted(val))}", key="battery") from None
+    except InputError as err:
+        raise InputError(err.message, key=f"battery.{err.key}") from None
+    return MissionBattery(cell, nominal)
 
 
 @dataclass(frozen=True)
@@ -367,7 +467,7 @@ class Mission(Document):
     name: str = "mission"
     vehicle: VehicleMasses = field(default_factory=VehicleMasses)
     actuator: Actuator = field(default_factory=Actuator)
-    battery: Battery = field(default_factory=Battery)
+    battery: MissionBattery = field(default_factory=MissionBattery)
     requirements: Requirements = field(default_factory=Requirements)
     search: Search = field(default_factory=Search)
     codesign: Codesign = field(default_factory=Codesign)
@@ -377,6 +477,10 @@ class Mission(Document):
     keys_from_file: frozenset | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self):
+        if not isinstance(self.battery, MissionBattery):
+            raise InputError(f"must be a MissionBattery, got {type(self.battery).__name__}", key="battery")
+        if self.vehicle.battery_mass_kg != self.battery.mass_kg:  # one battery mass: the cell's
+            object.__setattr__(self, "vehicle", replace(self.vehicle, battery_mass_kg=self.battery.mass_kg))
         if self.requirements.objective == "max-flight-time" and self.actuator.drive != "coupled":
             raise InputError("max-flight-time throttles the coupled drive train; with actuator.drive = 'ideal' "
                              "use min-power (the least power at L = margin m g)", key="requirements.objective")
@@ -391,26 +495,44 @@ class Mission(Document):
                              key="requirements.objective")
 
     KIND = "mission"
-    EXTRA_KEYS = ("bounds",)
+    EXTRA_KEYS = ("battery", "bounds")
 
     def replace(self, **changes) -> "Mission":
         """A copy with sections or fields changed: ``replace(vehicle=dict(payload_mass_kg=0.01))``.
 
-        ``bounds=dict(span_m=(0.05, 0.2))`` changes only the variables given.
+        ``bounds=dict(span_m=(0.05, 0.2))`` changes only the variables given; ``battery=dict(...)``
+        the cell's fields given (``nominal_voltage_V`` too); ``vehicle=dict(battery_mass_kg=m)`` is
+        the cell's mass.
         """
+        vehicle = changes.get("vehicle")
+        if isinstance(vehicle, dict) and "battery_mass_kg" in vehicle:
+            vehicle = dict(vehicle)
+            mass = vehicle.pop("battery_mass_kg")
+            battery = changes.get("battery", {})
+            if not isinstance(battery, dict) or "mass_kg" in battery:
+                raise InputError("the battery's mass is given twice: give battery=dict(mass_kg=...)",
+                                 key="vehicle.battery_mass_kg")
+            changes = {**changes, "vehicle": vehicle, "battery": {**battery, "mass_kg": mass}}
         return super().replace(**changes)
 
     def replace_special(self) -> dict:
-        return {"bounds": _replace_bounds}
+        return {"bounds": _replace_bounds, "battery": _replace_battery}
 
     def to_dict(self) -> dict:
         """Nested plain dict of SI values; bounds as [lo, hi] (fixed: one value, auto: "auto")."""
         bounds = {k: ("auto" if r is None else (r[0] if r[0] == r[1] else list(r))) for k, r in self.bounds.ranges.items()}
-        return {"name": self.name, **self.sections_dict(skip_none=False), "bounds": bounds}
+        return {"name": self.name, **self.sections_dict(skip_none=False), "battery": self.battery.to_dict(),
+                "bounds": bounds}
+
+    def to_toml(self) -> str:
+        """The mission as TOML; the battery's mass is written once, in ``[battery]``."""
+        lines = super().to_toml().split("\n")
+        return "\n".join(line for line in lines if not line.startswith("battery_mass_kg ="))
 
     @classmethod
     def extra_from_dict(cls, data: dict, source: str | None) -> dict:
-        return {"bounds": Bounds(_normalise_bounds(data.get("bounds", {}), source))}
+        return {"battery": _battery_from_table(data, source),
+                "bounds": Bounds(_normalise_bounds(data.get("bounds", {}), source))}
 
     def validate(self, source: str | None) -> None:
         """The actuator's motor loads."""
@@ -418,14 +540,17 @@ class Mission(Document):
 
     @classmethod
     def prepare_file(cls, data: dict, path: Path) -> tuple[dict, dict]:
-        """A relative motor file is looked up beside the mission file."""
-        motor = data.get("actuator", {}).get("motor") if isinstance(data.get("actuator"), dict) else None
-        if isinstance(motor, str) and (motor.endswith(".toml") or "/" in motor) and not Path(motor).is_absolute():
-            data["actuator"]["motor"] = str(path.parent / motor)
+        """A relative motor file, or battery file (``battery.preset``), is looked up beside the mission file."""
+        for sec, key in (("actuator", "motor"), ("battery", "preset")):
+            name = data.get(sec, {}).get(key) if isinstance(data.get(sec), dict) else None
+            if isinstance(name, str) and (name.endswith(".toml") or "/" in name) and not Path(name).is_absolute():
+                data[sec][key] = str(path.parent / name)
         return data, {}
 
     def extra_toml(self) -> list[str]:
-        lines = ["[bounds]  # [lo, hi]: optimized between; one value: fixed"]
+        cell = battery_toml(self.battery.cell, "battery")
+        lines = [*cell, f"nominal_voltage_V = {toml_value(self.battery.nominal_voltage_V, NOMINAL_VOLTAGE)}  "
+                        f"# {NOMINAL_VOLTAGE['doc']}", "", "[bounds]  # [lo, hi]: optimized between; one value: fixed"]
         for name in ALL_VARIABLE_NAMES:
             spec, r = _VAR[name], self.bounds[name]
             if r is None:
@@ -486,4 +611,13 @@ def field_table(section: str) -> list[dict]:
     if section == "bounds":
         return [dict(name=v.name, unit=v.unit, default=DEFAULT_BOUNDS[v.name], doc=v.doc)
                 for v in VARIABLES + DRIVE_VARIABLES]
+    if section == "battery":
+        from flapmech.spec import range_text
+
+        cell = [dict(name="preset", unit="", allowed="a battery preset or a battery TOML file",
+                     default=DEFAULT_BATTERY, doc="the cell the other keys replace fields of")]
+        cell += [dict(name=f.name, unit=f.metadata["unit"], allowed=range_text(f.metadata), default=None,
+                      doc=f.metadata["doc"]) for f in fields(Cell) if f.init]
+        return cell + [dict(name="nominal_voltage_V", unit="V", allowed=range_text(NOMINAL_VOLTAGE),
+                            default=NOMINAL_VOLTAGE_DEFAULT, doc=NOMINAL_VOLTAGE["doc"])]
     return _field_table(_SECTIONS[section])

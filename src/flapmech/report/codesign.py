@@ -303,11 +303,14 @@ def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=N
 
 @lru_cache(maxsize=1)
 def default_codesign():
-    """The co-design of the default mission (``flapmech.optimize.codesign()``, serial; about 30 s),
-    computed once per process: the co-designed vehicle of ``flapmech reproduce``."""
-    from flapmech.optimize import codesign
+    """The co-design of the default mission at the paper's fixed 3.3 V (``codesign.power_source =
+    "supply"``, serial; about 30 s), computed once per process: the co-designed vehicle of
+    ``flapmech reproduce``, which runs every vehicle at the paper's voltage (the battery's co-design
+    is ``flapmech optimize --drive coupled``, docs/codesign.md)."""
+    from flapmech.optimize import codesign, default_mission
 
-    return codesign()
+    return codesign(default_mission().replace(actuator=dict(drive="coupled"), codesign=dict(
+        power_source="supply", starts=4, max_evaluations=160)))
 
 
 def step_codesign(run) -> None:
@@ -318,7 +321,7 @@ def step_codesign(run) -> None:
     ideal = run.optimized().get("peak-power")
     if ideal is None:  # a report on a user's design has no optimized design to compare
         return
-    run.say("co-designing the vehicle on the coupled drive train (the default mission; ~30 s)")
+    run.say("co-designing the vehicle on the coupled drive train (the default mission at 3.3 V; ~30 s)")
     result = default_codesign()
     page = run.page
     note = (f"The co-design (<code>flapmech optimize --drive coupled</code>, {result.evaluations} operating points "
