@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 
 import pytest
 
@@ -174,7 +173,8 @@ def test_an_infeasible_co_design_exits_1_with_what_binds(tmp_path, capsys):
     mission = tmp_path / "heavy.toml"
     mission.write_text('[actuator]\ndrive = "coupled"\n[vehicle]\npayload_mass_kg = "30 g"\n'
                        '[codesign]\nstarts = 1\nmax_evaluations = 16\n')
-    assert main(["optimize", str(mission), "--out", str(tmp_path / "v.toml"), "--json"]) == 1
+    start = START.save(tmp_path / "start.toml")
+    assert main(["optimize", str(mission), "--start", str(start), "--out", str(tmp_path / "v.toml"), "--json"]) == 1
     out, err = capsys.readouterr()
     line = err.strip().splitlines()
     assert len(line) == 1 and "not feasible" in line[0] and "relax" in line[0]

@@ -321,6 +321,10 @@ def mission_show(
             for k, v in vals.items():
                 key = f"{sec}.{k}"
                 src = "embedded default" if given is None else ("file" if key in given else "default")
+                if key in ("battery.source", "battery.name"):  # the cell's label and references: `mission export` writes them
+                    continue
+                if key == "battery.ocv_table":
+                    v = f"{len(v)} points, {v[0][1]:g}-{v[-1][1]:g} V"
                 tab.add_row(key, f"{v:.6g}" if isinstance(v, float) else str(v), src)
         else:
             tab.add_row(sec, str(vals), "")

@@ -368,7 +368,9 @@ def judge(p: CoupledProblem, a: CoupledAnalysis) -> tuple[bool, str, str]:
                   stability=f"largest |Floquet multiplier| {st.floquet_max_abs:.3g}",
                   **_cell_details(p, a)).get(name, f"margin {c[k]:+.3g}")
     if c[k] < 0.0:
-        return False, name, f"{_WHAT[name]} fails: {detail}; {_RELAX[name]}"
+        others = [n for n, v in zip(a.names, c) if v < 0.0 and n != name]
+        also = f"; also short: {', '.join(others)}" if others else ""
+        return False, name, f"{_WHAT[name]} fails: {detail}; {_RELAX[name]}{also}"
     if not a.package.feasible:
         return False, "build", "; ".join(a.package.problems)
     if a.flight is not None and not a.flight.feasible:

@@ -34,10 +34,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from flapmech.actuator.battery import DEFAULT_BATTERY, battery_from_table, battery_toml, load_battery
-from flapmech.actuator.battery import Battery as Cell
+from flapmech.actuator.battery import battery_toml
 from flapmech.design import Drive, Springs, Wing
 from flapmech.document import Document
+from flapmech.optimize.mission_cell import (NOMINAL_VOLTAGE, MissionBattery, battery_field_table,
+                                            mission_battery_from_table, replace_mission_battery)
 from flapmech.errors import InputError
 from flapmech.spec import (TEXT, Section, check_value, error_message,
                            spec, toml_value)
@@ -97,86 +98,6 @@ class Actuator(Section):
     drive: str = spec("", choices=DRIVES, default="ideal",
                       doc="ideal: the paper's constant-speed sinusoid (design the wing); coupled: the motor, gearbox, "
                           "flywheel and double four-bar as they run (design the vehicle, [codesign])")
-
-
-#: The mission-only key of ``[battery]`` (the others are the cell's, :class:`flapmech.actuator.battery.Battery`).
-NOMINAL_VOLTAGE_DEFAULT = 3.7
-NOMINAL_VOLTAGE = spec("V", 0, 100, lo_open=True, default=NOMINAL_VOLTAGE_DEFAULT,
-                       doc="the ideal drive's endurance: capacity x this voltage / electrical power (an ideal "
-                           "converter to the motor's fixed voltage)").metadata
-
-
-@dataclass(frozen=True)
-class MissionBattery:
-    """The vehicle's cell (``[battery]``) and the nominal voltage of the ideal drive's endurance.
-
-    ``cell`` is what a co-designed vehicle flies on (``actuator.drive = "coupled"``, its
-    ``[battery]``): open-circuit voltage against state of charge, internal resistance, cutoff,
-    capacity, mass. The ideal drive runs the motor at the fixed ``actuator.voltage_V`` and has no
-    cell model; its endurance is :attr:`energy_J` / electrical power, with ``energy_J`` =
-    capacity x ``nominal_voltage_V`` (assumption, not in the paper: 50 mAh at 3.7 V, 0.185 Wh,
-    51 Wh/kg, the smallest hobby cells of 3.6 g with their leads and wrapping).
-    """
-
-    cell: Cell = field(default_factory=lambda: load_battery(DEFAULT_BATTERY))
-    nominal_voltage_V: float = NOMINAL_VOLTAGE_DEFAULT
-
-    def __post_init__(self):
-        if not isinstance(self.cell, Cell):
-            raise InputError(f"must be a Battery, got {type(self.cell).__name__}", key="battery")
-        object.__setattr__(self, "nominal_voltage_V", check_value(self.nominal_voltage_V, NOMINAL_VOLTAGE,
-                                                                  "battery.nominal_voltage_V"))
-
-    @property
-    def capacity_C(self) -> float:
-        """The cell's capacity (C)."""
-        return self.cell.capacity_C
-
-    @property
-    def mass_kg(self) -> float:
-        """The cell's mass (kg), the mass budget's battery."""
-        return self.cell.mass_kg
-
-    @property
-    def energy_J(self) -> float:
-        """The ideal drive's battery energy (J): capacity x nominal voltage."""
-        return self.cell.capacity_C * self.nominal_voltage_V
-
-    def to_dict(self) -> dict:
-        b = self.cell
-        out = {f.name: getattr(b, f.name) for f in fields(b) if f.init and getattr(b, f.name) is not None}
-        out["ocv_table"] = [list(point) for point in b.ocv_table]
-        return {**out, "nominal_voltage_V": self.nominal_voltage_V}
-
-
-def _battery_from_table(data: dict, source: str | None) -> MissionBattery:
-    """``[battery]`` over its preset, the mass from ``vehicle.battery_mass_kg`` when that is given instead."""
-    raw = data.get("battery", {})
-    if not isinstance(raw, dict):
-        raise InputError("must be a table", key="battery", source=source)
-    raw = dict(raw)
-    nominal = raw.pop("nominal_voltage_V", NOMINAL_VOLTAGE_DEFAULT)
-    nominal = check_value(to_si(nominal, "V", key="battery.nominal_voltage_V", source=source), NOMINAL_VOLTAGE,
-                          "battery.nominal_voltage_V")
-    allowed = ("preset", *(f.name for f in fields(Cell) if f.init))
-    for key in raw:
-        if key not in allowed:
-            raise InputError(f"unknown key; allowed keys in [battery]: {', '.join(sorted((*allowed, 'nominal_voltage_V')))}",
-                             key=f"battery.{key}", source=source)
-    vehicle = data.get("vehicle", {})
-    if isinstance(vehicle, dict) and "battery_mass_kg" in vehicle:
-        given = [k for k in ("mass_kg", "preset") if k in raw]
-        if given:
-            raise InputError(f"the battery's mass is given twice: here and by battery.{given[0]}; give only "
-                             "battery.mass_kg (or battery.preset)", key="vehicle.battery_mass_kg", source=source)
-        raw["mass_kg"] = vehicle["battery_mass_kg"]
-    try:
-        cell = battery_from_table(raw, "battery", source)
-    except InputError as err:  # the mass came from [vehicle]: name it there
-        if err.key == "battery.mass_kg" and "mass_kg" not in data.get("battery", {}):
-            raise InputError(err.message, key="vehicle.battery_mass_kg", source=source) from None
-        raise
-    return MissionBattery(cell, float(nominal))
 
 
 @dataclass(frozen=True)
@@ -438,25 +359,6 @@ def _replace_bounds(mission, val):
     return val if isinstance(val, Bounds) else Bounds({**mission.bounds.ranges, **val})
 
 
-def _replace_battery(mission, val) -> MissionBattery:
-    """A MissionBattery, a cell (:class:`flapmech.actuator.battery.Battery`), or a dict of their fields."""
-    if isinstance(val, MissionBattery):
-        return val
-    if isinstance(val, Cell):
-        return MissionBattery(val, mission.battery.nominal_voltage_V)
-    if not isinstance(val, dict):
-        raise InputError(f"must be a Battery or a dict of its fields, got {type(val).__name__}", key="battery")
-    val = dict(val)
-    nominal = val.pop("nominal_voltage_V", mission.battery.nominal_voltage_V)
-    try:
-        cell = mission.battery.cell.with_changes(**val) if val else mission.battery.cell
-    except TypeError:
-        raise InputError(f"unknown key among {', '.join(sorted(val))}", key="battery") from None
-    except InputError as err:
-        raise InputError(err.message, key=f"battery.{err.key}") from None
-    return MissionBattery(cell, nominal)
-
-
 @dataclass(frozen=True)
 class Mission(Document):
     """What the design optimizer works to: vehicle, actuator, battery, requirements, bounds.
@@ -516,7 +418,7 @@ class Mission(Document):
         return super().replace(**changes)
 
     def replace_special(self) -> dict:
-        return {"bounds": _replace_bounds, "battery": _replace_battery}
+        return {"bounds": _replace_bounds, "battery": replace_mission_battery}
 
     def to_dict(self) -> dict:
         """Nested plain dict of SI values; bounds as [lo, hi] (fixed: one value, auto: "auto")."""
@@ -531,8 +433,20 @@ class Mission(Document):
 
     @classmethod
     def extra_from_dict(cls, data: dict, source: str | None) -> dict:
-        return {"battery": _battery_from_table(data, source),
+        return {"battery": mission_battery_from_table(data, source),
                 "bounds": Bounds(_normalise_bounds(data.get("bounds", {}), source))}
+
+    @classmethod
+    def from_file_table(cls, data, path: Path, *, require_keys: bool = True):
+        """As :meth:`Document.from_file_table`; the keys given also name what they set: the cell
+        (``battery.cell``) from any of its keys, the budget's ``vehicle.battery_mass_kg`` from the cell's mass."""
+        doc = super().from_file_table(data, path, require_keys=require_keys)
+        keys = set(doc.keys_from_file)
+        if any(k.startswith("battery.") and k != "battery.nominal_voltage_V" for k in keys):
+            keys.add("battery.cell")
+        if keys & {"battery.mass_kg", "battery.preset"}:
+            keys.add("vehicle.battery_mass_kg")
+        return replace(doc, keys_from_file=frozenset(keys))
 
     def validate(self, source: str | None) -> None:
         """The actuator's motor loads."""
@@ -612,12 +526,5 @@ def field_table(section: str) -> list[dict]:
         return [dict(name=v.name, unit=v.unit, default=DEFAULT_BOUNDS[v.name], doc=v.doc)
                 for v in VARIABLES + DRIVE_VARIABLES]
     if section == "battery":
-        from flapmech.spec import range_text
-
-        cell = [dict(name="preset", unit="", allowed="a battery preset or a battery TOML file",
-                     default=DEFAULT_BATTERY, doc="the cell the other keys replace fields of")]
-        cell += [dict(name=f.name, unit=f.metadata["unit"], allowed=range_text(f.metadata), default=None,
-                      doc=f.metadata["doc"]) for f in fields(Cell) if f.init]
-        return cell + [dict(name="nominal_voltage_V", unit="V", allowed=range_text(NOMINAL_VOLTAGE),
-                            default=NOMINAL_VOLTAGE_DEFAULT, doc=NOMINAL_VOLTAGE["doc"])]
+        return battery_field_table()
     return _field_table(_SECTIONS[section])
