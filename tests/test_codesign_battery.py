@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import pytest
 
 from flapmech.actuator.battery import load_battery
@@ -10,7 +9,7 @@ from flapmech.design import default_design
 from flapmech.errors import InputError
 from flapmech.optimize import codesign, default_mission, load_mission, mission_to_toml
 from flapmech.optimize.coupled import CELL_REQUIREMENTS, CoupledProblem, analyse, constraint_vector, violation
-from flapmech.solvers.drivetrain import Rest, drivetrain_steady_state
+from flapmech.solvers.drivetrain import Rest, Warm, drivetrain_steady_state
 from flapmech.vehicle import vehicle_at
 
 #: A cheap co-design on the cell: one start, the fewest candidates, 8 blade elements.
@@ -179,3 +178,30 @@ def test_an_infeasible_co_design_exits_1_with_what_binds(tmp_path, capsys):
     line = err.strip().splitlines()
     assert len(line) == 1 and "not feasible" in line[0] and "relax" in line[0]
     assert '"feasible": false' in out
+
+
+#: A candidate the default mission's search reached (2 starts of 120 candidates): it flies from full
+#: charge to within half a per cent of its weight at cutoff, so it hovers at lift_margin 0.9.
+NEAR_OPTIMUM = {'span_m': 0.16, 'aspect_ratio': 2.5, 'holder_inertia_kg_m2': 9.36662e-06, 'K_f1_Nm_per_rad': 0.0535282,
+                'K_f2_Nm_per_rad3': 0.000203143, 'K_r1_Nm_per_rad': 0.00485234, 'K_r2_Nm_per_rad3': 2.56767e-05,
+                'K_r3_Nm_per_rad': 0.188444, 'gear_ratio': 36.3947, 'flywheel_radius_m': 0.012,
+                'linkage_crank_m': 0.0032959, 'linkage_rocker_m': 0.00547013}
+
+
+def test_the_flight_estimate_is_a_hover_at_mid_charge():
+    """max-flight-time's estimate: the throttle that holds lift = margin x weight at state of charge 0.5
+    on the flown branch (an independent solve at that throttle lifts exactly that), and the cell
+    current there held to cutoff."""
+    m = default_mission().replace(actuator=dict(drive="coupled"), requirements=dict(
+        objective="max-flight-time", lift_margin=0.9))
+    p = CoupledProblem.create(m)
+    a = analyse(p, {**p.start_values(), **NEAR_OPTIMUM})
+    assert a.ok and a.requirements["hover"] > 0 and 0 < a.hover_throttle < 1
+    soc = a.cell.hover_state_of_charge
+    again = drivetrain_steady_state(vehicle_at(a.vehicle, soc, a.hover_throttle), start=Warm(a.cell.flown[1].steady))
+    assert again.total_lift_N == pytest.approx(0.9 * a.weight_N, rel=1e-4)
+    current = a.hover_throttle * again.mean_current_A  # the averaged driver: the cell delivers d i
+    b = a.vehicle.battery
+    expect = b.capacity_C * (1 - b.state_of_charge_at_cutoff(current)) / current
+    assert -60 * a.objective == pytest.approx(expect, rel=1e-3)
+    assert 60 < expect < 3600
