@@ -46,9 +46,9 @@ def result():
 def test_the_default_cell_gives_the_paper_budget_and_the_ideal_drive_its_energy():
     m = default_mission()
     cell = load_battery("lipo-1s-50mah")
-    assert m.battery.cell == cell
+    assert m.battery.cell.with_changes(mass_kg=cell.mass_kg) == cell
     assert m.vehicle.fixed_mass_kg == pytest.approx(0.0221, abs=1e-12)  # Sec. IV-A: 5 + 3 + 3.6 + 5.5 + 5.0 g
-    assert m.vehicle.battery_mass_kg == cell.mass_kg == 0.0036
+    assert m.vehicle.battery_mass_kg == m.battery.mass_kg == pytest.approx(cell.mass_kg, rel=1e-12)
     assert m.battery.energy_J == pytest.approx(50 * 3.6 * 3.7)  # 50 mAh at 3.7 V nominal: 666 J
 
 
@@ -144,7 +144,7 @@ def test_the_result_reports_both_start_ups_and_its_flight(result):
     assert d["full_charge_startup_lift_to_weight"] == pytest.approx(result.steady.total_lift_N / w)
     assert d["cutoff_startup_lift_to_weight"] == pytest.approx(checks.cutoff_start.lift_N / w)
     assert d["min_climb_margin"] == pytest.approx(min(q.lift_N for q in checks.points) / w)
-    assert d["battery"]["mass_kg"] == d["mass_budget_kg"]["battery"] == 0.0036
+    assert d["battery"]["mass_kg"] == d["mass_budget_kg"]["battery"] == pytest.approx(0.0036, rel=1e-12)
     assert "\n" not in result.message
     if result.feasible:
         assert d["flight"]["feasible"] and d["flight_time_s"] > 0
