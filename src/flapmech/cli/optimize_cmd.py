@@ -68,8 +68,9 @@ def optimize_cmd(
         None, "--drive", metavar="ideal|coupled",
         help="ideal: the paper's optimizer, one wing for a constant-speed sinusoidal drive; coupled: co-design "
              "the vehicle (wing, springs, gear ratio, flywheel, a buildable four-bar) on the coupled drive train, "
-             "judged where a start from rest takes it (the mission's [codesign]). Default: the mission's "
-             "actuator.drive."),
+             "judged where a start from rest takes it, on the mission's [battery] from full charge to cutoff "
+             "(the mission's [codesign]); exit status 1, with the binding requirement and what would relax it, "
+             "when no vehicle meets every requirement. Default: the mission's actuator.drive."),
     scheduler: Optional[str] = typer.Option(
         None, "--scheduler", metavar="serial|processes|local|tcp://HOST:PORT",
         help="Where the co-design's starts run (as `flapmech explore`): this process, a process pool, a local "
