@@ -13,7 +13,9 @@ L >= m g; the scheme repeats until the three agree. Here:
 - :mod:`~flapmech.optimize.optimizer`: :func:`optimize` (search, re-solve at full resolution,
   transient re-check, :class:`DesignSummary`), :func:`paper_designs`.
 - :mod:`~flapmech.optimize.coupled` and :mod:`~flapmech.optimize.codesign`: the vehicle
-  co-designed on the coupled drive train (``actuator.drive = "coupled"``): :func:`codesign`.
+  co-designed on the coupled drive train (``actuator.drive = "coupled"``): :func:`codesign`;
+  :mod:`~flapmech.optimize.cell`: on the mission's battery, from full charge to cutoff
+  (:mod:`~flapmech.optimize.mission_cell`: the mission's ``[battery]``).
 
 >>> import flapmech.optimize as opt
 >>> res = opt.optimize(opt.default_mission(), "peak-power")      # doctest: +SKIP
