@@ -25,7 +25,8 @@ OPTIMIZE_JSON_KEYS = ("feasible", "binding_constraint", "reason", "total_lift_N"
                       "frequency_hz", "mean_input_power_W", "actuator_power_W", "flap_amplitude_deg",
                       "design_file")
 #: Keys both drives print, after ``drive``; the co-design's ``total_lift_N`` is the coupled
-#: drive train's from the mission's start-up, which ``flapmech drivetrain DESIGN_FILE --json`` reproduces.
+#: drive train's from the mission's start-up, which ``flapmech drivetrain DESIGN_FILE --json`` reproduces
+#: (on the battery with ``--state-of-charge 1``).
 SHARED_JSON_KEYS = ("drive", "feasible", "binding_constraint", "reason", "total_lift_N", "vehicle_weight_N",
                     "mass_budget_kg", "mean_crank_speed_hz", "speed_ripple", "gear_ratio", "flywheel_inertia_kg_m2",
                     "flywheel_mass_kg", "electrical_power_W", "flight_time_s", "flap_amplitude_deg", "design_file")

@@ -119,8 +119,11 @@ def _better(a: CoupledAnalysis, b: CoupledAnalysis | None) -> bool:
 class CoDesignResult(Result):
     """The co-designed vehicle, its operating point from the mission's start-up, and how it was found.
 
-    ``vehicle`` is what ``flapmech drivetrain VEHICLE`` solves (from the mission's start-up): its
-    total lift is ``total_lift_N``. The search runs at the start design's number of strips.
+    ``vehicle`` is what ``flapmech drivetrain VEHICLE`` solves (from the mission's start-up; on the
+    battery ``--state-of-charge 1``, its cell at full charge and full throttle): its total lift is
+    ``total_lift_N``. On the battery ``to_dict()`` adds the cell, the points checked from full charge
+    to cutoff (``cell_checks``), both start-ups' lift / weight, the least climb margin and the
+    hovering flight (``flight``, ``flight_time_s``; null unless every requirement holds). The search runs at the start design's number of strips.
     ``linkage_summary`` holds the vehicle's double four-bar's lengths, amplitude, harmonic
     distortion and transmission angles (SI), taken when the result is made.
     """
