@@ -27,7 +27,6 @@ default the 3.6 g one-cell LiPo ``lipo-1s-50mah``, with any of its keys replaced
 
 from __future__ import annotations
 
-import dataclasses
 import math
 import tomllib
 from dataclasses import dataclass, field, fields, replace
@@ -453,18 +452,6 @@ class Mission(Document):
         return {"battery": mission_battery_from_table(data, source),
                 "bounds": Bounds(_normalise_bounds(data.get("bounds", {}), source))}
 
-    @classmethod
-    def from_file_table(cls, data, path: Path, *, require_keys: bool = True):
-        """As :meth:`Document.from_file_table`; the keys given also name what they set: the cell
-        (``battery.cell``) from any of its keys, the budget's ``vehicle.battery_mass_kg`` from the cell's mass."""
-        doc = super().from_file_table(data, path, require_keys=require_keys)
-        keys = set(doc.keys_from_file)
-        if any(k.startswith("battery.") and k != "battery.nominal_voltage_V" for k in keys):
-            keys.add("battery.cell")
-        if keys & {"battery.mass_kg", "battery.preset"}:
-            keys.add("vehicle.battery_mass_kg")
-        return replace(doc, keys_from_file=frozenset(keys))
-
     def validate(self, source: str | None) -> None:
         """The actuator's motor loads."""
         _check_motor(self.actuator.motor, source)
@@ -480,17 +467,24 @@ class Mission(Document):
 
     @classmethod
     def from_file_table(cls, data, path: Path, *, require_keys: bool = True):
-        """As :meth:`Document.from_file_table`; the motor's and gearbox's masses left out of a file that
-        names its motor are that motor file's (the one place they are kept)."""
+        """As :meth:`Document.from_file_table`, and: the motor's and gearbox's masses left out of a file
+        that names its motor are that motor file's (the one place they are kept); the keys given also
+        name what they set: the cell (``battery.cell``) from any of its keys, the budget's
+        ``vehicle.battery_mass_kg`` from the cell's mass."""
         doc = super().from_file_table(data, path, require_keys=require_keys)
-        keys = doc.keys_from_file or frozenset()
+        keys = set(doc.keys_from_file or ())
+        if any(k.startswith("battery.") and k != "battery.nominal_voltage_V" for k in keys):
+            keys.add("battery.cell")
+        if keys & {"battery.mass_kg", "battery.preset"}:
+            keys.add("vehicle.battery_mass_kg")
+        doc = replace(doc, keys_from_file=frozenset(keys))
         if "actuator.motor" not in keys:
             return doc
         from flapmech.actuator.motor import load_motor
 
         motor = load_motor(doc.actuator.motor)
         masses = {k: getattr(motor, k) for k in ("motor_mass_kg", "gearbox_mass_kg") if f"vehicle.{k}" not in keys}
-        return dataclasses.replace(doc, vehicle=dataclasses.replace(doc.vehicle, **masses)) if masses else doc
+        return replace(doc, vehicle=replace(doc.vehicle, **masses)) if masses else doc
 
     def extra_toml(self) -> list[str]:
         cell = battery_toml(self.battery.cell, "battery")

@@ -35,7 +35,7 @@ from flapmech.errors import ConvergenceError, InputError, check_range
 from flapmech.solvers.drivetrain.results import DriveTrainSteadyState, WingCycle
 from flapmech.solvers.drivetrain.section import (SECTION_UNKNOWNS, Train, TrainMap, cached_linkage_vector,
                                                  next_state, robust_section)
-from flapmech.solvers.drivetrain.startup import (START_TYPES, Rest, Ramp, Resonant, Start, Warm,
+from flapmech.solvers.drivetrain.startup import (START_TYPES, Resonant, Start, Warm,
                                                  constant_speed_start, resonant_seed, settle, settled_from_rest,
                                                  vehicle_start, wing_resonance_hz)
 from flapmech.solvers.newton import Newton, newton
