@@ -56,6 +56,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.aero_cmd",
     "flapmech.cli.build_cmd",
     "flapmech.cli.vehicle_cmd",
+    "flapmech.cli.tolerance_cmd",
 )
 
 
