@@ -40,6 +40,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/codesign_bench.py
 	$(PY) benchmarks/report_bench.py
 	$(PY) benchmarks/aero_bench.py
+	$(PY) benchmarks/tolerance_bench.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build src/*.egg-info .pytest_cache

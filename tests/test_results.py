@@ -88,12 +88,14 @@ FACTORIES = {
     "ThrottleEnvelope": lambda get, tmp: _import("flapmech.solvers.drivetrain.envelope.envelope")(
         _import("flapmech.vehicle.default_vehicle")().replace(battery=FLAT_CELL), 0.15, states_of_charge=(1.0,),
         min_throttle=0.7),
+    "ToleranceStudy": lambda get, tmp: _import("flapmech.explore.tolerance.tolerance_study")(
+        samples=3, soc=None, scheduler="serial"),
 }
 
 #: The classes that have an axis to export along (time, frequency, crank speed, alpha, points, cases).
 WITH_AXIS = {"Simulation", "SteadyState", "FrequencyResponse", "AeroLoads", "SectionalPolar", "AeroSensitivity",
              "MotorCurves", "StudyRun", "DriveTrainSteadyState", "DriveTrainSweep", "LinkageLoads", "HoverFlight",
-             "ThrottleEnvelope"}
+             "ThrottleEnvelope", "ToleranceStudy"}
 
 #: What a result class does not yet offer: (class, check) -> why (an xfail).
 GAPS: dict = {}
