@@ -52,7 +52,8 @@ def wilson_interval(successes: int, n: int, z: float = _Z95) -> tuple[float, flo
     den = 1.0 + z * z / n
     centre = (p + z * z / (2 * n)) / den
     half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / den
-    return max(0.0, centre - half), min(1.0, centre + half)
+    # at p = 0 (or 1) the end is 0 (or 1) exactly; the formula leaves a rounding error there
+    return (0.0 if successes == 0 else max(0.0, centre - half)), (1.0 if successes == n else min(1.0, centre + half))
 
 
 # --------------------------------------------------------------------------------- one sample
