@@ -177,3 +177,12 @@ def test_the_command_refuses_a_bad_tolerance_file(tmp_path):
     p.write_text('[holder]\ninertia_fraction = -0.1\n')
     assert main(["tolerance", "--tolerances", str(p)]) == 2
     assert main(["tolerance", "--samples", "0"]) == 2
+
+
+def test_normal_samples_are_three_sigma_within_the_band():
+    from flapmech.explore.tolerance import _draw
+
+    u = _draw(np.random.default_rng(3), "normal", 20000, 3)
+    assert np.all(np.abs(u) <= 1.0)
+    assert np.std(u) == pytest.approx(1.0 / 3.0, rel=0.03)  # clipping at 3 sigma takes 0.3 % of the tails
+    assert np.mean(np.abs(u) == 1.0) == pytest.approx(0.0027, abs=0.0015)
