@@ -186,3 +186,15 @@ def test_normal_samples_are_three_sigma_within_the_band():
     assert np.all(np.abs(u) <= 1.0)
     assert np.std(u) == pytest.approx(1.0 / 3.0, rel=0.03)  # clipping at 3 sigma takes 0.3 % of the tails
     assert np.mean(np.abs(u) == 1.0) == pytest.approx(0.0027, abs=0.0015)
+
+
+def test_the_worst_case_alone_is_the_studys_corner(bench_serial):
+    """--worst-case runs the corner only; with as few samples as bench_serial's the study takes its
+    directions one-at-a-time too, so both land on the same corner and the same outcome."""
+    from flapmech.explore.tolerance import worst_case_study
+
+    r = worst_case_study(default_vehicle(), soc=None)
+    assert r.n_samples == 0 and r.sensitivity_method == bench_serial.sensitivity_method == "one-at-a-time"
+    assert json.dumps(r.to_dict()["worst_case"]) == json.dumps(bench_serial.to_dict()["worst_case"])
+    assert r.to_dict()["fraction_flying"] is None
+    r.plot()
