@@ -95,6 +95,13 @@ def _print_summary(study, plot) -> None:
                   + "; ".join(f"{s}: lift / weight {_num(r['lift_to_weight'])} at {_num(r['mean_crank_speed_hz'])} Hz"
                               for s, r in nom["states"].items())
                   + f" ({'flies' if nom['flies'] else 'does not fly'})")
+    q = Table(title="built quantities the model takes: nominal and interval (SI)")
+    for col in ("quantity", "nominal", "low", "high", "range"):
+        q.add_column(col, justify="left" if col == "quantity" else "right")
+    for name, (n0, lo, hi) in study.intervals.items():
+        q.add_row(name, f"{n0:.4g}", f"{lo:.4g}", f"{hi:.4g}",
+                  f"{100 * (lo / n0 - 1):+.3g} / {100 * (hi / n0 - 1):+.3g} %" if n0 else "")
+    console.print(q)
     if study.n_samples:
         lo, hi = study.fraction_flying_ci95
         console.print(f"{study.n_samples} samples ({study.distribution}, seed {study.seed}, {study.scheduler}): "

@@ -15,8 +15,8 @@ holders' masses scaled by their samples.
 
 The sensitivities are the slopes of a least-squares plane of the limiting lift / weight (the
 smallest over the states) on the normalized samples u: the change of lift / weight from nominal
-to the tolerance limit of each dimension, the others averaged over. With too few samples to fit
-(or for :func:`worst_case_study`) they are one-at-a-time central differences, (y(+1) - y(-1)) / 2.
+to the tolerance limit of each dimension, the others averaged over. With fewer than 4 (n + 1)
+converged samples for n dimensions (or for :func:`worst_case_study`) they are one-at-a-time central differences, (y(+1) - y(-1)) / 2.
 The worst case is the corner u_i = -sign(slope_i) of every dimension.
 """
 
@@ -40,6 +40,9 @@ __all__ = ["ToleranceStudy", "evaluate_samples", "tolerance_study", "wilson_inte
 
 #: The normal distribution's sigma, a fraction of the half-width: the band is +-3 sigma.
 NORMAL_SIGMA = 1.0 / 3.0
+#: The least converged samples per fitted coefficient for the regression; with fewer the plane
+#: fits the noise of a few samples (a branch jump is a large residual), so one-at-a-time instead.
+REGRESSION_SAMPLES_PER_COEFFICIENT = 4
 _Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 _OUTPUTS = ("mean_crank_speed_hz", "total_lift_N", "speed_ripple")
 
@@ -369,7 +372,7 @@ def _limiting(a: dict) -> np.ndarray:
 
 def _regression(u: np.ndarray, y: np.ndarray, keys) -> dict | None:
     ok = np.isfinite(y)
-    if ok.sum() <= u.shape[1] + 1:
+    if ok.sum() < REGRESSION_SAMPLES_PER_COEFFICIENT * (u.shape[1] + 1):
         return None
     A = np.hstack([np.ones((int(ok.sum()), 1)), u[ok]])
     coef, *_ = np.linalg.lstsq(A, y[ok], rcond=None)
