@@ -72,7 +72,6 @@ def evaluate_samples(vehicle, variables, states, rows) -> list[list[dict]]:
     lift, ripple, converged, stable, status, reason). Runs in worker processes; never raises: a
     four-bar that cannot be assembled is ``invalid``, anything unexpected ``error``, with its reason."""
     from flapmech.solvers.drivetrain import drivetrain_steady_state
-    from flapmech.solvers.drivetrain.solve import vehicle_start
     from flapmech.vehicle import vehicle_at
 
     out = []
@@ -86,11 +85,11 @@ def evaluate_samples(vehicle, variables, states, rows) -> list[list[dict]]:
                 r.update(status="invalid", reason=str(err))
             out.append(recs)
             continue
-        start = vehicle_start(v)
         for (_, soc), rec in zip(states, recs):
             try:
                 parts = v.parts() if soc is None else vehicle_at(v, soc)
-                st = drivetrain_steady_state(parts._replace(motor=perturbed_motor(parts.motor, factors)), start=start)
+                st = drivetrain_steady_state(parts._replace(motor=perturbed_motor(parts.motor, factors)),
+                                             start=_switch_on(v, soc))
                 rec.update({k: float(getattr(st, k)) for k in _OUTPUTS})
                 rec.update(converged=bool(st.converged), stable=bool(st.stable))
                 if not st.converged:
@@ -101,6 +100,14 @@ def evaluate_samples(vehicle, variables, states, rows) -> list[list[dict]]:
                 rec.update(status="error", reason=f"{type(err).__name__}: {' '.join(str(err).split())}")
         out.append(recs)
     return out
+
+
+def _switch_on(vehicle, soc):
+    """The start ``vehicle``'s ``[startup]`` names, on its bench supply (``soc`` None) or on its cell at
+    full throttle: the one choice of how a sample is switched on."""
+    from flapmech.solvers.drivetrain.solve import vehicle_start
+
+    return vehicle_start(vehicle)
 
 
 def _evaluate_batch(vehicle, variables, states, rows) -> list[list[dict]]:
@@ -323,10 +330,9 @@ class _Setup:
         """The charge at which the cell's terminal voltage reaches its cutoff at the nominal vehicle's
         mean motor current at full charge (0 where the nominal vehicle finds no operating point)."""
         from flapmech.solvers.drivetrain import drivetrain_steady_state
-        from flapmech.solvers.drivetrain.solve import vehicle_start
         from flapmech.vehicle import vehicle_at
 
-        full = drivetrain_steady_state(vehicle_at(vehicle, 1.0), start=vehicle_start(vehicle))
+        full = drivetrain_steady_state(vehicle_at(vehicle, 1.0), start=_switch_on(vehicle, 1.0))
         return vehicle.battery.state_of_charge_at_cutoff(full.mean_current_A) if full.converged else 0.0
 
     def weights(self, u: np.ndarray) -> np.ndarray:
