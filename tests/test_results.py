@@ -102,12 +102,14 @@ FACTORIES = {
         states_of_charge=(1.0,),
         min_throttle=0.7),
     "Calibration": lambda get, tmp: _calibration(),
+    "ToleranceStudy": lambda get, tmp: _import("flapmech.explore.tolerance.tolerance_study")(
+        samples=3, soc=None, scheduler="serial"),
 }
 
 #: The classes that have an axis to export along (time, frequency, crank speed, alpha, points, cases).
 WITH_AXIS = {"Simulation", "SteadyState", "FrequencyResponse", "AeroLoads", "SectionalPolar", "AeroSensitivity",
              "MotorCurves", "StudyRun", "DriveTrainSteadyState", "DriveTrainSweep", "LinkageLoads", "HoverFlight",
-             "ThrottleEnvelope", "Calibration"}
+             "ThrottleEnvelope", "Calibration", "ToleranceStudy"}
 
 #: What a result class does not yet offer: (class, check) -> why (an xfail).
 GAPS: dict = {}

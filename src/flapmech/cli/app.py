@@ -61,6 +61,7 @@ _COMMAND_MODULES = (
     "flapmech.cli.build_cmd",
     "flapmech.cli.vehicle_cmd",
     "flapmech.cli.calibrate_cmd",
+    "flapmech.cli.tolerance_cmd",
 )
 
 
