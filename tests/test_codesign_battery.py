@@ -175,7 +175,7 @@ def test_an_infeasible_co_design_exits_1_with_what_binds(tmp_path, capsys):
     start = START.save(tmp_path / "start.toml")
     assert main(["optimize", str(mission), "--start", str(start), "--out", str(tmp_path / "v.toml"), "--json"]) == 1
     out, err = capsys.readouterr()
-    line = err.strip().splitlines()
+    line = [ln for ln in err.strip().splitlines() if not ln.startswith("flapmech: [")]  # not the stage lines
     assert len(line) == 1 and "not feasible" in line[0] and "relax" in line[0]
     assert '"feasible": false' in out
 

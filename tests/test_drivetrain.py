@@ -7,7 +7,6 @@ stroke and the crank speed swings by more than its mean, which is where the coup
 Eight strips: exactness, not resolution, is tested here.
 """
 
-import dataclasses
 import json
 import math
 
@@ -431,8 +430,7 @@ def test_cli_non_convergence_exit_1_unless_json(cli, light_file, monkeypatch):
     real = dtm.drivetrain_steady_state
 
     def hopeless(vehicle, start=None, method=None):
-        return real(vehicle, start=dataclasses.replace(start, transient_revolutions=0),
-                    method=DriveTrainShooting(tol=1e-300, max_iterations=1))
+        return real(vehicle, start=start, method=DriveTrainShooting(tol=1e-300, max_iterations=1))
 
     monkeypatch.setattr(dtm, "drivetrain_steady_state", hopeless)
     rc, out, err = cli("drivetrain", str(light_file))

@@ -24,6 +24,11 @@ from flapmech.optimize.mission import Bounds, Mission, default_mission, load_mis
 def _same(a, b) -> bool:
     if isinstance(a, float) and isinstance(b, float):
         return math.isclose(a, b, rel_tol=1e-12, abs_tol=0.0)
+    if dataclasses.is_dataclass(a) and type(a) is type(b):  # a part (the mission's cell): field by field
+        return all(_same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a)
+                   if not f.name.startswith("_"))  # not its derived interpolants
+    if isinstance(a, (tuple, list)) and isinstance(b, (tuple, list)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
     return a == b
 
 

@@ -1,5 +1,5 @@
-"""One answer on every machine: the kernels' bits do not depend on the CPU they are compiled for,
-and the CPU-dispatching libraries are pinned (flapmech._portable)."""
+"""One answer on every machine: the libraries that choose their code by CPU are pinned
+(flapmech._portable), and the kernels' bits do not depend on which AVX2 CPU they are tuned for."""
 
 import json
 import os
@@ -16,13 +16,16 @@ PINNABLE = {"avx2", "fma"} <= _portable._cpu_flags() and os.environ.get("FLAPMEC
 
 
 @pytest.mark.skipif(not PINNABLE, reason="not an x86-64 CPU with AVX2 and FMA, or FLAPMECH_NATIVE_BLAS=1")
-def test_the_test_process_runs_on_the_pinned_blas_kernels():
+def test_the_test_process_runs_on_the_pinned_kernels():
+    from numba.core import config
+
     assert _portable.blas_cores() == {"numpy": "Haswell", "scipy": "Haswell"}
+    assert (config.CPU_NAME, config.CPU_FEATURES) == ("haswell", "")
 
 
 @pytest.mark.skipif(not PINNABLE, reason="not an x86-64 CPU with AVX2 and FMA, or FLAPMECH_NATIVE_BLAS=1")
 def test_import_pins_only_what_the_user_left_unset_and_only_before_numpy():
-    keys = ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")
+    keys = ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES", "NUMBA_CPU_NAME", "NUMBA_CPU_FEATURES")
     clean = {k: v for k, v in os.environ.items() if k not in keys + ("FLAPMECH_NATIVE_BLAS",)}
     show = f"import os, json; print(json.dumps([os.environ.get(k) for k in {keys!r}]))"
 
@@ -31,25 +34,31 @@ def test_import_pins_only_what_the_user_left_unset_and_only_before_numpy():
                              env={**clean, **env}, check=True, timeout=300)
         return json.loads(out.stdout.strip().splitlines()[-1])
 
-    assert after("import flapmech") == ["Haswell", _portable._NUMPY_ABOVE_AVX2]
-    assert after("import flapmech", OPENBLAS_CORETYPE="Nehalem") == ["Nehalem", _portable._NUMPY_ABOVE_AVX2]
-    assert after("import numpy, flapmech") == [None, None]  # too late: numpy has read them
-    assert after("import flapmech", FLAPMECH_NATIVE_BLAS="1") == [None, None]
+    pinned = ["Haswell", _portable._NUMPY_ABOVE_AVX2, "haswell", ""]
+    assert after("import flapmech") == pinned
+    assert after("import flapmech", OPENBLAS_CORETYPE="Nehalem") == ["Nehalem", *pinned[1:]]
+    assert after("import flapmech", NUMBA_CPU_NAME="generic") == [*pinned[:2], "generic", None]
+    assert after("import numpy, flapmech") == [None] * 4  # too late: numpy has read them
+    assert after("import numba, flapmech") == [None] * 4
+    assert after("import flapmech", FLAPMECH_NATIVE_BLAS="1") == [None] * 4
     # and the libraries take it: they report the kernel they were told to use
     out = subprocess.run([sys.executable, "-c", "import flapmech, json; print(json.dumps(flapmech._portable.blas_cores()))"],
                          capture_output=True, text=True, env={**clean, "OPENBLAS_CORETYPE": "Nehalem"}, check=True)
     assert json.loads(out.stdout.strip().splitlines()[-1]) == {"numpy": "Nehalem", "scipy": "Nehalem"}
 
 
-def test_kernels_compiled_for_a_generic_cpu_give_the_same_bits(tmp_path):
-    """The numbers the docs print come out of the compiled kernels; compiled for a generic x86-64
-    CPU (SSE2, no FMA, other vector widths) instead of this one, they must be bitwise the same."""
+def test_kernels_tuned_for_another_avx2_cpu_give_the_same_bits(tmp_path):
+    """The numbers the docs print come out of the compiled kernels, compiled for the pinned
+    ``haswell`` target. Compiled instead for another AVX2 CPU (``skylake``: other scheduling and
+    unrolling choices, the same 4-lane vectors and fused multiply-adds) they are bitwise the same,
+    so what is left to depend on the CPU is the instruction set, which the pin fixes."""
     from portable_probe import probe
 
     here = probe()
-    env = {**os.environ, "NUMBA_CPU_NAME": "generic", "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    env = {**os.environ, "NUMBA_CPU_NAME": "skylake", "NUMBA_CPU_FEATURES": "",
+           "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
     out = subprocess.run([sys.executable, str(HERE / "portable_probe.py")], capture_output=True, text=True,
                          env=env, timeout=900, check=True)
     there = json.loads(out.stdout.strip().splitlines()[-1])
     differ = {k: (here[k], there[k]) for k in here if here[k] != there[k]}
-    assert not differ, f"compiled for a generic CPU the kernels give other bits: {differ}"
+    assert not differ, f"tuned for another AVX2 CPU the kernels give other bits: {differ}"

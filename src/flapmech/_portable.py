@@ -1,22 +1,24 @@
 """The same floating-point answer on every x86-64 machine: pin the libraries that dispatch by CPU.
 
-Three things choose their machine code at run time from the CPU they find, and so change the
-last bits of a result from one machine to another (which an optimizer's path then amplifies):
+Three things choose their machine code from the CPU they find, and so change the last bits of a
+result from one machine to another (which an optimizer's path then amplifies):
 
+- numba compiles the kernels for the host CPU. The blade-element strip sums are compiled with
+  reassociation and contraction allowed (fast-math), so their order follows the vector width
+  the compiler picks for that CPU (SSE2: 2 lanes, AVX2: 4, AVX-512: 8) and whether it fuses
+  multiply-adds;
 - OpenBLAS (numpy's and scipy's LAPACK: Newton's linear solves, SLSQP, the linkage synthesis)
-  picks a kernel per CPU family: ``Haswell`` on AVX2 machines, ``SkylakeX`` on AVX-512 ones, with
-  other blockings and fused multiply-adds;
-- numpy's ufuncs (``exp``, ``log``, ``sin``, ...) take AVX-512 code paths where the CPU has them;
-- numba compiles the kernels for the host CPU. It does so without fast-math (no reassociation,
-  no contraction into fused multiply-adds), which makes the compiled arithmetic the same for
-  every target: ``tests/test_portable.py`` checks it by compiling for a generic x86-64 CPU.
+  picks a kernel per CPU family: ``Haswell`` on AVX2 machines, ``SkylakeX`` on AVX-512 ones;
+- numpy's ufuncs (``exp``, ``log``, ``sin``, ...) take AVX-512 code paths where the CPU has them.
 
-:func:`pin` fixes the first two on a machine with AVX2 and FMA (every x86-64 server and laptop of
-the last decade): OpenBLAS's ``Haswell`` kernels and numpy's AVX2 paths, which every such CPU runs
-alike. It only sets environment variables the user has not set, and only helps before numpy is
-first imported (``import flapmech`` before numpy; the ``flapmech`` command always does): both
-libraries read them once, when they load. Child processes (the process pool, Dask workers)
-inherit them. Set ``FLAPMECH_NATIVE_BLAS=1`` to leave every library its own choice.
+:func:`pin` fixes all three on a machine with AVX2 and FMA (every x86-64 server and laptop of the
+last decade) to what every such CPU runs alike: the kernels compiled for the ``haswell`` target
+with no other features (``NUMBA_CPU_NAME``, ``NUMBA_CPU_FEATURES``; the cache is then the same
+on every such machine), OpenBLAS's ``Haswell`` kernels and numpy's AVX2 paths. It only sets
+environment variables the user has not set, and only helps before numpy and numba are first
+imported (``import flapmech`` first; the ``flapmech`` command always does): the libraries read
+them once, when they load. Child processes (the process pool, Dask workers) inherit them. Set
+``FLAPMECH_NATIVE_BLAS=1`` to leave every library its own choice.
 """
 
 from __future__ import annotations
@@ -43,14 +45,16 @@ def pin() -> dict[str, str]:
     """Set the CPU-independent library choices that the user has not set; return what was set.
 
     Nothing is set off x86-64, without AVX2 and FMA (those CPUs keep their libraries' own
-    choices, and their last bits may differ), with ``FLAPMECH_NATIVE_BLAS=1``, or once numpy is
-    loaded (too late to take effect).
+    choices, and their last bits may differ), with ``FLAPMECH_NATIVE_BLAS=1``, or once numpy or
+    numba is loaded (too late to take effect).
     """
-    if os.environ.get("FLAPMECH_NATIVE_BLAS") == "1" or "numpy" in sys.modules:
+    if os.environ.get("FLAPMECH_NATIVE_BLAS") == "1" or "numpy" in sys.modules or "numba" in sys.modules:
         return {}
     if not {"avx2", "fma"} <= _cpu_flags():
         return {}
     wanted = {"OPENBLAS_CORETYPE": "Haswell", "NPY_DISABLE_CPU_FEATURES": _NUMPY_ABOVE_AVX2}
+    if "NUMBA_CPU_NAME" not in os.environ and "NUMBA_CPU_FEATURES" not in os.environ:
+        wanted.update(NUMBA_CPU_NAME="haswell", NUMBA_CPU_FEATURES="")
     done = {}
     for key, value in wanted.items():
         if key not in os.environ:

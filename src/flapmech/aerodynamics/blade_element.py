@@ -57,10 +57,9 @@ from numba import njit
 from flapmech.aerodynamics.coefficients import (chord_force_factors, model_id, normal_force_coefficient,
                                                normal_force_coefficient_slope)
 
-# The strip loops are compiled without fast-math: reassociating the sums over the strips (to
-# vectorise them) or contracting them into fused multiply-adds would make the last bits depend on
-# the CPU the kernel is compiled for (vector width, FMA or not). Summed in order they are the
-# same everywhere, at no measurable cost (the strips are few).
+# Strip loops are compiled with reassociation and contraction allowed, so that the sums over
+# the strips vectorise; results then differ from a left-to-right sum by a few ulp.
+_FAST = {"reassoc", "contract"}
 
 _PIO2 = 0.5 * math.pi
 _PIO4 = 0.25 * math.pi
@@ -111,7 +110,7 @@ def _sgn(x):
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
-@njit(_nrt=False, cache=True)
+@njit(_nrt=False, cache=True, fastmath=_FAST)
 def loads_sc(r, c, dr, cps, sps, theta_dot, psi_dot, p, k):
     """Aerodynamic loads on one wing, the aero block of ``p`` starting at ``k``; cos, sin(psi) given.
 
@@ -143,7 +142,7 @@ def _translation_strip(ri, ci, dri, cps, sps, theta_dot, psi_dot, rho, mid, xv):
     return -K * g * _sgn(vn), -K * h * _sgn(vt)  # Eq. (7)
 
 
-@njit(_nrt=False, cache=True, inline="always")
+@njit(_nrt=False, cache=True, fastmath=_FAST, inline="always")
 def _loads(r, c, dr, cps, sps, theta_dot, psi_dot, rho, mid, trans, xv, xf, c_rot, k_rdf, k_rdm):
     sum_rn = 0.0  # sum r F_n
     sum_rt = 0.0  # sum r F_t
@@ -182,7 +181,7 @@ def _loads(r, c, dr, cps, sps, theta_dot, psi_dot, rho, mid, trans, xv, xf, c_ro
     return q_th, q_ps, lift, drag
 
 
-@njit(_nrt=False, cache=True)
+@njit(_nrt=False, cache=True, fastmath=_FAST)
 def loads_jacobian_sc(r, c, dr, cps, sps, theta_dot, psi_dot, p, k, out):
     """Partial derivatives of (Q_theta, Q_psi) of :func:`loads_sc` with respect to (psi, theta_dot, psi_dot).
 
@@ -290,7 +289,7 @@ def loads(r, c, dr, psi, theta_dot, psi_dot, p, k):
     return loads_sc(r, c, dr, math.cos(psi), math.sin(psi), theta_dot, psi_dot, p, k)
 
 
-@njit(_nrt=False, cache=True)
+@njit(_nrt=False, cache=True, fastmath=_FAST)
 def wing_loads(r, c, dr, psi, theta_dot, psi_dot, rho, model_id):
     """(Q_theta, Q_psi, lift, drag) of the translation term of coefficient model ``model_id`` alone,
     with the pitch axis at the leading edge (the paper's geometry); :func:`loads` has every term."""

@@ -263,9 +263,11 @@ class FrequencyResponse(Result):
             axes[0].axhline(90.0, **limit)
             axes[0].annotate("90 deg: the wings meet", (0.01, 90.0), xycoords=("axes fraction", "data"),
                              xytext=(0, 2), textcoords="offset points", fontsize=7, color="0.35")
-        for a, value, text in ((axes[1], None if lift_needed_N is None else 1e3 * lift_needed_N, "lift needed"),
-                               (axes[2], power_share_W, "power share")):
-            if value is not None and math.isfinite(value):
+        limits = ((1, None if lift_needed_N is None else 1e3 * lift_needed_N, "lift needed"),
+                  (2, power_share_W, "power share"))
+        for k, value, text in limits:  # on the panels drawn (one Axes: the amplitude alone)
+            a = axes[k] if k < len(axes) else None
+            if a is not None and value is not None and math.isfinite(value):
                 a.axhline(value, **limit)
                 a.annotate(text, (0.01, value), xycoords=("axes fraction", "data"), xytext=(0, 2),
                            textcoords="offset points", fontsize=7, color="0.35")

@@ -14,7 +14,7 @@ from flapmech.roots import illinois
 from flapmech.solvers.drivetrain.results import DriveTrainSteadyState
 from flapmech.solvers.drivetrain.solve import (DriveTrainShooting, check_method, check_start, drivetrain_steady_state,
                                                vehicle_parts, vehicle_start)
-from flapmech.solvers.drivetrain.startup import Start, Warm
+from flapmech.solvers.drivetrain.startup import Resonant, Start, Warm
 from flapmech.vehicle import Vehicle, VehicleParts
 
 
@@ -137,7 +137,10 @@ def size_flywheel(vehicle: Vehicle | VehicleParts | None = None, ripple_target: 
     FlywheelSizing
     """
     parts = vehicle_parts(vehicle)
-    start = vehicle_start(vehicle) if start is None else check_start(start)
+    if start is None:  # as drivetrain_steady_state: a Vehicle's [startup], else the resonant seed
+        start = vehicle_start(vehicle) if isinstance(vehicle, Vehicle) else Resonant()
+    else:
+        start = check_start(start)
     method = check_method(method)
     target = check_range(ripple_target, "ripple_target", 0.0, 10.0, lo_open=True, hi_open=True)
     rtol = check_range(rtol, "rtol", 0.0, 0.5, lo_open=True)
