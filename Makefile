@@ -29,7 +29,7 @@ chromium:
 	  fi; }
 
 test: $(STAMP) chromium
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --durations=15
 
 # Every benchmark, each printing medians and ratios against its baseline or target (~4 minutes)
 bench: $(STAMP)

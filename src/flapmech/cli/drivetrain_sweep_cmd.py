@@ -60,6 +60,7 @@ def drivetrain_sweep_command(
 ) -> None:
     from flapmech.actuator.motor import load_motor
     from flapmech.cli.app import compile_notice, resolve_design
+    from flapmech.cli.progress import stage
     from flapmech.cli.model_cmd import FIGURE_SUFFIXES
     from flapmech.files import atomic_output, check_output_file, save_figure
     from flapmech.solvers.drivetrain import drivetrain_continuation
@@ -74,7 +75,9 @@ def drivetrain_sweep_command(
     base, lo_v, hi_v = _value_range(wing, model, parameter, (voltage_min, voltage_max), (value_min, value_max))
     compile_notice()
     progress = None
-    if sys.stderr.isatty() and not as_json:
+    if not sys.stderr.isatty():  # a log or a pipe: one stage line here and one when done
+        stage(f"continuation in {parameter} from {lo_v:.4g} to {hi_v:.4g}")
+    elif not as_json:
         def progress(n, value):
             sys.stderr.write(f"\rflapmech: continuation, {n} points, {parameter} = {value:.4g}   ")
             sys.stderr.flush()
@@ -83,6 +86,8 @@ def drivetrain_sweep_command(
                                     progress=progress)
     if progress is not None:
         sys.stderr.write("\n")
+    elif not sys.stderr.isatty():
+        stage(f"continuation done: {len(sweep.parameter_value)} points")
     if out is not None:
         with atomic_output(out) as tmp:
             if out.suffix.lower() == ".nc":

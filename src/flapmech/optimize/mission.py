@@ -203,9 +203,10 @@ class Codesign(Section):
                                       doc="battery: least full-throttle lift / weight at every state of charge "
                                           "checked, on the branch the vehicle flies on and from a start-up at cutoff "
                                           "(default: requirements.lift_margin)")
-    starts: int | None = spec("1", 1, 100, integer=True, default=None,
-                              doc="starts of the co-design's search (default: search.starts)")
-    max_evaluations: int = spec("1", 16, 100000, integer=True, default=160,
+    starts: int | None = spec("1", 1, 100, integer=True, default=2,
+                              doc="starts of the co-design's search (2: about 2 min on the battery; unset: "
+                                  "search.starts)")
+    max_evaluations: int = spec("1", 16, 100000, integer=True, default=60,
                                 doc="coupled operating points per start of the derivative-free search (at least "
                                     "the free variables + 2)")
 

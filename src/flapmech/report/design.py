@@ -197,8 +197,10 @@ def step_drive_train(run) -> None:
         stable = getattr(res, "stable", None)
         rows["stable"] += [page.num(D + "stable", bool(stable)) if stable is not None else "&ndash;", ""]
     sec.table(header, list(rows.values()))
-    start, res = found[0]
+    # draw a stable operating point where there is one, and say which it is and whether it is stable
+    start, res = next(((s_, r) for s_, r in found if getattr(r, "stable", False)), found[0])
     png = run.save(res.plot(), "drive-train")
+    how = "stable" if getattr(res, "stable", False) else "unstable: a disturbance leaves it"
     sec.figure(png, f"Crank speed, motor current and both wings' flapping over one crank revolution of the coupled "
-               f"drive train (the operating point {_START_TEXT[start]}).",
+               f"drive train (the operating point {_START_TEXT[start]}; {how}).",
                "crank speed, current and flapping angle against crank angle")
