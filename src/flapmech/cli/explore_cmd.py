@@ -156,11 +156,12 @@ def explore_plot_command(
     title = (f"best feasible designs (lift >= {weight_kg * 1e3:g} gf, power <= {power_W:g} W per wing), "
              "least power first" if feasible else "no feasible design; the closest (largest worst margin)")
     tab = Table(title=title)
-    for k in keys:
+    for k in keys:  # the key's last part: the table fits 80 columns (the title names the study)
         lab, _ = display(ds[k].attrs.get("units", ""))
-        tab.add_column(f"{k} ({lab})" if lab else k, justify="right")
-    for c in ("total lift (gf)", "power/wing (W)", "gf per W", "amplitude (deg)", "wing mass (g)", "f (Hz)", "point"):
-        tab.add_column(c, justify="right")
+        short = k.rsplit(".", 1)[-1]
+        tab.add_column(f"{short} ({lab})" if lab else short, justify="right", overflow="fold")
+    for c in ("lift, both (gf)", "power / wing (W)", "gf per W", "flap (deg)", "wing mass (g)", "f (Hz)", "point"):
+        tab.add_column(c, justify="right", overflow="fold")
     for r in rows:
         cells = [f"{r[k] * display(ds[k].attrs.get('units', ''))[1]:.4g}" for k in keys]
         lift_gf = r["total_lift_N"] * GF_PER_N
@@ -169,5 +170,5 @@ def explore_plot_command(
                   str(r["point_id"])]
         tab.add_row(*cells)
     if top:
-        Console(width=None if sys.stdout.isatty() else 150).print(tab)
+        Console(width=None if sys.stdout.isatty() else 80).print(tab)
     typer.echo(f"wrote {fig_path}")
