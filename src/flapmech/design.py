@@ -35,6 +35,14 @@ MASS_MODELS = ("spar_membrane", "total", "inertia")
 LOCK_LAWS = ("paper", "hinge")
 AERO_MODELS = ("paper", "dickinson1999", "whitney2010")
 AERO_TERMS = ("translation", "rotational_circulation", "rotational_damping", "added_mass")
+#: Drive kinds (``drive.kind``; unset: the lever). dynamics/force_actuator.py maps the force
+#: actuator onto the lever's equations exactly.
+LEVER = "lever"
+FORCE_ACTUATOR = "force_actuator"
+DRIVE_KINDS = (LEVER, FORCE_ACTUATOR)
+#: The ``[drive]`` fields a force actuator needs.
+ACTUATOR_FIELDS = ("actuator_stiffness_N_per_m", "actuator_mass_kg", "transmission_ratio_rad_per_m",
+                   "actuator_amplitude_m")
 
 
 @dataclass(frozen=True)
@@ -119,11 +127,39 @@ class Springs(Section):
 
 @dataclass(frozen=True)
 class Drive(Section):
-    """The driving lever phi = Phi_o sin(omega t) and the design's operating frequency."""
+    """The drive and the design's operating frequency.
+
+    The paper's lever (``kind`` unset or ``lever``): phi = Phi_o sin(omega t) through the flapping
+    spring. A force actuator (``kind = "force_actuator"``, e.g. a piezoelectric bimorph): a
+    displacement source x_s = A sin(omega t) (``actuator_amplitude_m``) behind the actuator's
+    stiffness k_a, with its effective tip mass m_a, through a transmission of ratio T (flap angle
+    per tip travel); ``springs.K_f1_Nm_per_rad`` is then the flapping spring to ground, which must
+    be linear (``springs.K_f2_Nm_per_rad3`` = 0), and ``amplitude_rad`` is not used. See
+    :mod:`flapmech.dynamics.force_actuator` for its exact equivalence with the lever.
+    """
 
     amplitude_rad: float = spec("rad", 0, math.pi / 2, lo_open=True, default=math.radians(30), doc="Phi_o",
                                  toml_unit="deg")
     frequency_hz: float = spec("Hz", 0, 1000, lo_open=True, default=9.200003, doc="operating (drive) frequency")
+    kind: str | None = spec("", choices=DRIVE_KINDS, default=None,
+                            doc="drive kind (unset: the paper's lever; force_actuator: a bimorph or linear actuator)")
+    actuator_stiffness_N_per_m: float | None = spec("N/m", 0, None, lo_open=True, default=None,
+                                                    doc="k_a, the force actuator's own stiffness")
+    actuator_mass_kg: float | None = spec("kg", 0, 1, default=None, doc="m_a, the force actuator's effective tip mass",
+                                          toml_unit="mg")
+    transmission_ratio_rad_per_m: float | None = spec("rad/m", 0, None, lo_open=True, default=None,
+                                                      doc="T, flap angle per actuator tip travel")
+    actuator_amplitude_m: float | None = spec("m", 0, 1, lo_open=True, default=None,
+                                              doc="A, the force actuator's free (unloaded) tip amplitude",
+                                              toml_unit="um")
+
+    def __post_init__(self):
+        super().__post_init__()
+        if self.kind == FORCE_ACTUATOR:
+            for name in ACTUATOR_FIELDS:
+                if getattr(self, name) is None:
+                    raise InputError(f"kind 'force_actuator' needs {name} (it needs "
+                                     + ", ".join(ACTUATOR_FIELDS) + ")", key=name)
 
 
 @dataclass(frozen=True)
@@ -173,6 +209,21 @@ class Design(Document):
     keys_from_file: frozenset | None = field(default=None, compare=False, repr=False)
 
     KIND = "design"
+
+    def __post_init__(self):
+        if self.drive.kind == FORCE_ACTUATOR and self.springs.K_f2_Nm_per_rad3 != 0:
+            raise InputError("must be 0 with drive.kind 'force_actuator': its flapping spring to ground is linear "
+                             "(the equivalence with the paper's drive holds for linear springs)",
+                             key="springs.K_f2_Nm_per_rad3")
+
+    @classmethod
+    def from_dict(cls, data, *, source: str | None = None, **context):
+        try:
+            return super().from_dict(data, source=source, **context)
+        except InputError as err:
+            if err.source is None and source:  # a check across sections names the file too
+                raise InputError(err.message, source=source, key=err.key) from None
+            raise
 
     def to_dict(self) -> dict:
         """Nested plain dict of SI values (``None`` fields left out)."""

@@ -34,6 +34,7 @@ from numba import njit
 from flapmech.aerodynamics.blade_element import (A_MODEL, A_RHO, N_AERO, added_inertia, aero_block, loads,
                                                  loads_jacobian_sc, loads_sc)
 from flapmech.design import Design
+from flapmech.dynamics.force_actuator import lever_terms
 from flapmech.dynamics.springs import (
     LOCK_LAW_IDS,
     flap_spring_energy,
@@ -385,14 +386,15 @@ class Oscillator:
         f = dv.frequency_hz if frequency_hz is None else frequency_hz
         p = np.zeros(N_PARAMS)
         p[JX], p[JY], p[JZ], p[JYZ] = mp.Jx_kg_m2, mp.Jy_kg_m2, mp.Jz_kg_m2, mp.Jyz_kg_m2
-        p[JH] = w.holder_inertia_kg_m2
+        drive_terms = lever_terms(design)  # a force actuator as its exact lever equivalent
+        p[JH] = drive_terms.holder_inertia_kg_m2
         p[MGZ] = mp.mass_kg * design.environment.gravity_m_s2 * mp.com_chord_offset_m if gravity else 0.0
-        p[KF1], p[KF2] = sp.K_f1_Nm_per_rad, sp.K_f2_Nm_per_rad3
+        p[KF1], p[KF2] = drive_terms.K_f1_Nm_per_rad, drive_terms.K_f2_Nm_per_rad3
         p[KR1], p[KR2], p[KR3] = sp.K_r1_Nm_per_rad, sp.K_r2_Nm_per_rad3, sp.K_r3_Nm_per_rad
         p[PSI_STAR] = sp.lock_angle_rad
         p[LAW] = LOCK_LAW_IDS[sp.lock_law]
         p[CR] = sp.spar_friction_Nms_per_rad if friction else 0.0
-        p[PHI0] = dv.amplitude_rad if drive else 0.0
+        p[PHI0] = drive_terms.amplitude_rad if drive else 0.0
         p[OMEGA] = 2.0 * math.pi * f
         rho = design.environment.air_density_kg_m3
         x0 = w.pitch_axis_chord_fraction
