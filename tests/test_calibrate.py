@@ -52,6 +52,35 @@ def test_round_trip_recovers_the_design_within_its_intervals(base, seed):
     assert cal.points_used == 7 and cal.values_used == 14
 
 
+def test_stated_uncertainties_the_residuals_exceed_are_scaled_up_never_down(base):
+    # noise three times what the file states: the intervals widen by the residuals (Birge's ratio)
+    rng = np.random.default_rng(7)
+    start = np.array([base.springs.K_f1_Nm_per_rad, base.wing.holder_inertia_kg_m2])
+    true = start * [1.06, 0.95]
+    freqs = np.linspace(8.0, 10.5, 7)
+    noisy = synthetic(with_values(base, KEYS, true), freqs, 3 * NOISE_DEG, rng)
+    understated = measurements_from_table(freqs, noisy.values, {q: np.full(freqs.size, NOISE_DEG)
+                                                                for q in noisy.values})
+    cal = calibrate(base, understated, KEYS)
+    assert cal.converged and cal.identifiable.all(), cal.message
+    assert cal.reduced_chi_square > 2.0
+    assert cal.std_scaled_by_residuals
+    # an independent covariance: the same fit with the uncertainties stated at the size the
+    # residuals show (every std times Birge's ratio) gives the same standard errors
+    ratio = 1.01 * np.sqrt(cal.reduced_chi_square)  # just above: chi^2 / (m - n) ends just below 1
+    restated = measurements_from_table(freqs, noisy.values, {q: np.full(freqs.size, NOISE_DEG * ratio)
+                                                             for q in noisy.values})
+    again = calibrate(base, restated, KEYS)
+    assert np.allclose(again.value, cal.value, rtol=2e-3)
+    assert np.allclose(again.std, cal.std, rtol=0.1)
+    assert not again.std_scaled_by_residuals
+    # below 1 the stated uncertainties are kept: the same data stated with their true size
+    honest = measurements_from_table(freqs, noisy.values, {q: np.full(freqs.size, 10 * NOISE_DEG)
+                                                           for q in noisy.values})
+    wide = calibrate(base, honest, KEYS)
+    assert wide.reduced_chi_square < 1 and not wide.std_scaled_by_residuals
+
+
 def test_the_calibrated_file_reproduces_the_fitted_predictions(base, tmp_path):
     """The design written by the command, loaded back and solved afresh, gives what the fit predicted."""
     rng = np.random.default_rng(5)

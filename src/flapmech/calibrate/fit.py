@@ -9,11 +9,13 @@ evaluation along the sorted frequencies, each from its neighbour's orbit; afterw
 frequency from its own orbit at the last parameters evaluated.
 
 At the optimum the weighted Jacobian J (central differences of 1 %) gives the covariance
-(J^T J)^-1 of the scaled keys. It is taken as it is when every quantity came with its
-uncertainty (the stated uncertainties are trusted: a misfit shows as a reduced chi-square far
-from 1), and scaled by the residual variance chi^2 / (m - n) when any quantity took the default
-uncertainty (then only the relative weights were stated, not the noise level); the 95 % interval
-uses the normal quantile in the first case, Student's t with m - n degrees of freedom in the second.
+(J^T J)^-1 of the scaled keys. It is scaled by the residual variance chi^2 / (m - n) when any
+quantity took the default uncertainty (then only the relative weights were stated, not the noise
+level), and when every quantity came with its uncertainty but the residuals exceed them
+(chi^2 > m - n: the stated uncertainties, or the model, fall short by Birge's ratio
+sqrt(chi^2 / (m - n)); where they are smaller the stated uncertainties are kept, never scaled
+down). The 95 % interval uses Student's t with m - n degrees of freedom where the covariance was
+so scaled (the noise level is then estimated from the residuals), else the normal quantile.
 
 A key is reported not identifiable when (i) it takes part (|component| >= 0.1) in a direction of
 J whose singular value is below 1e-3 of the largest (the data change 1000 times less along it),
@@ -152,13 +154,19 @@ class _Model:
         if warm is not None:
             phase, y0, symmetric = warm
             method = replace(self.shooting, symmetric=symmetric)
-            ss = steady_state(osc_design, f, method=method, oscillator=osc, initial=(phase / (TWO_PI * f), y0))
-            self.solves += 1
-            if ss.converged and ss.stable:
+            ss = self.steady(osc_design, f, method, osc, initial=(phase / (TWO_PI * f), y0))
+            if ss is not None and ss.converged and ss.stable:
                 return ss
-        ss = steady_state(osc_design, f, method=self.shooting, oscillator=osc)
+        return self.steady(osc_design, f, self.shooting, osc)
+
+    def steady(self, osc_design, f, method, osc, initial=None):
+        """One steady-state solve, counted; None where the integrator stopped on a division by zero
+        (an event met tangentially on a trial Newton orbit): that orbit is lost, as an unconverged one."""
         self.solves += 1
-        return ss
+        try:
+            return steady_state(osc_design, f, method=method, oscillator=osc, initial=initial)
+        except ZeroDivisionError:
+            return None
 
     def __call__(self, x) -> tuple[dict, np.ndarray]:
         """(quantity -> predicted array over the points, converged per point)."""
@@ -176,7 +184,7 @@ class _Model:
         for i, f in enumerate(freqs):
             warm = self.known.get(float(f), prev)
             ss = self.solve(wing, osc, float(f), warm)
-            if not ss.converged:
+            if ss is None or not ss.converged:
                 continue
             ok[i] = True
             state = ((TWO_PI * f * ss.section_time_s) % TWO_PI, np.asarray(ss.section_state, float).copy(),
@@ -198,9 +206,8 @@ class _Model:
         followed, _ = self(x)
         changed = 0
         for i, f in enumerate(self.data.frequency_hz):
-            ss = steady_state(wing, float(f), method=self.shooting, oscillator=osc)
-            self.solves += 1
-            if not ss.converged:
+            ss = self.steady(wing, float(f), self.shooting, osc)
+            if ss is None or not ss.converged:
                 continue
             fresh = {q: predict(ss, q) for q in self.data.quantities}
             if _misfit(self.data, i, fresh) < _misfit(self.data, i, {q: v[i] for q, v in followed.items()}) - 1e-6:
@@ -322,13 +329,16 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
     chi2 = float(r @ r)
     dof = m - n
     scaled = not all(data.std_given.values())
-    s2 = chi2 / dof if (scaled and dof > 0) else 1.0
+    # Default uncertainties: the noise level is the residuals'. Stated ones: trusted unless the
+    # residuals exceed them, then scaled up (never down) by chi^2 / (m - n), the square of Birge's ratio.
+    by_residuals = dof > 0 and (scaled or chi2 > dof)
+    s2 = chi2 / dof if by_residuals else 1.0
     cov, corr, ratio, null = _covariance(J)
     cov = cov * s2
     std_x = np.sqrt(np.clip(np.diag(cov), 0.0, None))
     value = x * scale
     std = std_x * scale
-    z = float(stats.t.ppf(0.975, dof)) if (scaled and dof > 0) else float(stats.norm.ppf(0.975))
+    z = float(stats.t.ppf(0.975, dof)) if by_residuals else float(stats.norm.ppf(0.975))
     identifiable, notes = _identifiability(keys, value, std, corr, null, J)
     std = np.where(identifiable, std, np.nan)
     lost = int((~ok).sum())
@@ -347,7 +357,7 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
         ci95_low=value - z * std, ci95_high=value + z * std, identifiable=identifiable, notes=tuple(notes),
         correlation=corr, singular_value_ratio=ratio, residual_rms=_rms(data, pred),
         residual_rms_start=_rms(data, pred0), reduced_chi_square=chi2 / dof if dof > 0 else float("nan"),
-        std_scaled_by_residuals=bool(scaled), points_used=int(np.sum(ok)), values_used=m,
+        std_scaled_by_residuals=bool(by_residuals), points_used=int(np.sum(ok)), values_used=m,
         evaluations=model.evaluations, steady_solves=model.solves, frequency_hz=data.frequency_hz.copy(),
         measured={q: data.values[q].copy() for q in data.quantities},
         measured_std={q: data.std[q].copy() for q in data.quantities},

@@ -31,7 +31,8 @@ class Calibration(Result):
     identifiable its std and interval are NaN and ``notes`` says why in a sentence.
     ``correlation`` is the keys' correlation matrix at the optimum; ``singular_value_ratio`` the
     smallest singular value of the weighted Jacobian over the largest. ``std_scaled_by_residuals``:
-    the covariance was scaled by the residual variance (some quantity had no stated uncertainty).
+    the covariance was scaled by the residual variance (some quantity had no stated uncertainty,
+    or the residuals exceeded the stated ones) and the intervals use Student's t.
     ``residual_rms`` (and ``residual_rms_start``) are per quantity, in its unit.
     ``points_used`` counts the operating points whose steady state converged at the optimum,
     ``values_used`` the measured values (the residuals). Per point, sorted by frequency:
