@@ -8,7 +8,11 @@
     [0.85, 1.15], synthetic data at 8 frequencies with Gaussian noise of 0.5 deg (the stated
     uncertainty), the fit started from the unmoved design (6 blade elements, for time). Target: in
     >= 90 % of the trials every true value lies in its reported 95 % interval. Also printed: the
-    coverage per key (95 % expected) and the rms of (estimate - truth) / std (1 expected).
+    coverage per key (95 % expected), the rms of (estimate - truth) / std (1 expected) and how
+    many fits found residuals larger than the stated noise and scaled their intervals up by
+    Birge's ratio (docs/calibration.md). Exact 95 % intervals of two keys hold together in about
+    90-92 % of trials (95 % squared, more when the keys correlate): the target asks for intervals
+    that are right, not wide.
 
 Machines are shared: the load average is printed beside the times.
 """
@@ -67,7 +71,7 @@ def main():
     small = base.replace(aero=dict(n_strips=6))
     start = np.array([small.springs.K_f1_Nm_per_rad, small.wing.holder_inertia_kg_m2])
     f8 = np.linspace(8.0, 10.5, 8)
-    hits, per_key, z, failed = 0, np.zeros(2), [], 0
+    hits, per_key, z, failed, widened = 0, np.zeros(2), [], 0, 0
     t0 = time.perf_counter()
     for seed in range(args.seeds):
         rng = np.random.default_rng(1000 + seed)
@@ -76,6 +80,7 @@ def main():
         if not (cal.converged and cal.identifiable.all()):
             failed += 1
             continue
+        widened += cal.std_scaled_by_residuals
         ok = (cal.ci95_low <= true) & (true <= cal.ci95_high)
         hits += bool(ok.all())
         per_key += ok
@@ -86,6 +91,7 @@ def main():
           f"both true values inside their 95 % intervals in {hits} of {n} = {cover:.0%} (target >= 90 %: "
           f"{'met' if cover >= 0.9 else 'NOT met'}); per key {per_key[0] / n:.0%}, {per_key[1] / n:.0%}; "
           f"rms z {math.sqrt(np.mean(np.square(z))) if z else float('nan'):.2f}; {failed} fits failed; "
+          f"{widened} with the stated uncertainties scaled up by the residuals; "
           f"{time.perf_counter() - t0:.0f} s; load average {os.getloadavg()[0]:.2f}")
 
 

@@ -155,10 +155,19 @@ def main() -> None:
     for k, v in cal.parameters().items():
         print(f"  {k} = {v['value']:.4g} (95 %: {v['ci95_low']:.4g} to {v['ci95_high']:.4g}; start {v['start']:.4g})")
     print(table(cal, rows))
+    print("peak-to-peak stroke, measured / predicted (deg):")
     for r in rows:
-        print(f"{r.voltage_V:g} V: " + ", ".join(
-            f"{f:g} Hz {y:.1f}/{p:.1f}" for f, y, p in zip(r.frequency_hz, r.measured["flap_amplitude_pp_deg"],
-                                                           r.predicted["flap_amplitude_pp_deg"])))
+        pts = [f"{f:g} Hz {y:.1f}/{p:.1f}" for f, y, p in zip(r.frequency_hz, r.measured["flap_amplitude_pp_deg"],
+                                                              r.predicted["flap_amplitude_pp_deg"])]
+        for i in range(0, len(pts), 5):
+            print(f"  {r.voltage_V:g} V: " if i == 0 else " " * (len(f"{r.voltage_V:g}") + 5), end="")
+            print(", ".join(pts[i:i + 5]))
+    print("pitch (largest rotation), measured / predicted (deg):")
+    for r in rows:
+        if "rotation_max_deg" in r.measured:
+            y, p = r.measured["rotation_max_deg"], r.predicted["rotation_max_deg"]
+            print(f"  {r.voltage_V:g} V: " + ", ".join(f"{f:g} Hz {a:.1f}/{b:.1f}" for f, a, b in
+                                                      zip(r.frequency_hz, y, p) if math.isfinite(a)))
 
 
 if __name__ == "__main__":
