@@ -160,7 +160,7 @@ def main() -> None:
         pts = [f"{f:g} Hz {y:.1f}/{p:.1f}" for f, y, p in zip(r.frequency_hz, r.measured["flap_amplitude_pp_deg"],
                                                               r.predicted["flap_amplitude_pp_deg"])]
         for i in range(0, len(pts), 5):
-            print(f"  {r.voltage_V:g} V: " if i == 0 else " " * (len(f"{r.voltage_V:g}") + 5), end="")
+            print(f"  {r.voltage_V:g} V: " if i == 0 else " " * (len(f"{r.voltage_V:g}") + 6), end="")
             print(", ".join(pts[i:i + 5]))
     print("pitch (largest rotation), measured / predicted (deg):")
     for r in rows:
