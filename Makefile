@@ -28,8 +28,9 @@ chromium:
 	    echo "make chromium: chromium missing and not root; the browser test will be skipped"; \
 	  fi; }
 
+# On every core (pytest-xdist), a test file's tests on one worker so that its fixtures are built once
 test: $(STAMP) chromium
-	$(PY) -m pytest -q --durations=15
+	$(PY) -m pytest -q -n auto --dist loadfile --durations=15
 
 # Every benchmark, each printing medians and ratios against its baseline or target (~4 minutes)
 bench: $(STAMP)

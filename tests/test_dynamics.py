@@ -142,3 +142,15 @@ def test_results_converge_with_strip_count(design):
     e1, e2 = abs(vals[0] - vals[2]), abs(vals[1] - vals[2])
     assert e2 < 0.4 * e1  # at least first-order convergence
     assert e2 / abs(vals[2]) < 5e-3
+
+
+def test_a_design_without_lock_spring_runs_under_either_lock_law(design):
+    # K_r3 = 0: neither law puts a torque on the wing at the stop, so both give one motion; the
+    # paper law's catch at the stop (which divides by the lock's torque) must not be reached.
+    from flapmech.solvers import steady_state
+
+    free = {law: steady_state(design.replace(springs=dict(lock_law=law, K_r3_Nm_per_rad=0.0)))
+            for law in ("paper", "hinge")}
+    assert all(s.converged for s in free.values())
+    assert free["paper"].mean_lift_N == pytest.approx(free["hinge"].mean_lift_N, rel=1e-6)
+    assert free["paper"].flap_amplitude_deg == pytest.approx(free["hinge"].flap_amplitude_deg, rel=1e-6)

@@ -348,7 +348,8 @@ def test_explore_plot_writes_a_png_for_grids_and_samples(tmp_path, study_dir, se
     out = capsys.readouterr().out
     assert rc == 0 and fig.stat().st_size > 10_000
     assert "best feasible designs" in out
-    assert max(len(line) for line in out.splitlines()) <= 80, "the table fits 80 columns"
+    table = [line for line in out.splitlines() if not line.startswith("wrote ")]  # a path is as long as it is
+    assert max(len(line) for line in table) <= 80, "the table fits 80 columns"
     assert "…" not in out, "no column is cut short"
     spec = write_spec(study_dir, "lhs.toml", """
 base = "base.toml"

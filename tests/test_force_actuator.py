@@ -121,3 +121,13 @@ def test_bad_force_actuator_files_get_one_line(tmp_path, edit, key):
         load_design(p)
     msg = str(err.value)
     assert "\n" not in msg and "bad.toml" in msg and key in msg
+
+
+def test_a_vehicle_refuses_a_force_actuator_drive():
+    # a vehicle's motor drives the lever through its four-bar: there is no bimorph to drive
+    from flapmech.vehicle import Vehicle
+
+    d = actuated()
+    with pytest.raises(InputError, match="force_actuator") as err:
+        Vehicle(wing=d.wing, springs=d.springs, drive=d.drive, aero=d.aero)
+    assert err.value.key == "drive.kind"

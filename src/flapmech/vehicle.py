@@ -42,7 +42,8 @@ from typing import Any, NamedTuple
 
 from flapmech.actuator.battery import Battery, MotorSupply, PwmDriver, battery_from_table, battery_toml
 from flapmech.design import SECTIONS as DESIGN_SECTIONS
-from flapmech.design import VEHICLE_SECTIONS, Aero, Design, Drive, Environment, Springs, Wing, design_from_dict
+from flapmech.design import (FORCE_ACTUATOR, VEHICLE_SECTIONS, Aero, Design, Drive, Environment, Springs, Wing,
+                             design_from_dict)
 from flapmech.design import is_vehicle_table
 from flapmech.document import Document
 from flapmech.errors import InputError, check_range
@@ -274,6 +275,12 @@ class Vehicle(Document):
     keys_from_file: frozenset | None = field(default=None, compare=False, repr=False)
     #: The folder a relative motor file is looked up in (the vehicle file's); not part of the identity.
     folder: Path | None = field(default=None, compare=False, repr=False)
+
+    def __post_init__(self):
+        if self.drive.kind == FORCE_ACTUATOR:
+            raise InputError("a vehicle's wings are driven by its motor through the four-bar (the lever): "
+                             "drive.kind 'force_actuator' is a design of its own (flapmech steady, sweep, calibrate)",
+                             key="drive.kind")
 
     @property
     def design(self) -> Design:

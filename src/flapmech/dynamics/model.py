@@ -304,7 +304,8 @@ def lock_transition(phi, yv, s, p, r, c, dr, capture):
             return 0  # the air no longer holds the wing against the stop
         return 1 if s > 0 else -1  # pressed harder than the stop's jump: into the lock
     sgn = 1 if yv[1] > 0.0 else -1
-    if p[LAW] == 0 and capture > 0.0:
+    # Without a lock spring (K_r3 = 0) the stop exerts no torque and there is nothing to catch.
+    if p[LAW] == 0 and capture > 0.0 and p[KR3] > 0.0:
         # A wing pressed onto the stop by the air bounces off the lock spring in ever smaller
         # bounces (their number grows without bound as they shrink). Once a bounce would rise
         # less than ``capture * psi*`` the wing is held at the stop: the sliding limit of the
