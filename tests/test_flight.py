@@ -137,3 +137,29 @@ def test_state_of_charge_out_of_range_is_refused(soc, capsys):
     assert main(["drivetrain", "--state-of-charge", soc]) == 2
     err = capsys.readouterr().err
     assert "--state-of-charge" in err and "[0, 1]" in err
+
+
+def test_a_given_flywheel_is_weighed_as_a_disc_of_that_inertia(files, capsys):
+    """--flywheel I: the built weight counts a 0.3 mm steel disc (the co-design's stock) of inertia
+    I = m r^2 / 2, so m = sqrt(2 I rho pi t); the same vehicle carrying that disc in its file weighs
+    the same at that operating point."""
+    import math
+
+    from flapmech.cli.vehicle_cmd import built_weight_N
+    from flapmech.solvers.drivetrain import drivetrain_steady_state, vehicle_start
+
+    inertia, rho, t = 2.0e-7, 7850.0, 0.3e-3
+    assert main(["drivetrain", str(files / "flat.toml"), "--flywheel", str(inertia), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    fw = out["flywheel"]
+    assert fw["material"] == "steel" and fw["thickness_m"] == t
+    assert fw["mass_kg"] == pytest.approx(math.sqrt(2 * inertia * rho * math.pi * t), rel=1e-12)
+    assert 0.5 * fw["mass_kg"] * fw["radius_m"] ** 2 == pytest.approx(inertia, rel=1e-12)
+    v = load_vehicle(files / "flat.toml")
+    disc = v.replace(flywheel=dict(radius_m=fw["radius_m"], thickness_m=t, material="steel"))
+    st = drivetrain_steady_state(disc.parts(), start=vehicle_start(disc))
+    assert st.mean_crank_speed_hz == pytest.approx(out["mean_crank_speed_hz"], rel=1e-9)
+    assert out["vehicle_weight_N"] == pytest.approx(built_weight_N(disc, st), rel=1e-12)
+    bare = built_weight_N(v.replace(flywheel=dict(inertia_kg_m2=None)), st)
+    assert out["vehicle_weight_N"] - bare == pytest.approx(v.environment.gravity_m_s2 * fw["mass_kg"], rel=1e-6)
+    assert "flywheel counted" in out["verdict"]

@@ -1,6 +1,7 @@
 """``flapmech drivetrain``: the coupled motor, crank, linkage and wings in periodic steady state."""
 
 # No ``from __future__ import annotations``: typer reads the annotations at runtime.
+import math
 import sys
 from pathlib import Path
 from typing import Annotated, Optional
@@ -48,13 +49,14 @@ def drivetrain_command(
     flywheel: Annotated[Optional[str], typer.Option(
         "--flywheel", metavar="KG_M2",
         help="Flywheel inertia on the motor shaft, in kg m^2 (a bare number) or with units (e.g. "
-             "'0.2 g*cm**2'); >= 0. It adds n^2 I_fw to the crank inertia (Eq. 26). Default: 0 (no "
-             "flywheel, or a vehicle file's). Not with --ripple-target.")] = None,
+             "'0.2 g*cm**2'); >= 0. It adds n^2 I_fw to the crank inertia (Eq. 26); the built weight counts it as a "
+             "solid disc of that inertia (the vehicle file's disc material and thickness, else 0.3 mm steel). "
+             "Default: 0 (no flywheel, or a vehicle file's). Not with --ripple-target.")] = None,
     ripple_target: Annotated[Optional[float], typer.Option(
         "--ripple-target", metavar="X", parser=quantity("1", "--ripple-target"),
         help="Size the flywheel so that the crank-speed ripple (max - min) / mean equals X (a fraction, "
-             "e.g. 0.05 or '5 %'), in (0, 10), and report that solution. Default: no sizing. Not with "
-             "--flywheel.")] = None,
+             "e.g. 0.05 or '5 %'), in (0, 10), and report that solution, the flywheel weighed as for --flywheel. "
+             "Default: no sizing. Not with --flywheel.")] = None,
     as_json: Annotated[bool, typer.Option(
         "--json",
         help="Print one JSON object (SI; keys name their units) instead of a table, with the comparison "
@@ -121,10 +123,18 @@ def drivetrain_command(
             f"the periodic solve stopped at residual {result.residual:.2e} after {result.iterations} iterations; "
             "try a flywheel (--flywheel), or --json to see the unconverged numbers")
     ideal = compare_with_ideal_drive(result=result)
+    disc = None
+    if flywheel is not None or ripple_target is not None:  # weighed as a disc of that inertia
+        disc = flywheel_disc(whole, result.flywheel_inertia_kg_m2)
+        whole = whole.replace(flywheel=disc)
     flight = _does_it_fly(whole, result, soc, d)
-    if flywheel is not None or ripple_target is not None:  # an inertia: its mass is not known
+    if disc is not None:
         option = "--flywheel" if flywheel is not None else "--ripple-target"
-        flight["verdict"] += f" (the {option} flywheel's mass not counted)"
+        flight["flywheel"] = dict(radius_m=disc["radius_m"], thickness_m=disc["thickness_m"],
+                                  material=disc["material"], mass_kg=whole.flywheel_mass_kg,
+                                  inertia_kg_m2=result.flywheel_inertia_kg_m2)
+        flight["verdict"] += (f" (the {option} flywheel counted: " + _disc_text(flight["flywheel"]) + ")"
+                              if disc["radius_m"] is not None else f" (no {option} flywheel)")
     if plot is not None:
         save_figure(result.plot(), plot, "--plot", dpi=150)
     if as_json:
@@ -145,6 +155,29 @@ def drivetrain_command(
         emit_json(payload)
         return
     _print_table(parts.design, parts.motor, result, ideal, sizing, plot, flight, _start_text(strategy))
+
+
+def flywheel_disc(vehicle, inertia_kg_m2: float) -> dict:
+    """The [flywheel] of a solid disc with ``inertia_kg_m2`` about the motor shaft (rho pi t r^4 / 2),
+    of the vehicle's own disc material and thickness, else the co-design's (``[codesign]``
+    ``flywheel_material``, ``flywheel_thickness_m``: 0.3 mm steel); its radius follows. None for 0."""
+    from flapmech.optimize.mission import Codesign
+    from flapmech.vehicle import FLYWHEEL_MATERIALS
+
+    none = dict(radius_m=None, thickness_m=None, material=None, inertia_kg_m2=None)
+    if not inertia_kg_m2 > 0.0:
+        return none
+    own = vehicle.flywheel
+    cd = Codesign()
+    material = own.material if own.radius_m is not None else cd.flywheel_material
+    thickness = own.thickness_m if own.radius_m is not None else cd.flywheel_thickness_m
+    r = (2.0 * inertia_kg_m2 / (FLYWHEEL_MATERIALS[material] * math.pi * thickness)) ** 0.25
+    return dict(radius_m=r, thickness_m=thickness, material=material, inertia_kg_m2=None)
+
+
+def _disc_text(fw: dict) -> str:
+    return (f"{1e3 * fw['radius_m']:.3g} mm radius {fw['material']} disc {1e3 * fw['thickness_m']:g} mm thick, "
+            f"{1e3 * fw['mass_kg']:.3g} g")
 
 
 def _cell_vehicle(path, vehicle, motor: str | None):
