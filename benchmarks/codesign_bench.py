@@ -52,7 +52,9 @@ def main(argv=None) -> int:
     drivetrain_steady_state(default_vehicle())  # compile / load the kernels before timing
     mission = default_mission().replace(actuator=dict(drive="coupled"))
     if args.power_source == "supply":  # flapmech reproduce's co-design (report/codesign.py)
-        mission = mission.replace(codesign=dict(power_source="supply", starts=4, max_evaluations=160))
+        from flapmech.report.codesign import paper_codesign_mission
+
+        mission = paper_codesign_mission()
     target = TARGET_S[args.power_source]
     load0 = os.getloadavg()[0]
     walls, cpus, results = [], [], []

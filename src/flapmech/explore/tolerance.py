@@ -296,7 +296,7 @@ class _Setup:
 
     def __init__(self, vehicle, tolerances: Tolerances, soc):
         from flapmech.build.mass import MassBudget, MassItem
-        from flapmech.report.codesign import vehicle_mass_budget
+        from flapmech.build.budget import vehicle_mass_budget
         from flapmech.solvers.drivetrain import drivetrain_steady_state
 
         bench = drivetrain_steady_state(vehicle)  # the vehicle's own start-up on its bench supply sizes the parts

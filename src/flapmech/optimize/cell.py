@@ -200,3 +200,65 @@ def estimated_flight_time_s(vehicle, hover, throttle: float, state_of_charge: fl
     if i <= 0:
         return math.nan
     return b.capacity_C * (1.0 - b.state_of_charge_at_cutoff(i)) / i
+
+
+# --------------------------------------------------------------------------------------------
+# The yield: lift at the tolerance corner (requirements.min_yield)
+# --------------------------------------------------------------------------------------------
+
+def _u_sigma(distribution: str) -> float:
+    """The standard deviation of one normalized built dimension u in [-1, 1] under the tolerances'
+    distribution (:func:`flapmech.explore.tolerance.tolerance_study`'s draws)."""
+    from flapmech.explore.tolerance import NORMAL_SIGMA
+
+    return NORMAL_SIGMA if distribution == "normal" else 1.0 / math.sqrt(3.0)
+
+
+def yield_corner(vehicle, min_yield: float, tolerances=None, soc=(1.0, "cutoff")) -> dict:
+    """The built dimensions (u per tolerance key, each in [-1, 1]) at which a vehicle must still lift
+    its weight for the yield ``min_yield``.
+
+    The sensitivities of the limiting lift / weight to each dimension are
+    :func:`flapmech.explore.tolerance.worst_case_study`'s (one-at-a-time, at the states ``soc``:
+    full charge and cutoff; None: the bench supply).
+    ``min_yield`` = 1: its worst corner, u_i = -sign(s_i) (every dimension at the tolerance limit
+    that costs lift). Below 1: the first-order reliability point, u = -beta sigma s / |s| with
+    beta = Phi^-1(min_yield) and sigma the spread of one u (1/sqrt 3 uniform, 1/3 normal): where
+    the linearized lift / weight is its ``min_yield`` quantile, so that holding the weight there
+    holds it for that fraction of builds (to first order), each u clipped to [-1, 1].
+    """
+    from statistics import NormalDist
+
+    from flapmech.build.tolerances import default_tolerances
+    from flapmech.explore.tolerance import worst_case_study
+
+    tol = default_tolerances() if tolerances is None else tolerances
+    study = worst_case_study(vehicle, tol, soc=soc)
+    s = {k: (v if math.isfinite(v) else 0.0) for k, v in study.sensitivities.items()}
+    if min_yield >= 1.0:
+        return dict(study.worst_case["u"])
+    norm = math.sqrt(sum(v * v for v in s.values()))
+    if norm == 0.0:
+        return {k: 0.0 for k in s}
+    scale = NormalDist().inv_cdf(min_yield) * _u_sigma(tol.distribution) / norm
+    return {k: min(1.0, max(-1.0, -scale * v)) for k, v in s.items()}
+
+
+def yield_lift_to_weight(vehicle, package, corner: dict, weight_N: float, states, tolerances=None) -> dict:
+    """The lift / weight of ``vehicle`` built at ``corner`` (:func:`yield_corner`), switched on by
+    its start-up at each of ``states`` ((label, state of charge or None for the bench supply) pairs;
+    :func:`flapmech.explore.tolerance.evaluate_samples`): label -> lift / weight, 0 where it finds
+    no stable operating point. ``weight_N`` is the nominal built weight; the built parts' and holders' masses move with
+    their dimensions (:func:`flapmech.build.tolerances.quantity_factors`)."""
+    from flapmech.build.tolerances import built_variables, default_tolerances, nominal_quantities, quantity_factors
+    from flapmech.explore.tolerance import evaluate_samples
+
+    tol = default_tolerances() if tolerances is None else tolerances
+    variables = built_variables(vehicle, package, tol)
+    row = [float(corner.get(v.key, 0.0)) for v in variables]
+    recs = evaluate_samples(vehicle, variables, states, [row])[0]
+    f, nom = quantity_factors(variables, row), nominal_quantities(vehicle, package)
+    dm = sum(nom[q] * (f.get(q, 1.0) - 1.0) for q in ("built_parts_mass_kg", "holder_mass_kg"))
+    w = weight_N + vehicle.environment.gravity_m_s2 * dm
+    return {label: (r["total_lift_N"] / w if r["converged"] and r["stable"] else 0.0)
+            for (label, _), r in zip(states, recs)}

@@ -292,8 +292,10 @@ def final_analysis(p: CoupledProblem, values: dict) -> CoupledAnalysis:
     (:func:`flapmech.solvers.drivetrain.hover_flight`, holding lift_margin x the built weight)."""
     from flapmech.solvers.drivetrain import hover_flight
 
+    from dataclasses import replace
+
     start = "rest" if p.mission.codesign.startup == "rest" else "ramp"
-    a = analyse(p, values, start=start)
+    a = analyse(replace(p, yield_corner=None), values, start=start)  # the yield at this vehicle's own corner
     if a.ok:
         a.vehicle = p.vehicle(values, frequency_hz=a.steady.mean_crank_speed_hz)
         if p.on_battery and violation(a) == 0.0:
@@ -311,7 +313,10 @@ _WHAT = dict(linkage="crank-rocker four-bars with the transmission angle within 
              hover="full-throttle lift >= margin x weight on the branch it flies on, full charge to cutoff",
              startup_cutoff="switched on at cutoff, the start-up reaches a branch lifting >= margin x weight",
              climb="full-throttle lift / weight >= codesign.climb_margin at every state of charge checked",
-             flight="hovers from full charge to cutoff (hover_flight)")
+             flight="hovers from full charge to cutoff (hover_flight)",
+             springs="flapmech build makes every spring from its catalogue (a cubic term within a linear part's "
+                     "tolerance)",
+             **{"yield": "built at the tolerance corner of requirements.min_yield, lift >= margin x weight"})
 
 #: What would relax each requirement, for the reason of an infeasible mission.
 _RELAX = dict(
@@ -331,7 +336,10 @@ _RELAX = dict(
                    "internal_resistance_ohm) or a lower requirements.lift_margin",
     climb="relax: a lower codesign.climb_margin, a cell that holds its voltage to cutoff (battery.ocv_table, less "
           "internal_resistance_ohm), or wider bounds.span_m / gear_ratio",
-    flight="relax: as for hover; the flight's own line says at which state of charge it fails")
+    flight="relax: as for hover; the flight's own line says at which state of charge it fails",
+    springs="relax: bounds.K_f2_Nm_per_rad3 / K_r2_Nm_per_rad3 nearer 0 (linear springs)",
+    **{"yield": "relax: a smaller requirements.min_yield, tighter build tolerances, or wider bounds.span_m / "
+                "gear_ratio (more lift to spare)"})
 
 
 def _climb_margin(mission: Mission) -> float:

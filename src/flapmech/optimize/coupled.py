@@ -31,20 +31,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from flapmech.build.budget import build_rules, flywheel_item, vehicle_budget  # noqa: F401  (the co-design's weighing)
 from flapmech.design import Design
 from flapmech.errors import ConvergenceError, InputError
 from flapmech.optimize.mission import DRIVE_VARIABLE_NAMES, VARIABLE_NAMES, Mission
 from flapmech.optimize.problem import Scaling, actuator_of, build_design, lock_fraction, values_of
 from flapmech.solvers.drivetrain import Warm, drivetrain_steady_state, start_from
-from flapmech.optimize.cell import cell_checks, cell_hover, cell_requirement_values, estimated_flight_time_s
+from flapmech.optimize.cell import (cell_checks, cell_hover, cell_requirement_values, estimated_flight_time_s,
+                                   yield_corner, yield_lift_to_weight)
 from flapmech.vehicle import VehicleParts, vehicle_at
 
 #: The requirements of a co-designed vehicle, in the order of the search's constraint vector.
 REQUIREMENTS = ("linkage", "operating_point", "stability", "lift", "speed_ripple", "amplitude", "current",
                 "rotation", "bearing_stress")
 #: ... and on the battery: the full-throttle lift on the branch it flies on down to cutoff, the
-#: start-up at cutoff, the climb margin (:func:`cell_requirement_values`).
-CELL_REQUIREMENTS = REQUIREMENTS + ("hover", "startup_cutoff", "climb")
+#: start-up at cutoff, the climb margin (:func:`cell_requirement_values`), and springs that
+#: flapmech build can make (:func:`spring_requirement`).
+CELL_REQUIREMENTS = REQUIREMENTS + ("hover", "startup_cutoff", "climb", "springs")
 
 #: Seed of a start's gear ratio: the crank's no-load speed this many times the wings' resonance
 #: (a motor that cannot spin the crank far above the resonance has no fast operating point).
@@ -63,6 +66,9 @@ class CoupledProblem:
     fixed: dict
     free: tuple
     scaling: Scaling
+    # requirements.min_yield: the tolerance corner the candidates are built at (cell.yield_corner),
+    # found at the first candidate analysed
+    yield_corner: dict | None = None
 
     @classmethod
     def create(cls, mission: Mission, start: Design | None = None, linkage=None) -> "CoupledProblem":
@@ -102,7 +108,8 @@ class CoupledProblem:
     @property
     def requirement_names(self) -> tuple:
         """The search's constraints, in order."""
-        return CELL_REQUIREMENTS if self.on_battery else REQUIREMENTS
+        names = CELL_REQUIREMENTS if self.on_battery else REQUIREMENTS
+        return names + (("yield",) if self.mission.requirements.min_yield > 0 else ())
 
     def values(self, u) -> dict:
         return {**self.fixed, **dict(zip(self.free, self.scaling.to_x(u)))}
@@ -267,36 +274,6 @@ class CoupledAnalysis:
         return self.budget.weight_N(self.vehicle.environment.gravity_m_s2) if self.budget is not None else math.nan
 
 
-def flywheel_item(vehicle):
-    """The flywheel disc as a mass-budget line (None without one)."""
-    from flapmech.build.mass import MassItem
-
-    fw = vehicle.flywheel
-    if fw.radius_m is None:
-        return None
-    return MassItem("flywheel", f"{fw.material} disc", 1, fw.mass_kg, "build",
-                    note=f"{1e3 * fw.radius_m:.2f} mm radius x {1e3 * fw.thickness_m:g} mm, "
-                         f"{fw.inertia:.3g} kg m^2 on the motor shaft")
-
-
-def vehicle_budget(package, vehicle):
-    """The built mass budget (:func:`flapmech.build.package.build_vehicle`) with the flywheel added."""
-    from flapmech.build.mass import MassBudget
-
-    item = flywheel_item(vehicle)
-    items = package.budget.items + ((item,) if item is not None else ())
-    return MassBudget("co-designed vehicle", tuple(items))
-
-
-def build_rules(mission: Mission):
-    from flapmech.build.package import BuildRules
-
-    cd = mission.codesign
-    # the co-design weighs the linkage, plate, pins and springs; the fittings are flapmech build's
-    return BuildRules(pin_diameter_m=cd.pin_diameter_m, shaft_diameter_m=cd.shaft_diameter_m,
-                      link_thickness_m=cd.link_thickness_m, fittings=False)
-
-
 def solve_vehicle(vehicle, start):
     """The coupled steady state of ``vehicle`` from ``start`` (a start strategy; None when the crank stalls)."""
     try:
@@ -333,7 +310,8 @@ def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, sta
     a = CoupledAnalysis(values, veh, True, "ok", steady=st, package=pkg, budget=vehicle_budget(pkg, veh), names=names)
     if p.on_battery:
         a.cell = cell_checks(veh, st, start_from(start, veh.startup.ramp_s), a.weight_N)
-        a.requirements = {**requirement_values(p, a), **cell_requirement_values(m, a.cell)}
+        a.requirements = {**requirement_values(p, a), **cell_requirement_values(m, a.cell),
+                          "springs": spring_requirement(a.package, build_rules(m)), **yield_requirement(p, a)}
         if m.requirements.objective == "max-flight-time" and a.requirements["hover"] >= 0.0:
             a.hover, a.hover_throttle = cell_hover(veh, a.cell, m.requirements.lift_margin * a.weight_N)
             if a.hover is not None:
@@ -343,9 +321,40 @@ def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, sta
         return a
     if m.requirements.objective == "max-flight-time":
         a.hover, a.hover_voltage_V = hover_point(veh, st, m.requirements.lift_margin * a.weight_N)
-    a.requirements = requirement_values(p, a)
+    a.requirements = {**requirement_values(p, a), **yield_requirement(p, a)}
     a.objective = objective_value(p, a)
     return a
+
+
+def spring_requirement(package, rules) -> float:
+    """>= 0 when ``flapmech build`` makes every spring of ``package`` from its catalogue: 1 - the
+    largest cubic share (cubic / linear torque at the largest deflection) / the share a linear part
+    may ignore (``rules.springs.cubic_tolerance``: a larger one takes a shaped flexure made to
+    order); -1 for a spring the catalogue cannot give at all (stress, fatigue, size)."""
+    tol = rules.springs.cubic_tolerance
+    out = 1.0
+    for s in package.springs:
+        share = s.duty.cubic_share
+        out = min(out, 1.0 - share / tol if tol > 0 else (1.0 if share == 0 else -1.0))
+        if not s.feasible and share <= tol:
+            out = -1.0
+    return out
+
+
+def yield_requirement(p: CoupledProblem, a: CoupledAnalysis) -> dict:
+    """``yield`` (``requirements.min_yield`` > 0): lift / (margin x weight) - 1 of the candidate built
+    at the problem's tolerance corner (:func:`cell.yield_corner`, found once at the first candidate),
+    at full charge and cutoff on the battery, else on the bench supply; {} when off."""
+    y = p.mission.requirements.min_yield
+    if y <= 0:
+        return {}
+    soc = (1.0, "cutoff") if p.on_battery else None
+    if p.yield_corner is None:
+        p.yield_corner = yield_corner(a.vehicle, y, soc=soc)
+    states = ((("full", 1.0), ("cutoff", a.cell.cutoff_state_of_charge)) if p.on_battery else (("bench", None),))
+    lw = min(yield_lift_to_weight(a.vehicle, a.package, p.yield_corner, a.weight_N, states).values())
+    margin = p.mission.requirements.lift_margin
+    return {"yield": lw / margin - 1.0 if margin > 0 else 1.0}
 
 
 def hover_point(vehicle, full, required_lift_N: float, tol: float = 1e-3, max_iter: int = 8):

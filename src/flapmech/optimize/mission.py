@@ -135,6 +135,10 @@ class Requirements(Section):
     max_flap_amplitude_rad: float = spec("rad", 0, math.pi, lo_open=True, default=math.radians(90.0),
                                           doc="largest flap amplitude (the two wings meet beyond 90 deg)",
                                           toml_unit="deg")
+    min_yield: float = spec("1", 0, 1, default=0.0,
+                            doc="coupled drive: the fraction of vehicles built within the build's tolerances that "
+                                "must still lift margin x weight (0: off; 1: at the worst tolerance corner; between: "
+                                "at the first-order reliability point of that yield)")
     verify_cycles: int = spec("1", 10, 10000, default=60, integer=True,
                                doc="drive periods of the transient that re-checks each optimum")
     verify_tolerance: float = spec("1", 0, 1, lo_open=True, default=1e-3,
@@ -294,7 +298,7 @@ DEFAULT_BOUNDS: dict[str, Any] = {
     "lock_angle_rad": "auto",
     "amplitude_rad": math.radians(30.0),
     "gear_ratio": (10.0, 80.0),
-    "flywheel_radius_m": (0.0, 12e-3),
+    "flywheel_radius_m": (0.0, 16e-3),
     "linkage_crank_m": (3e-3, 6e-3),
     "linkage_rocker_m": (3e-3, 15e-3),
 }

@@ -23,6 +23,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from flapmech.build.budget import vehicle_mass_budget
 from flapmech.report.html import esc
 from flapmech.results import Result, draw_panels, jsonable
 from flapmech.solvers.drivetrain import DriveTrainShooting, drivetrain_steady_state, start_from
@@ -44,28 +45,6 @@ def vehicle_for_design(design, template_vehicle=None):
 
     template = default_vehicle() if template_vehicle is None else template_vehicle
     return template.replace(name=design.name, flywheel=Flywheel(), **{s: getattr(design, s) for s in SECTIONS})
-
-
-def vehicle_mass_budget(vehicle, steady, mission=None):
-    """The vehicle's built mass budget and build package: ``flapmech build``'s parts (links, plate,
-    pins, springs from the catalogue) sized for the loads of the operating point ``steady``, with
-    ``mission``'s motor, gearbox, battery, control and build rules, its wings, and its flywheel
-    (``optimize.coupled.vehicle_budget``, as the co-design weighs its candidates). A flywheel given
-    by its inertia alone has no known mass: its line is NaN, and so is the total.
-    Returns (:class:`~flapmech.build.mass.MassBudget`, :class:`~flapmech.build.package.BuildPackage`).
-    """
-    from flapmech.build.mass import MassBudget, MassItem
-    from flapmech.build.package import build_vehicle
-    from flapmech.optimize.coupled import build_rules, vehicle_budget
-    from flapmech.optimize.mission import default_mission
-
-    mission = default_mission() if mission is None else mission
-    pkg = build_vehicle(steady=steady, mission=mission, rules=build_rules(mission))
-    budget = vehicle_budget(pkg, vehicle)
-    if vehicle.flywheel_inertia_kg_m2 > 0.0 and vehicle.flywheel.radius_m is None:
-        budget = MassBudget(budget.name, budget.items + (
-            MassItem("flywheel", "inertia only: mass not given", 1, math.nan, "vehicle"),))
-    return budget, pkg
 
 
 def vehicle_weight_N(vehicle, mission=None, steady=None) -> float:
@@ -301,16 +280,31 @@ def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=N
     return sec, cmp
 
 
+#: The flywheel radius range (m) of the reproduction's 3.3 V co-design: at 3.3 V its optimum needs
+#: 11.9 mm, and docs/codesign.md ("At the paper's 3.3 V") gives the vehicle found within it.
+PAPER_FLYWHEEL_RADIUS_M = (0.0, 12e-3)
+
+
+def paper_codesign_mission():
+    """The default mission co-designed at the paper's fixed 3.3 V (``codesign.power_source =
+    "supply"``), 4 starts of at most 160 operating points, the flywheel within
+    :data:`PAPER_FLYWHEEL_RADIUS_M`."""
+    from flapmech.optimize import default_mission
+
+    m = default_mission()
+    return m.replace(actuator=dict(drive="coupled"), codesign=dict(power_source="supply", starts=4, max_evaluations=160),
+                     bounds={**m.bounds.ranges, "flywheel_radius_m": PAPER_FLYWHEEL_RADIUS_M})
+
+
 @lru_cache(maxsize=1)
 def default_codesign():
-    """The co-design of the default mission at the paper's fixed 3.3 V (``codesign.power_source =
-    "supply"``, serial; about 30 s), computed once per process: the co-designed vehicle of
-    ``flapmech reproduce``, which runs every vehicle at the paper's voltage (the battery's co-design
-    is ``flapmech optimize --drive coupled``, docs/codesign.md)."""
-    from flapmech.optimize import codesign, default_mission
+    """The co-design of :func:`paper_codesign_mission` (serial; about 30 s), computed once per
+    process: the co-designed vehicle of ``flapmech reproduce``, which runs every vehicle at the
+    paper's voltage (the battery's co-design is ``flapmech optimize --drive coupled``,
+    docs/codesign.md)."""
+    from flapmech.optimize import codesign
 
-    return codesign(default_mission().replace(actuator=dict(drive="coupled"), codesign=dict(
-        power_source="supply", starts=4, max_evaluations=160)))
+    return codesign(paper_codesign_mission())
 
 
 def step_codesign(run) -> None:
