@@ -42,6 +42,7 @@ bench: $(STAMP)
 	$(PY) benchmarks/aero_bench.py
 	$(PY) benchmarks/calibrate_bench.py
 	$(PY) benchmarks/tolerance_bench.py
+	$(PY) benchmarks/battery_bench.py
 
 clean:
 	rm -rf $(VENV) $(OUT) build src/*.egg-info .pytest_cache
