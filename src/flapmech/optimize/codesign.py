@@ -295,7 +295,7 @@ def final_analysis(p: CoupledProblem, values: dict) -> CoupledAnalysis:
     from dataclasses import replace
 
     start = "rest" if p.mission.codesign.startup == "rest" else "ramp"
-    a = analyse(replace(p, yield_corner=None), values, start=start)  # the yield at this vehicle's own corner
+    a = analyse(replace(p, yield_corner=None, yield_corner_u=None), values, start=start)  # its own corner
     if a.ok:
         a.vehicle = p.vehicle(values, frequency_hz=a.steady.mean_crank_speed_hz)
         if p.on_battery and violation(a) == 0.0:

@@ -49,6 +49,11 @@ REQUIREMENTS = ("linkage", "operating_point", "stability", "lift", "speed_ripple
 #: flapmech build can make (:func:`spring_requirement`).
 CELL_REQUIREMENTS = REQUIREMENTS + ("hover", "startup_cutoff", "climb", "springs")
 
+#: requirements.min_yield: the tolerance corner is found again at a candidate this far (the largest
+#: scaled variable's change, COBYLA's first step) from where it was found: the sensitivities, and
+#: so the corner, change with the design.
+YIELD_CORNER_REACH = 0.1
+
 #: Seed of a start's gear ratio: the crank's no-load speed this many times the wings' resonance
 #: (a motor that cannot spin the crank far above the resonance has no fast operating point).
 NO_LOAD_OVER_RESONANCE = 1.6
@@ -66,9 +71,10 @@ class CoupledProblem:
     fixed: dict
     free: tuple
     scaling: Scaling
-    # requirements.min_yield: the tolerance corner the candidates are built at (cell.yield_corner),
-    # found at the first candidate analysed
+    # requirements.min_yield: the tolerance corner the candidates are built at (cell.yield_corner)
+    # and the scaled variables of the candidate it was found at
     yield_corner: dict | None = None
+    yield_corner_u: object = None
 
     @classmethod
     def create(cls, mission: Mission, start: Design | None = None, linkage=None) -> "CoupledProblem":
@@ -343,14 +349,16 @@ def spring_requirement(package, rules) -> float:
 
 def yield_requirement(p: CoupledProblem, a: CoupledAnalysis) -> dict:
     """``yield`` (``requirements.min_yield`` > 0): lift / (margin x weight) - 1 of the candidate built
-    at the problem's tolerance corner (:func:`cell.yield_corner`, found once at the first candidate),
-    at full charge and cutoff on the battery, else on the bench supply; {} when off."""
+    at the problem's tolerance corner (:func:`cell.yield_corner`, found at the first candidate and
+    again beyond :data:`YIELD_CORNER_REACH` of where it was found), at full charge and cutoff on the
+    battery, else on the bench supply; {} when off."""
     y = p.mission.requirements.min_yield
     if y <= 0:
         return {}
     soc = (1.0, "cutoff") if p.on_battery else None
-    if p.yield_corner is None:
-        p.yield_corner = yield_corner(a.vehicle, y, soc=soc)
+    u = p.u_of(a.values)
+    if p.yield_corner is None or float(np.max(np.abs(u - p.yield_corner_u))) > YIELD_CORNER_REACH:
+        p.yield_corner, p.yield_corner_u = yield_corner(a.vehicle, y, soc=soc), u
     states = ((("full", 1.0), ("cutoff", a.cell.cutoff_state_of_charge)) if p.on_battery else (("bench", None),))
     lw = min(yield_lift_to_weight(a.vehicle, a.package, p.yield_corner, a.weight_N, states).values())
     margin = p.mission.requirements.lift_margin
