@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 
 from flapmech.actuator.battery import load_battery
@@ -205,3 +207,79 @@ def test_the_flight_estimate_is_a_hover_at_mid_charge():
     expect = b.capacity_C * (1 - b.state_of_charge_at_cutoff(current)) / current
     assert -60 * a.objective == pytest.approx(expect, rel=1e-3)
     assert 60 < expect < 3600
+
+
+# ------------------------------------------------------------------------------- the default co-design
+
+#: The vehicle ``flapmech optimize --drive coupled`` writes for the default mission (docs/codesign.md).
+CODESIGNED_FILE = Path(__file__).parent / "data" / "codesigned-battery-vehicle.toml"
+
+
+def _values_of_vehicle(p, veh) -> dict:
+    """The co-design's variables of a vehicle it wrote."""
+    w, s, lk = veh.wing, veh.springs, veh.linkage
+    return {**p.start_values(), "span_m": w.span_m, "aspect_ratio": w.span_m / w.chord_m,
+            "holder_inertia_kg_m2": w.holder_inertia_kg_m2,
+            **{k: getattr(s, k) for k in ("K_f1_Nm_per_rad", "K_f2_Nm_per_rad3", "K_r1_Nm_per_rad",
+                                          "K_r2_Nm_per_rad3", "K_r3_Nm_per_rad")},
+            "gear_ratio": veh.motor.gear_ratio, "flywheel_radius_m": veh.flywheel.radius_m,
+            "linkage_crank_m": lk.right_crank_m, "linkage_rocker_m": lk.right_rocker_m}
+
+
+@pytest.fixture(scope="module")
+def codesigned():
+    from flapmech.vehicle import load_vehicle
+
+    return load_vehicle(CODESIGNED_FILE)
+
+
+@pytest.mark.parametrize("where", ["full", "cutoff"])
+def test_the_default_co_design_flies_and_an_independent_integration_agrees(codesigned, where):
+    """The default mission's vehicle switched on from rest lifts more than its built weight at full
+    charge and at cutoff, and scipy's DOP853 marching the coupled equations from rest
+    (tests/reference.py) settles on the same operating point."""
+    from flapmech.cli.vehicle_cmd import built_weight_N
+    from reference import reference_transient_from_rest
+
+    veh = codesigned
+    full = drivetrain_steady_state(vehicle_at(veh, 1.0, 1.0), start=Rest())
+    soc = 1.0
+    if where == "cutoff":  # V_oc(s) = V_cutoff + R_i I at the full-throttle current, iterated as the co-design does
+        soc = veh.battery.state_of_charge_at_cutoff(full.mean_current_A)
+        for _ in range(3):
+            st = drivetrain_steady_state(vehicle_at(veh, soc, 1.0), start=Rest())
+            soc = veh.battery.state_of_charge_at_cutoff(st.mean_current_A)
+    st = drivetrain_steady_state(vehicle_at(veh, soc, 1.0), start=Rest())
+    weight = built_weight_N(veh, full)
+    assert st.converged and st.stable and st.total_lift_N > 1.02 * weight
+    tr = reference_transient_from_rest(vehicle_at(veh, soc, 1.0), rtol=1e-8, tol=1e-6)
+    assert tr.converged
+    assert tr.mean_crank_speed_hz == pytest.approx(st.mean_crank_speed_hz, rel=1e-4)
+    assert tr.total_lift_N == pytest.approx(st.total_lift_N, rel=1e-4)
+
+
+def test_min_yield_binds_where_the_optimums_worst_corner_fails(codesigned):
+    """The default co-design meets every requirement; built at the worst corner of the build's
+    tolerances it does not lift its weight at cutoff, so ``requirements.min_yield = 1`` refuses it
+    (the search must move off that edge). The corner's lift at full charge is what
+    ``flapmech tolerance``'s worst case finds for that vehicle, and a yield of 0.9 (the
+    first-order reliability point) asks less than the worst corner."""
+    from flapmech.explore.tolerance import worst_case_study
+    from flapmech.optimize.cell import yield_lift_to_weight
+
+    m = default_mission().replace(actuator=dict(drive="coupled"), requirements=dict(min_yield=1.0))
+    p = CoupledProblem.create(m)
+    values = _values_of_vehicle(p, codesigned)
+    a = analyse(p, values)
+    assert a.ok and a.names[-1] == "yield"
+    nominal = {k: v for k, v in a.requirements.items() if k != "yield"}
+    assert min(nominal.values()) >= 0.0, nominal
+    assert a.requirements["yield"] < 0.0 and violation(a) > 0.0
+    worst = worst_case_study(a.vehicle).worst_case
+    corner = yield_lift_to_weight(a.vehicle, a.package, p.yield_corner, a.weight_N, (("full", 1.0),))
+    # to 1 %: the co-design sizes the springs for the full-charge loads, the tolerance study for the
+    # bench supply's, so a spring's width and length (and their spreads) differ a little
+    assert corner["full"] * a.weight_N == pytest.approx(worst["states"]["full"]["total_lift_N"], rel=1e-2)
+    p9 = CoupledProblem.create(m.replace(requirements=dict(min_yield=0.9)))
+    a9 = analyse(p9, values)
+    assert a.requirements["yield"] < a9.requirements["yield"] <= a9.requirements["startup_cutoff"] + 1e-9
