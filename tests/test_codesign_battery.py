@@ -82,7 +82,8 @@ def test_the_mission_file_round_trips_with_its_cell(tmp_path):
 @pytest.mark.parametrize("text, key", [('[battery]\nvoltage_V = 3.7\n', "battery.voltage_V"),
                                        ('[battery]\npreset = "nicd"\n', "battery.preset"),
                                        ('[battery]\nnominal_voltage_V = 0\n', "battery.nominal_voltage_V"),
-                                       ('[codesign]\npower_source = "solar"\n', "codesign.power_source")])
+                                       ('[codesign]\npower_source = "solar"\n', "codesign.power_source"),
+                                       ('[requirements]\nmin_yield = 1.5\n', "requirements.min_yield")])
 def test_a_bad_battery_or_power_source_is_refused_in_one_line(tmp_path, text, key):
     p = tmp_path / "m.toml"
     p.write_text(text)
