@@ -90,10 +90,11 @@ def main(argv=None) -> int:
                      f"({1e3 * d['flywheel_mass_kg']:.3f} g), span {1e3 * d['span_m']:.1f} x chord "
                      f"{1e3 * d['chord_m']:.1f} mm, weight {1e3 * d['vehicle_weight_N'] / g:.2f} g, ripple "
                      f"{100 * d['speed_ripple']:.2f} %")
-        lines.append(f"    start-up lift / weight at full charge {d['full_charge_startup_lift_to_weight']:.3f}, at cutoff "
-                     f"{d['cutoff_startup_lift_to_weight']:.3f} (target > {mission.requirements.lift_margin:g}: "
-                     f"{_met(min(d['full_charge_startup_lift_to_weight'], d['cutoff_startup_lift_to_weight']) > mission.requirements.lift_margin)})")
-        lines.append(f"    climb margin (full-throttle lift / weight) "
+        full, cut, margin = (d["full_charge_startup_lift_to_weight"], d["cutoff_startup_lift_to_weight"],
+                             mission.requirements.lift_margin)
+        lines.append(f"    start-up lift / weight at full charge {full:.3f}, at cutoff {cut:.3f} (target > {margin:g}: "
+                     f"{_met(min(full, cut) > margin)})")
+        lines.append("    climb margin (full-throttle lift / weight) "
                      + ", ".join(f"{p['how']} at {p['state_of_charge']:.3g}: {p['lift_to_weight']:.3f}"
                                  for p in d["cell_checks"] if p["lift_to_weight"] is not None)
                      + f" (target >= {d['climb_margin']:g}: {_met(d['min_climb_margin'] >= d['climb_margin'])})")

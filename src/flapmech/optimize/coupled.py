@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from flapmech.build.budget import build_rules, flywheel_item, vehicle_budget  # noqa: F401  (the co-design's weighing)
+from flapmech.build.budget import build_rules, vehicle_budget
 from flapmech.design import Design
 from flapmech.errors import ConvergenceError, InputError
 from flapmech.optimize.mission import DRIVE_VARIABLE_NAMES, VARIABLE_NAMES, Mission

@@ -292,7 +292,8 @@ def paper_codesign_mission():
     from flapmech.optimize import default_mission
 
     m = default_mission()
-    return m.replace(actuator=dict(drive="coupled"), codesign=dict(power_source="supply", starts=4, max_evaluations=160),
+    return m.replace(actuator=dict(drive="coupled"),
+                     codesign=dict(power_source="supply", starts=4, max_evaluations=160),
                      bounds={**m.bounds.ranges, "flywheel_radius_m": PAPER_FLYWHEEL_RADIUS_M})
 
 
