@@ -232,3 +232,12 @@ def test_compile_notice_in_logs_too_and_only_before_the_cache_exists(monkeypatch
         monkeypatch.setattr(progress, "kernels_cached", lambda c=cached: c)
         progress.compile_notice()
         assert ("compiling the kernels once, about a minute" in err.getvalue()) == said
+
+
+def test_a_yield_requirement_is_refused_by_the_ideal_drive(tmp_path, cli):
+    # the ideal optimizer designs one nominal wing: it has no tolerances to hold a yield against
+    m = tmp_path / "m.toml"
+    m.write_text("[requirements]\nmin_yield = 0.9\n")
+    rc, out, err = cli("optimize", str(m), "--drive", "ideal")
+    assert rc == 2 and out == ""
+    assert err.strip().splitlines()[-1].startswith(f"flapmech: error: {m}: requirements.min_yield: ")

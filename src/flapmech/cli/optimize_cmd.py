@@ -120,6 +120,10 @@ def optimize_cmd(
         if value is not None:
             raise InputError("is the co-design's (--drive coupled); the ideal drive runs its starts on the "
                              "mission's search.workers", key=flag)
+    if m.requirements.min_yield > 0:
+        raise InputError("is the co-design's (--drive coupled: a built vehicle has tolerances); the ideal drive "
+                         "optimizes one wing's nominal design", source=None if mission is None else str(mission),
+                         key="requirements.min_yield")
     start_design = resolve_design(start) if start is not None else None
     if out is None:  # the default name is known before the search: check it now, not after
         check_output_file(Path(f"{m.name}-{operating_point or m.actuator.operating_point}.toml"), "--out",
