@@ -1,28 +1,37 @@
-"""Throughput of ``flapmech explore``: points per second, serial against 2 local processes against
-a dask.distributed LocalCluster of 2 workers.
+"""Throughput of ``flapmech explore``: design points per second, serial against 2 local processes
+against a dask.distributed LocalCluster of 2 workers.
 
     .venv/bin/python benchmarks/explore_bench.py [--points N] [--strips S] [--batch B] [--repeat R]
 
 Each point is one periodic steady state of the default design (``--strips`` blade elements) at
 9.2 Hz, on a grid of wing span and flapping stiffness within about +-7 % of the default's (160 mm,
-0.03776 N m/rad): every point a converged steady state near the default. Two rates are printed:
+0.03776 N m/rad): every point a converged steady state near the default. Each run first warms its
+workers up (spawned, flapmech imported, the kernels loaded on one of the study's points:
+``StudyRun.warmup_s``, printed and left out of the rate); then, from the first task to the last
+result (``StudyRun.points_wall_s``):
 
-- ``wall``: every point over the whole run, start-up of the workers included;
-- ``steady``: from the first finished batch to the last, i.e. with warm workers (numba loaded),
-  which is what a long study sees.
+- ``pts/s``: points per second with warm workers, what a long study sees;
+- ``compute ms``: a point's own compute time (inside the worker), the median point's;
+- ``overhead ms``: the scheduler's wall time a point costs beyond its compute on evenly busy workers,
+  (wall - compute / workers) / points: pickling, queues, the idle tail;
+- ``share``: the scheduler's time as a fraction of the compute, workers x wall / compute - 1;
+- ``round trip ms``: an empty task's (the warm-up's probe), from which the fewest points per task
+  are chosen so that it stays under 10 % of a task's compute (``fewest/most`` points per task).
 
-Ratios are against the serial run (the same points in this process, numba warm). Targets:
->= 1.8x serial on 2 workers, >= 200 steady states per second in total. Machines are
-shared and noisy: the best of ``--repeat`` runs is reported.
+Medians over ``--repeat`` runs; ratios against the serial run of the same points in this process.
+Targets: >= 500 points per second on 2 processes; on the LocalCluster the scheduler's share < 10 %
+of the compute; and the results identical across schedulers. On a shared machine the wall rates
+move with the load (printed), the compute and overhead per point say where the time goes.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import os
+import statistics
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
@@ -39,31 +48,31 @@ springs.K_f1_Nm_per_rad = {{min = 0.0351, max = 0.0404, n = {n2}}}
 [compute]
 frequency_hz = 9.2
 """
+TARGET_POINTS_PER_S = 500.0
+TARGET_SHARE = 0.10
 
 
 def timed_run(study, scheduler, workers=None):
+    import numpy as np
+
     from flapmech.explore import run_study
     from flapmech.explore.schedulers import scheduler_from_text
 
-    stamps = []
-    t0 = time.perf_counter()
-    run = run_study(study, None, scheduler=scheduler_from_text(scheduler, workers),
-                    progress=lambda done, total: stamps.append((time.perf_counter(), done)))
-    wall = time.perf_counter() - t0
+    run = run_study(study, None, scheduler=scheduler_from_text(scheduler, workers))
     assert run.computed == study.n_points
-    bad = int((run.dataset["status"].values != "ok").sum())
-    (t_first, n_first), (t_last, n_last) = stamps[0], stamps[-1]
-    steady = (n_last - n_first) / (t_last - t_first) if t_last > t_first else float("nan")
-    return dict(wall_rate=study.n_points / wall, steady_rate=steady, wall=wall, startup=t_first - t0, bad=bad,
-                dataset=run.dataset)
+    t = run.dataset["compute_time_s"].values.ravel()
+    return dict(rate=run.steady_points_per_s, wall_rate=run.points_per_s, warmup=run.warmup_s,
+                compute=float(np.median(t)), overhead=run.scheduler_overhead_per_point_s, share=run.scheduler_share,
+                round_trip=run.task_round_trip_s, batches=run.batch_sizes,
+                bad=int((run.dataset["status"].values != "ok").sum()), dataset=run.dataset)
 
 
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--points", type=int, default=256, help="points in the study (a square grid near it)")
+    ap.add_argument("--points", type=int, default=1024, help="points in the study (a square grid near it)")
     ap.add_argument("--strips", type=int, default=20, help="blade elements of the design (default 20)")
-    ap.add_argument("--batch", type=int, default=16, help="points per task (default 16)")
-    ap.add_argument("--repeat", type=int, default=2, help="runs of each scheduler; the best is reported")
+    ap.add_argument("--batch", type=int, default=16, help="most points per task (default 16)")
+    ap.add_argument("--repeat", type=int, default=3, help="runs of each scheduler; medians are reported")
     args = ap.parse_args(argv)
 
     import numpy as np
@@ -78,32 +87,34 @@ def main(argv=None):
         spec.write_text(SPEC.format(batch=args.batch, strips=args.strips, n1=n1, n2=n2))
         study = load_study(spec)
     flapmech.steady_state(study.base, 9.2)  # numba warm in this process
-    print(f"{study.n_points} steady states ({args.strips} strips, 9.2 Hz), batches of <= {args.batch}; "
-          f"best of {args.repeat}")
+    load = os.getloadavg()[0]
+    print(f"{study.n_points} steady states ({args.strips} strips, 9.2 Hz), at most {args.batch} a task; "
+          f"medians of {args.repeat}; load average {load:.1f}")
     results = {}
     for label, sched, workers in (("serial", "serial", None), ("processes (2)", "processes", 2),
                                   ("LocalCluster (2)", "local", 2)):
-        best = None
-        for _ in range(args.repeat):
-            r = timed_run(study, sched, workers)
-            if best is None or r["steady_rate"] > best["steady_rate"]:
-                best = r
-        results[label] = best
+        runs = [timed_run(study, sched, workers) for _ in range(args.repeat)]
+        med = {k: statistics.median(r[k] for r in runs) for k in ("rate", "wall_rate", "warmup", "compute",
+                                                                  "overhead", "share", "round_trip")}
+        results[label] = dict(med, batches=runs[-1]["batches"], bad=max(r["bad"] for r in runs),
+                              datasets=[r["dataset"] for r in runs])
     ref = results["serial"]
-    print(f"{'scheduler':<18} {'wall pts/s':>11} {'steady pts/s':>13} {'start-up s':>11} {'x serial (steady)':>18}"
-          f" {'x serial (wall)':>16}")
+    print(f"{'scheduler':<17} {'pts/s':>7} {'x serial':>8} {'warm-up s':>9} {'compute ms':>10} {'overhead ms':>11}"
+          f" {'share':>7} {'round trip ms':>13} {'fewest/most':>11} {'wall pts/s':>10}")
     for label, r in results.items():
-        print(f"{label:<18} {r['wall_rate']:11.1f} {r['steady_rate']:13.1f} {r['startup']:11.2f} "
-              f"{r['steady_rate'] / ref['steady_rate']:18.2f} {r['wall_rate'] / ref['wall_rate']:16.2f}")
+        print(f"{label:<17} {r['rate']:7.1f} {r['rate'] / ref['rate']:8.2f} {r['warmup']:9.2f} "
+              f"{1e3 * r['compute']:10.2f} {1e3 * r['overhead']:11.3f} {100 * r['share']:6.1f}% "
+              f"{1e3 * r['round_trip']:13.2f} {'%d/%d' % r['batches']:>11} {r['wall_rate']:10.1f}")
     for label, r in results.items():
-        if label != "serial":
-            for name in ("mean_lift_N", "mean_input_power_W", "flap_amplitude_deg"):
-                np.testing.assert_array_equal(r["dataset"][name].values, ref["dataset"][name].values)
-    best_par = max(r["steady_rate"] for k, r in results.items() if k != "serial")
-    ratio = best_par / ref["steady_rate"]
-    print(f"parallel speed-up on 2 workers: {ratio:.2f}x (target >= 1.8x: {'met' if ratio >= 1.8 else 'NOT met'}); "
-          f"{best_par:.0f} steady states/s in total (target >= 200: {'met' if best_par >= 200 else 'NOT met'}); "
-          f"serial {1e3 / ref['steady_rate']:.1f} ms a point; results identical across schedulers")
+        for ds in r["datasets"]:
+            for name in ("mean_lift_N", "mean_input_power_W", "flap_amplitude_deg", "status"):
+                np.testing.assert_array_equal(ds[name].values, ref["datasets"][0][name].values)
+    proc, dask = results["processes (2)"], results["LocalCluster (2)"]
+    print(f"2 processes: {proc['rate']:.0f} points/s (target >= {TARGET_POINTS_PER_S:.0f}: "
+          f"{'met' if proc['rate'] >= TARGET_POINTS_PER_S else 'NOT met'}), {1e3 * proc['overhead']:.3f} ms "
+          f"scheduler overhead a point; LocalCluster (2): the scheduler's share {100 * dask['share']:.1f} % of "
+          f"the compute (target < {100 * TARGET_SHARE:.0f} %: {'met' if dask['share'] < TARGET_SHARE else 'NOT met'})"
+          f"; results identical across schedulers")
 
 
 if __name__ == "__main__":

@@ -216,6 +216,53 @@ def test_local_cluster_equals_serial_point_by_point(serial_grid, study_dir):
 def test_process_pool_equals_serial(serial_grid, study_dir):
     run = run_study(load_study(study_dir / "grid.toml"), None, scheduler=Processes(2), batch_size=1)
     assert_same_points(run.dataset, serial_grid)
+    # the warm-up, then the points: two windows of the run's wall time, one after the other
+    assert run.warmup_s > 0 and run.points_wall_s > 0
+    assert run.warmup_s + run.points_wall_s <= run.elapsed_s
+    assert run.steady_points_per_s > run.points_per_s
+    assert run.points_compute_s == pytest.approx(float(run.dataset["compute_time_s"].sum()), rel=1e-12)
+
+
+@pytest.mark.parametrize("where", [Processes(2), LocalCluster(2)], ids=["processes", "local"])
+def test_the_warm_up_runs_once_on_every_worker_and_times_an_empty_task(where):
+    if isinstance(where, LocalCluster):
+        pytest.importorskip("distributed")
+    from flapmech.explore.schedulers import open_backend
+
+    backend = open_backend(where)
+    try:
+        warm = backend.warm_up(os.getpid)
+        assert len(warm.results) == 2 and len(set(warm.results)) == 2 and os.getpid() not in warm.results
+        assert 0 < warm.round_trip_s < warm.seconds
+    finally:
+        backend.close()
+
+
+def test_batches_cover_every_point_once_and_shrink_so_the_workers_end_together():
+    """Task sizes for 1000 points on 2 workers: every point in exactly one task; the regular size
+    while there is plenty, then smaller, never below the fewest the scheduler's cost allows; and the
+    last 2 x 2 tasks carry about as many points each as the remaining, so no worker is left with a
+    long task alone."""
+    from flapmech.explore.schedulers import batch_size_for
+
+    for fewest, most in ((1, 16), (5, 16), (16, 16)):
+        left, sizes = 1000, []
+        while left:
+            sizes.append(batch_size_for(left, 2, fewest, most, regular=most))
+            left -= sizes[-1]
+        assert sum(sizes) == 1000 and max(sizes) == most
+        assert all(k >= fewest for k in sizes[:-1]) and sizes == sorted(sizes, reverse=True)
+        assert sizes[-1] <= max(fewest, 1) and sum(sizes[-4:]) <= 4 * max(fewest, 2)
+
+
+def test_the_fewest_points_per_task_keep_the_scheduler_under_its_share():
+    from flapmech.explore.schedulers import SCHEDULER_SHARE, fewest_points_per_task
+
+    for round_trip, point in ((2e-3, 4e-3), (75e-3, 40e-3), (0.3e-3, 4e-3), (1e-6, 1.0)):
+        k = fewest_points_per_task(round_trip, point)
+        assert round_trip <= SCHEDULER_SHARE * k * point * (1 + 1e-12)
+        assert k == 1 or round_trip > SCHEDULER_SHARE * (k - 1) * point
+    assert fewest_points_per_task(float("nan"), 4e-3) == 1
 
 
 def test_an_invalid_point_is_recorded_and_does_not_stop_the_study(tmp_path, study_dir):

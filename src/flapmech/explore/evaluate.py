@@ -113,7 +113,8 @@ def evaluate_point(base: Design, keys, values, compute: dict) -> dict:
 
 
 def evaluate_batch(base: Design, keys, compute: dict, ids, values) -> list[dict]:
-    """Records of a batch of points (``ids`` with their rows of ``values``), in order.
+    """Records of a batch of points (``ids`` with their rows of ``values``, sequences or arrays:
+    an (n,) integer and an (n, len(keys)) float array pickle as two buffers), in order.
 
     Each record carries ``id`` and the worker's process id (``pid``) for the journal.
     """
@@ -125,3 +126,13 @@ def evaluate_batch(base: Design, keys, compute: dict, ids, values) -> list[dict]
         rec["pid"] = pid
         out.append(rec)
     return out
+
+
+def warm_up_point(base: Design, keys, compute: dict, values) -> float:
+    """Solve one point twice in this process and return the second solve's compute time (s).
+
+    The first solve loads the compiled kernels (a new worker's start-up); the second is what a
+    point costs a warm worker, the unit a batch is sized in.
+    """
+    evaluate_point(base, keys, values, compute)
+    return float(evaluate_point(base, keys, values, compute)["compute_time_s"])

@@ -22,13 +22,16 @@ import time
 from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 
 from flapmech.errors import FlapmechError, InputError
 from flapmech.explore.journal import MAGIC, Journal, journal_path
 from flapmech.explore.results import assemble, check_out_path, open_results, write_results
-from flapmech.explore.schedulers import Processes, Scheduler, SerialBackend, as_scheduler, open_backend
+from flapmech.explore.evaluate import warm_up_point
+from flapmech.explore.schedulers import (Processes, Scheduler, SerialBackend, WarmUp, as_scheduler, batch_size_for,
+                                         fewest_points_per_task, open_backend)
 from flapmech.results import Result
 
 
@@ -49,10 +52,36 @@ class StudyRun(Result):
     out: Path | None = None
     journal: Path | None = None
     journal_bad_lines: tuple = ()  # (line number, what is wrong): journal lines not taken, their points recomputed
+    warmup_s: float = 0.0  # the workers' start-up (spawn, import, kernels loaded): before the points' clock
+    points_wall_s: float = math.nan  # wall time from the first task submitted after the warm-up to the last result
+    points_compute_s: float = math.nan  # the computed points' own compute times, summed (s)
+    task_round_trip_s: float = math.nan  # an empty task's median round trip: the scheduler's cost of a task
+    batch_sizes: tuple = ()  # (fewest, most) points per task
 
     @property
     def points_per_s(self) -> float:
+        """Points computed per second of the whole run (start-up, warm-up and files included)."""
         return self.computed / self.elapsed_s if self.elapsed_s > 0 else float("nan")
+
+    @property
+    def steady_points_per_s(self) -> float:
+        """Points computed per second of :attr:`points_wall_s`: warm workers, what a long study sees."""
+        return self.computed / self.points_wall_s if self.points_wall_s > 0 else float("nan")
+
+    @property
+    def scheduler_overhead_per_point_s(self) -> float:
+        """(points_wall_s - points_compute_s / workers) / computed (s): the wall time a point costs
+        beyond its own compute on evenly busy workers (queues, pickling, the journal, idle tails)."""
+        if not self.computed or not self.workers:
+            return float("nan")
+        return (self.points_wall_s - self.points_compute_s / self.workers) / self.computed
+
+    @property
+    def scheduler_share(self) -> float:
+        """The scheduler's time as a fraction of the compute: workers x points_wall_s / points_compute_s - 1."""
+        if not self.points_compute_s > 0:
+            return float("nan")
+        return self.workers * self.points_wall_s / self.points_compute_s - 1.0
 
     def counts(self) -> dict:
         """Points per status: ok, not_converged, invalid_design, error, missing."""
@@ -82,7 +111,10 @@ class StudyRun(Result):
         attrs = {k: (v.tolist() if hasattr(v, "tolist") else v) for k, v in self.dataset.attrs.items()}
         return dict(converged=self.converged, message=self.message, counts=self.counts(),
                     computed=self.computed, resumed=self.resumed, elapsed_s=self.elapsed_s,
-                    scheduler=self.scheduler, workers=self.workers,
+                    scheduler=self.scheduler, workers=self.workers, warmup_s=self.warmup_s,
+                    points_wall_s=self.points_wall_s, points_compute_s=self.points_compute_s,
+                    task_round_trip_s=self.task_round_trip_s, batch_sizes=list(self.batch_sizes),
+                    scheduler_overhead_per_point_s=self.scheduler_overhead_per_point_s,
                     out=None if self.out is None else str(self.out), attrs=attrs)
 
     def to_xarray(self):
@@ -135,8 +167,11 @@ def run_study(study, out=None, *, scheduler: Scheduler = Processes(), batch_size
         ``Processes(workers=None)`` (default: every local core), ``LocalCluster(workers)``,
         ``Serial()`` or ``Cluster("tcp://HOST:PORT")`` (:mod:`flapmech.explore.schedulers`).
     batch_size : int, optional
-        Most points per task (default: the spec's ``batch_size``); smaller batches are used when
-        there are too few points to keep every worker busy.
+        Most points per task (default: the spec's ``batch_size``). Tasks shrink towards the end of
+        the run so that the workers finish together, but not below the batch in which the
+        scheduler's round trip stays under ``schedulers.SCHEDULER_SHARE`` of the points' compute
+        (:func:`fewest_points_per_task`, from the warm-up: a Dask cluster's few milliseconds a task
+        against a few milliseconds a point). The batches do not change the results.
     progress : callable(done, total), optional
         Called after every finished batch.
     """
@@ -172,18 +207,18 @@ def run_study(study, out=None, *, scheduler: Scheduler = Processes(), batch_size
             if ds.attrs.get("spec_hash") == study.spec_hash and int(ds.attrs.get("n_missing", 1)) == 0:
                 return StudyRun(ds, 0, resumed, time.perf_counter() - t_start, scheduler.name, 0, out, journal.path,
                                 journal.bad_lines)
-        n_workers = 0
+        stats = _Timing(0)
         if pending.size:
-            new = _compute(study, pending, records, journal, scheduler, batch_size, progress)
-            n_workers = new
+            stats = _compute(study, pending, records, journal, scheduler, batch_size, progress)
         ds = assemble(study, records)
         if out is not None:
             write_results(ds, out)
     finally:
         if journal is not None:
             journal.close()
-    return StudyRun(ds, int(pending.size), resumed, time.perf_counter() - t_start, scheduler.name, n_workers, out,
-                    journal.path if journal is not None else None, journal.bad_lines if journal is not None else ())
+    return StudyRun(ds, int(pending.size), resumed, time.perf_counter() - t_start, scheduler.name, stats.workers, out,
+                    journal.path if journal is not None else None, journal.bad_lines if journal is not None else (),
+                    *stats[1:])
 
 
 def _record_check(kind: str, n_points: int):
@@ -211,26 +246,39 @@ def _record_check(kind: str, n_points: int):
     return check
 
 
-def _compute(study, pending, records, journal, scheduler: Scheduler, batch_size, progress) -> int:
-    """Compute the ``pending`` point ids into ``records`` (and the journal). Returns the worker count."""
+class _Timing(NamedTuple):
+    """What :func:`_compute` measured (the :class:`StudyRun` fields of the same names)."""
+
+    workers: int
+    warmup_s: float = 0.0
+    points_wall_s: float = math.nan
+    points_compute_s: float = math.nan
+    task_round_trip_s: float = math.nan
+    batch_sizes: tuple = ()
+
+
+def _compute(study, pending, records, journal, scheduler: Scheduler, batch_size, progress) -> _Timing:
+    """Compute the ``pending`` point ids into ``records`` (and the journal). Returns what it measured."""
     X = study.points()
     base, keys, compute = study.base, list(study.keys), study.compute.normalized()
     backend = open_backend(scheduler)
     nw = backend.workers
-    bs = batch_size or study.batch_size
-    # enough tasks to keep every worker busy to the end, at most bs points each
-    bs = max(1, min(bs, math.ceil(pending.size / (4 * nw))))
-    queue = deque(pending[k:k + bs] for k in range(0, pending.size, bs))
+    most = batch_size or study.batch_size
+    # enough tasks to keep every worker busy to the end, at most `most` points each
+    regular = max(1, min(most, math.ceil(pending.size / (4 * nw))))
     suspects: deque = deque()
     inflight: dict = {}
     # serial: journal every batch as it is done; parallel: two batches queued per worker
     max_inflight = 1 if isinstance(backend, SerialBackend) else 2 * nw + 2
     total = study.n_points
+    cursor = 0
 
     def args(ids):
-        return (base, keys, compute, [int(i) for i in ids], X[ids].tolist())
+        return (base, keys, compute, np.asarray(ids, dtype=np.int64), X[ids])
 
     def record(recs):
+        nonlocal compute_s
+        compute_s += sum(r["compute_time_s"] for r in recs if math.isfinite(r["compute_time_s"]))
         if journal is not None:
             journal.append(recs)
         else:
@@ -239,16 +287,23 @@ def _compute(study, pending, records, journal, scheduler: Scheduler, batch_size,
         if progress is not None:
             progress(len(records), total)
 
+    compute_s = 0.0
     cancel = True
     try:
-        while queue or suspects or inflight:
+        warm = _warm_up(backend, (base, keys, compute, X[pending[0]]))
+        point_s = float(np.median(warm.results)) if warm.results else math.nan
+        fewest = min(regular, fewest_points_per_task(warm.round_trip_s, point_s))
+        t0 = time.perf_counter()
+        while cursor < pending.size or suspects or inflight:
             if suspects:
                 if not inflight:  # a point under suspicion of killing its worker runs alone
                     ids = suspects.popleft()
                     inflight[backend.submit(args(ids))] = (ids, True, backend.generation)
             else:
-                while queue and len(inflight) < max_inflight:
-                    ids = queue.popleft()
+                while cursor < pending.size and len(inflight) < max_inflight:
+                    k = batch_size_for(int(pending.size - cursor), nw, fewest, most, regular)
+                    ids = pending[cursor:cursor + k]
+                    cursor += k
                     inflight[backend.submit(args(ids))] = (ids, False, backend.generation)
             for fut in backend.wait_first(list(inflight)):
                 ids, alone, generation = inflight.pop(fut)
@@ -256,9 +311,7 @@ def _compute(study, pending, records, journal, scheduler: Scheduler, batch_size,
                     recs = fut.result()
                 except Exception as err:  # noqa: BLE001
                     if not backend.is_worker_death(err):
-                        raise ExploreError(f"the {backend.name} scheduler failed ({type(err).__name__}: "
-                                           f"{' '.join(str(err).split())}); finished points are saved, rerun to "
-                                           "resume") from err
+                        raise _machinery_failed(backend, err) from err
                     backend.after_failure(err, generation)
                     if alone:
                         record([_error_record(int(ids[0]), err)])
@@ -266,7 +319,28 @@ def _compute(study, pending, records, journal, scheduler: Scheduler, batch_size,
                         suspects.extend(ids[k:k + 1] for k in range(len(ids)))
                     continue
                 record(recs)
+        wall = time.perf_counter() - t0
         cancel = False
     finally:
         backend.close(cancel=cancel)
-    return nw
+    return _Timing(nw, warm.seconds, wall, compute_s, warm.round_trip_s, (fewest, most))
+
+
+def _machinery_failed(backend, err) -> ExploreError:
+    return ExploreError(f"the {backend.name} scheduler failed ({type(err).__name__}: {' '.join(str(err).split())}); "
+                        "finished points are saved, rerun to resume")
+
+
+def _warm_up(backend, point_args):
+    """The backend's workers started and their kernels loaded on one of the run's points
+    (:func:`~flapmech.explore.evaluate.warm_up_point`), before the points' clock starts. A worker
+    that dies there is replaced and the run goes on without the estimate: its points are isolated
+    in the run as any others."""
+    t0 = time.perf_counter()
+    try:
+        return backend.warm_up(warm_up_point, point_args)
+    except Exception as err:  # noqa: BLE001
+        if not backend.is_worker_death(err):
+            raise _machinery_failed(backend, err) from err
+        backend.after_failure(err, backend.generation)
+        return WarmUp(time.perf_counter() - t0, (), math.nan)

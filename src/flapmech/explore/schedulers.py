@@ -1,7 +1,9 @@
 """The study schedulers, the one way flapmech runs work in parallel.
 
-A backend submits ``fn(*args)`` and returns a future; every backend has the same five methods
-(``submit``, ``wait_first``, ``is_worker_death``, ``after_failure``, ``close``). Schedulers:
+A backend submits ``fn(*args)`` and returns a future; every backend has the same methods
+(``submit``, ``wait_first``, ``is_worker_death``, ``after_failure``, ``close``, and ``warm_up``,
+which runs a call once on every worker before the timed work and measures what a task costs the
+scheduler: :class:`WarmUp`). Schedulers:
 ``serial`` (this process), ``processes`` (a ``concurrent.futures.ProcessPoolExecutor`` on the local
 cores), ``local`` (a ``dask.distributed.LocalCluster``), ``tcp://HOST:PORT`` (a running Dask
 scheduler). Studies (:mod:`flapmech.explore.run`), the optimizer's starts and the co-design's
@@ -10,9 +12,12 @@ starts all run on them.
 
 from __future__ import annotations
 
+import math
 import os
+import statistics
 import time
 from dataclasses import dataclass
+from typing import Any
 
 from flapmech.errors import InputError
 from flapmech.explore.evaluate import evaluate_batch
@@ -23,6 +28,62 @@ def local_cores() -> int:
         return len(os.sched_getaffinity(0))
     except AttributeError:  # not Linux
         return os.cpu_count() or 1
+
+
+#: Empty tasks timed one after another after a warm-up; their median is a task's scheduler cost.
+ROUND_TRIPS = 7
+
+
+@dataclass(frozen=True)
+class WarmUp:
+    """What warming a backend's workers up found.
+
+    seconds : wall time (s) until every worker had run the warm-up call (its start-up: spawning,
+        importing flapmech, loading the compiled kernels).
+    results : the call's result on each worker warmed (one per worker that ran it).
+    round_trip_s : median wall time (s) of an empty task submitted and waited for alone: what the
+        scheduler costs a task (pickling, queues, its bookkeeping), 0 in this process.
+    """
+
+    seconds: float
+    results: tuple
+    round_trip_s: float
+
+
+def noop() -> None:
+    """An empty task (the scheduler's own cost of a task is its round trip)."""
+
+
+def with_pid(fn, *args) -> tuple[int, Any]:
+    """(this process's id, ``fn(*args)``): which worker ran a warm-up call."""
+    return os.getpid(), fn(*args)
+
+
+#: How long (s) a worker done with its warm-up waits for the others (their spawn and import).
+WARM_UP_WAIT_S = 300.0
+
+
+def gathered(fn, args, folder: str, workers: int, wait_s: float) -> tuple[int, Any]:
+    """(this process's id, ``fn(*args)``), returned once ``workers`` processes have each checked in
+    (a file named by its process id in ``folder``) or after ``wait_s``: a worker holding this task
+    cannot take another's, so ``workers`` such tasks run on ``workers`` different workers."""
+    from pathlib import Path
+
+    out = fn(*args)
+    Path(folder, str(os.getpid())).touch()
+    t_end = time.monotonic() + wait_s
+    while len(os.listdir(folder)) < workers and time.monotonic() < t_end:
+        time.sleep(0.002)
+    return os.getpid(), out
+
+
+def _round_trip(submit) -> float:
+    times = []
+    for _ in range(ROUND_TRIPS):
+        t0 = time.perf_counter()
+        submit().result()
+        times.append(time.perf_counter() - t0)
+    return statistics.median(times)
 
 
 class SerialBackend:
@@ -45,6 +106,12 @@ class SerialBackend:
 
     def wait_first(self, futures):
         return list(futures)
+
+    def warm_up(self, fn=noop, args=()) -> WarmUp:
+        """``fn(*args)`` once here (loads the kernels it calls)."""
+        t0 = time.perf_counter()
+        out = fn(*args)
+        return WarmUp(time.perf_counter() - t0, (out,), 0.0)
 
     def is_worker_death(self, err) -> bool:
         return False
@@ -97,6 +164,24 @@ class ProcessBackend:
 
     def submit(self, args, fn=evaluate_batch):
         return self._pool.submit(fn, *args)
+
+    def warm_up(self, fn=noop, args=()) -> WarmUp:
+        """``fn(*args)`` once on every worker (the pool starts its workers on the first tasks): each
+        call, done, waits until every worker has done its own (:func:`gathered`), so no worker
+        takes two."""
+        import shutil
+        import tempfile
+
+        t0 = time.perf_counter()
+        folder = tempfile.mkdtemp(prefix="flapmech-warm-up-")
+        try:
+            futures = [self._pool.submit(gathered, fn, args, folder, self.workers, WARM_UP_WAIT_S)
+                       for _ in range(self.workers)]
+            out = dict(f.result() for f in futures)
+        finally:
+            shutil.rmtree(folder, ignore_errors=True)
+        seconds = time.perf_counter() - t0
+        return WarmUp(seconds, tuple(out.values()), _round_trip(lambda: self._pool.submit(noop)))
 
     def wait_first(self, futures):
         import concurrent.futures as cf
@@ -153,6 +238,14 @@ class DaskBackend:
 
     def submit(self, args, fn=evaluate_batch):
         return self.client.submit(fn, *args, pure=False)
+
+    def warm_up(self, fn=noop, args=()) -> WarmUp:
+        """``fn(*args)`` once on every worker of the cluster (``Client.run``)."""
+        t0 = time.perf_counter()
+        out = self.client.run(with_pid, fn, *args)
+        seconds = time.perf_counter() - t0
+        return WarmUp(seconds, tuple(r for _, r in out.values()),
+                      _round_trip(lambda: self.client.submit(noop, pure=False)))
 
     def wait_first(self, futures):
         from distributed import wait
@@ -233,6 +326,28 @@ class Cluster:
         return DaskBackend.connect(self.address)
 
 
+#: The scheduler's round trip a task may cost, as a fraction of the compute of the points it carries.
+SCHEDULER_SHARE = 0.1
+#: Tasks left towards the end of a run: about this many per worker, so the workers end together.
+TAIL_TASKS_PER_WORKER = 2
+
+
+def fewest_points_per_task(round_trip_s: float, point_s: float, share: float = SCHEDULER_SHARE) -> int:
+    """The fewest points per task for which a task's scheduler round trip ``round_trip_s`` is at most
+    ``share`` of the compute of its points (``point_s`` each); 1 where either is unknown."""
+    if not (math.isfinite(round_trip_s) and math.isfinite(point_s) and point_s > 0 and round_trip_s > 0):
+        return 1
+    return max(1, math.ceil(round_trip_s / (share * point_s)))
+
+
+def batch_size_for(remaining: int, workers: int, fewest: int, most: int, regular: int) -> int:
+    """Points of the next task with ``remaining`` points left: ``regular`` while there is plenty,
+    then about ``remaining / (TAIL_TASKS_PER_WORKER * workers)`` (the workers end together), never
+    below ``fewest`` nor above ``most``."""
+    tail = math.ceil(remaining / (TAIL_TASKS_PER_WORKER * workers))
+    return max(1, min(most, remaining, max(fewest, min(regular, tail))))
+
+
 #: A scheduler: where a study's points, an optimizer's or a co-design's starts run.
 Scheduler = Serial | Processes | LocalCluster | Cluster
 
@@ -282,5 +397,5 @@ def map_on(scheduler: Scheduler, fn, calls: list) -> list:
 
 def open_backend(scheduler: Scheduler):
     """The backend a scheduler runs on (``submit``, ``wait_first``, ``is_worker_death``,
-    ``after_failure``, ``close``); the studies' tests stand one in here."""
+    ``after_failure``, ``close``, ``warm_up``); the studies' tests stand one in here."""
     return scheduler.open()
