@@ -198,3 +198,49 @@ def test_the_worst_case_alone_is_the_studys_corner(bench_serial):
     assert json.dumps(r.to_dict()["worst_case"]) == json.dumps(bench_serial.to_dict()["worst_case"])
     assert r.to_dict()["fraction_flying"] is None
     r.plot()
+
+
+# ------------------------------------------------------------- a sample's start-up, handed over early
+
+@pytest.mark.parametrize("soc", [None, 1.0, 0.0], ids=["bench", "full", "cutoff"])
+def test_an_early_hand_over_to_newton_lands_where_the_start_up_goes(soc):
+    """A sample's march from rest hands over to Newton at SAMPLE_SETTLE_CHANGE: the orbit of the
+    march to the default's criterion (the default vehicle: the fast branch on the bench and at full
+    charge, the resonance at cutoff), in fewer revolutions. A march stopped one revolution after the
+    switch-on, far from any orbit, goes on: the default's start-up, bit for bit."""
+    from flapmech.explore.tolerance import SAMPLE_SETTLE_CHANGE
+    from flapmech.solvers.drivetrain import DriveTrainShooting, drivetrain_steady_state
+    from flapmech.solvers.drivetrain.solve import vehicle_start
+    from flapmech.vehicle import vehicle_at
+
+    v = default_vehicle()
+    parts, start = (v.parts(), vehicle_start(v)) if soc is None else (vehicle_at(v, soc), vehicle_start(v, 1.0))
+    full = drivetrain_steady_state(parts, start=start)
+    early = drivetrain_steady_state(parts, start=start, method=DriveTrainShooting(settle_change=SAMPLE_SETTLE_CHANGE))
+    assert full.converged and early.converged and early.stable == full.stable
+    assert early.mean_crank_speed_hz == pytest.approx(full.mean_crank_speed_hz, rel=1e-6)
+    assert early.total_lift_N == pytest.approx(full.total_lift_N, rel=1e-5)
+    assert early.revolutions < full.revolutions
+    far = drivetrain_steady_state(parts, start=start, method=DriveTrainShooting(settle_change=0.1))
+    assert np.array_equal(far.section_state, full.section_state)
+    assert (far.total_lift_N, far.mean_crank_speed_hz, far.speed_ripple) == (
+        full.total_lift_N, full.mean_crank_speed_hz, full.speed_ripple)
+
+
+def test_a_build_that_from_rest_runs_off_its_resonance_does_not_fly():
+    """On its 3.3 V bench supply the default vehicle has a stable resonant orbit that lifts its
+    weight, but switched on from rest it runs off to the fast branch (17.6 Hz) and never lifts off:
+    every sample of the exact build is counted as not flying, at the fast branch's crank speed."""
+    from flapmech.explore.tolerance import tolerance_study
+    from flapmech.solvers.drivetrain import drivetrain_steady_state
+    from flapmech.solvers.drivetrain.startup import Resonant
+
+    v = default_vehicle()
+    r = tolerance_study(v, default_tolerances().scaled(0.0), samples=2, seed=0, scheduler="serial", soc=None,
+                        worst_case_only=False)
+    resonant = drivetrain_steady_state(v.parts(), start=Resonant())
+    assert resonant.converged and resonant.stable and resonant.total_lift_N > r.weight_N[0]
+    rest = drivetrain_steady_state(v)
+    assert rest.mean_crank_speed_hz > 1.5 * resonant.mean_crank_speed_hz
+    np.testing.assert_allclose(r.mean_crank_speed_hz[:, 0], rest.mean_crank_speed_hz, rtol=1e-6)
+    assert r.fraction_flying == 0.0 and not r.flies.any() and r.nominal["flies"] is False

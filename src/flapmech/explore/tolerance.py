@@ -33,7 +33,7 @@ from flapmech.build.tolerances import (Tolerances, built_variables, default_tole
                                        nominal_quantities, perturbed_motor, perturbed_vehicle, quantity_factors,
                                        quantity_intervals)
 from flapmech.errors import InputError, check_range
-from flapmech.explore.schedulers import as_scheduler, open_backend
+from flapmech.explore.schedulers import ProcessBackend, as_scheduler, batch_size_for, noop, open_backend
 from flapmech.results import Result, draw_panels, jsonable
 
 __all__ = ["ToleranceStudy", "evaluate_samples", "tolerance_study", "wilson_interval", "worst_case_study"]
@@ -45,6 +45,13 @@ NORMAL_SIGMA = 1.0 / 3.0
 REGRESSION_SAMPLES_PER_COEFFICIENT = 4
 _Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 _OUTPUTS = ("mean_crank_speed_hz", "total_lift_N", "speed_ripple")
+#: A sample's march from rest hands over to Newton at this relative change of crank speed a
+#: revolution (``DriveTrainShooting.settle_change``): a third fewer revolutions than the default's
+#: 1e-5 on the default and the co-designed vehicle, the same orbits (to 3e-8 in crank speed over 40
+#: samples of each); a march not then heading to Newton's orbit goes on to the default's criterion.
+SAMPLE_SETTLE_CHANGE = 1e-3
+#: Most samples per task: ~1 s of compute, against a task's few milliseconds of scheduling.
+MOST_SAMPLES_PER_TASK = 8
 
 
 def wilson_interval(successes: int, n: int, z: float = _Z95) -> tuple[float, float]:
@@ -71,9 +78,10 @@ def evaluate_samples(vehicle, variables, states, rows) -> list[list[dict]]:
     charge or None for the bench supply) pairs): per row, per state, a plain record (crank speed,
     lift, ripple, converged, stable, status, reason). Runs in worker processes; never raises: a
     four-bar that cannot be assembled is ``invalid``, anything unexpected ``error``, with its reason."""
-    from flapmech.solvers.drivetrain import drivetrain_steady_state
+    from flapmech.solvers.drivetrain import DriveTrainShooting, drivetrain_steady_state
     from flapmech.vehicle import vehicle_at
 
+    method = DriveTrainShooting(settle_change=SAMPLE_SETTLE_CHANGE)
     out = []
     for row in rows:
         factors = quantity_factors(variables, row)
@@ -89,7 +97,7 @@ def evaluate_samples(vehicle, variables, states, rows) -> list[list[dict]]:
             try:
                 parts = v.parts() if soc is None else vehicle_at(v, soc)
                 st = drivetrain_steady_state(parts._replace(motor=perturbed_motor(parts.motor, factors)),
-                                             start=_switch_on(v, soc))
+                                             start=_switch_on(v, soc), method=method)
                 rec.update({k: float(getattr(st, k)) for k in _OUTPUTS})
                 rec.update(converged=bool(st.converged), stable=bool(st.stable))
                 if not st.converged:
@@ -348,9 +356,23 @@ class _Setup:
 
 
 def _run(pool, setup: _Setup, u: np.ndarray, batch: int) -> list[list[dict]]:
-    futures = [pool.submit((setup.vehicle, setup.variables, setup.states, u[i:i + batch].tolist()),
-                           fn=_evaluate_batch) for i in range(0, u.shape[0], batch)]
+    """Every row of ``u`` evaluated on ``pool``, in order: tasks of ``batch`` rows, smaller towards
+    the end (:func:`~flapmech.explore.schedulers.batch_size_for`) so that the workers end together."""
+    workers = max(1, getattr(pool, "workers", 1))
+    futures, i = [], 0
+    while i < u.shape[0]:
+        k = batch_size_for(u.shape[0] - i, workers, 1, batch, batch)
+        futures.append(pool.submit((setup.vehicle, setup.variables, setup.states, u[i:i + k]), fn=_evaluate_batch))
+        i += k
     return [rec for f in futures for rec in f.result()]
+
+
+def _start_workers(pool) -> list:
+    """Empty tasks, one a worker, not waited for: a process pool spawns its workers on its first
+    tasks, and they start (spawn, import) while this process builds the nominal vehicle."""
+    if not isinstance(pool, ProcessBackend):
+        return []
+    return [pool.submit((), fn=noop) for _ in range(pool.workers)]
 
 
 def _arrays(setup: _Setup, u: np.ndarray, recs: list[list[dict]]) -> dict:
@@ -432,7 +454,8 @@ def tolerance_study(vehicle=None, tolerances: Tolerances | None = None, *, sampl
         Only the fixed-corner worst case, its directions from one-at-a-time differences (2 n + 1
         operating points per state).
     batch_size : int, optional
-        Samples per task; default about four tasks per worker.
+        Most samples per task (smaller towards the end); default about four tasks per worker, at
+        most ``MOST_SAMPLES_PER_TASK``.
 
     Returns
     -------
@@ -452,14 +475,17 @@ def tolerance_study(vehicle=None, tolerances: Tolerances | None = None, *, sampl
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise InputError(f"must be an integer >= 0, got {seed!r}", key="seed")
     where = as_scheduler(scheduler)
-    setup = _Setup(vehicle, tol, soc)
-    keys = [v.key for v in setup.variables]
-    u = _draw(np.random.default_rng(int(seed)), tol.distribution, n, len(keys))
     pool = open_backend(where)
     try:
+        _start_workers(pool)
+        setup = _Setup(vehicle, tol, soc)
+        keys = [v.key for v in setup.variables]
+        u = _draw(np.random.default_rng(int(seed)), tol.distribution, n, len(keys))
         workers = max(1, getattr(pool, "workers", 1))
-        batch = batch_size or max(1, math.ceil(max(n, 2 * len(keys)) / (4 * workers)))
-        nominal_recs = _run(pool, setup, np.zeros((1, len(keys))), batch)
+        batch = batch_size or max(1, min(MOST_SAMPLES_PER_TASK, math.ceil(max(n, 2 * len(keys)) / (4 * workers))))
+        # the nominal build on every worker: their kernels loaded before the samples, its record kept
+        warm = pool.warm_up(_evaluate_batch, (setup.vehicle, setup.variables, setup.states, np.zeros((1, len(keys)))))
+        nominal_recs = warm.results[0]
         a = _arrays(setup, u, _run(pool, setup, u, batch)) if n else _arrays(setup, u, [])
         sens = None if worst_case_only else _regression(u, _limiting(a), keys)
         method = "regression"

@@ -35,7 +35,7 @@ from flapmech.errors import ConvergenceError, InputError, check_range
 from flapmech.solvers.drivetrain.results import DriveTrainSteadyState, WingCycle
 from flapmech.solvers.drivetrain.section import (SECTION_UNKNOWNS, Train, TrainMap, cached_linkage_vector,
                                                  next_state, robust_section)
-from flapmech.solvers.drivetrain.startup import (START_TYPES, Resonant, Start, Warm,
+from flapmech.solvers.drivetrain.startup import (SETTLED_CHANGE, START_TYPES, Resonant, Start, Warm,
                                                  constant_speed_start, resonant_seed, settle, settled_from_rest,
                                                  vehicle_start, wing_resonance_hz)
 from flapmech.solvers.newton import Newton, newton
@@ -54,6 +54,11 @@ class DriveTrainShooting:
         (``model.lock_transition``).
     settle_revolutions : revolutions at most that a start from rest (or after a ramp) marches to
         settle before Newton, in [0, 1e6].
+    settle_change : the crank speed's relative change over a revolution below which that march
+        has settled, in [1e-12, 0.1]. Above ``SETTLED_CHANGE`` (the default, 1e-5) Newton starts
+        earlier on the march, and its orbit is kept only where the start-up goes there: the orbit
+        is stable and the march's last state within ``SETTLED_NEAR`` of it; elsewhere the march
+        goes on to ``SETTLED_CHANGE`` and Newton starts again, as with the default.
     """
 
     rtol: float = 1e-7
@@ -62,6 +67,7 @@ class DriveTrainShooting:
     samples: int = 720
     capture: float = 1e-3
     settle_revolutions: int = 400
+    settle_change: float = SETTLED_CHANGE
 
     def __post_init__(self):
         for name, value in (("rtol", check_range(self.rtol, "rtol", 1e-13, 1e-3)),
@@ -70,7 +76,8 @@ class DriveTrainShooting:
                             ("samples", int(check_range(self.samples, "samples", 16, 1e6))),
                             ("capture", check_range(self.capture, "capture", 0.0, 1.0)),
                             ("settle_revolutions",
-                             int(check_range(self.settle_revolutions, "settle_revolutions", 0, 1e6)))):
+                             int(check_range(self.settle_revolutions, "settle_revolutions", 0, 1e6))),
+                            ("settle_change", check_range(self.settle_change, "settle_change", 1e-12, 0.1))):
             object.__setattr__(self, name, value)
 
 
@@ -312,8 +319,7 @@ def drivetrain_steady_state(vehicle: Vehicle | VehicleParts | None = None, start
     elif isinstance(start, Resonant):
         solved = _from_resonance(train, start, method)
     else:
-        x, s, n_rev = settled_from_rest(train, start, method.settle_revolutions)
-        solved = _newton_from(train, x, s, method, n_rev)
+        solved = _from_rest(train, start, method)
     return _result(train, solved.x, solved.s, solved.nm, solved.tm, solved.revolutions, method.samples,
                    time.perf_counter() - t_start, start.label, solved.Phi0, own_samples=solved.own_samples)
 
@@ -330,6 +336,44 @@ class _Solved(NamedTuple):
     revolutions: int
     Phi0: np.ndarray | None = None
     own_samples: bool = False
+
+
+#: A march from rest stopped early is heading to Newton's (stable) orbit from within this (scaled
+#: section unknowns: crank speed and wing rates over the orbit's crank speed, angles in rad); the
+#: default vehicle's and a co-designed one's marches pass 1e-2 of their orbits at a relative change
+#: of crank speed of about 1e-3, where the orbits' multipliers (|mu| < 0.5) pull 1e-2 in, in hardly
+#: more revolutions than they take to come there.
+SETTLED_NEAR = 1e-2
+
+
+def _from_rest(train: Train, start, method: DriveTrainShooting) -> _Solved:
+    """A start from rest (after its ramp): the march settles (``method.settle_change``), then Newton.
+
+    Stopped early (a ``settle_change`` above ``SETTLED_CHANGE``), the march must be heading to
+    Newton's orbit (:func:`_heads_to`); if it is not, it goes on from where it stopped to
+    ``SETTLED_CHANGE`` -- the states one march would have passed -- and Newton starts there: the
+    default's start-up and orbit, bit for bit.
+    """
+    changes: list = []
+    x, s, n_rev = settled_from_rest(train, start, method.settle_revolutions, method.settle_change, changes)
+    solved = _newton_from(train, x, s, method, n_rev)
+    settled = not changes or changes[-1] < SETTLED_CHANGE or len(changes) >= method.settle_revolutions
+    if settled or _heads_to(solved, x, s):
+        return solved
+    x, s, m = settle(train, x, s, method.settle_revolutions - len(changes))
+    return _newton_from(train, x, s, method, solved.revolutions + m)
+
+
+def _heads_to(solved: _Solved, x, s) -> bool:
+    """Whether a march at section state ``x`` (lock states ``s``) is on its way to ``solved``'s
+    orbit: converged there, stable (the multipliers of its last revolution with the variational
+    equations), the same lock states, and within ``SETTLED_NEAR`` of ``x``."""
+    nm, tm = solved.nm, solved.tm
+    if nm is None or not nm.converged or tm is None or tm.last_var_rev is None or tuple(solved.s) != tuple(s):
+        return False
+    if not float(np.max(np.abs(tm.multipliers(tm.last_var_rev.Phi)))) < 1.0:
+        return False
+    return float(np.max(np.abs((np.asarray(x, dtype=float) - solved.x) * tm.sc))) <= SETTLED_NEAR
 
 
 def _from_resonance(train: Train, start: Resonant, method: DriveTrainShooting) -> _Solved:

@@ -183,10 +183,18 @@ def vehicle_start(vehicle: Vehicle, throttle: float | None = None, mode: str | N
 RAMP_SLICE_S = 1e-3
 
 
-def settle(train: Train, x, s, revolutions: int, *, rtol: float = 1e-6, change_tol: float = 1e-5):
-    """March the train revolution by revolution from section state ``x``; stop once it settles.
+#: A march from rest has settled when the crank speed changes by less than this (relative) over a revolution.
+SETTLED_CHANGE = 1e-5
 
-    Returns (x, s, revolutions integrated).
+
+def settle(train: Train, x, s, revolutions: int, *, rtol: float = 1e-6, change_tol: float = SETTLED_CHANGE,
+           changes: list | None = None):
+    """March the train revolution by revolution from section state ``x``; stop once it settles
+    (the crank speed's relative change over a revolution below ``change_tol``).
+
+    Returns (x, s, revolutions integrated); ``changes``, a list, gets each revolution's change. A
+    march stopped at a larger ``change_tol`` and resumed from where it stopped passes through the
+    same states as one march.
     """
     n = 0
     for _ in range(revolutions):
@@ -194,6 +202,8 @@ def settle(train: Train, x, s, revolutions: int, *, rtol: float = 1e-6, change_t
         x_new = next_state(train, x, rev)
         n += 1
         change = abs(x_new[0] - x[0]) / max(abs(x_new[0]), 1.0)
+        if changes is not None:
+            changes.append(change)
         x, s = x_new, rev.s_end
         if change < change_tol:
             break
@@ -265,9 +275,10 @@ def ramped_from_rest(train: Train, ramp: Ramp, x, s, rtol: float = 1e-6):
     return y[SECTION_UNKNOWNS].copy(), (int(sv[0]), int(sv[1])), turns + 1
 
 
-def settled_from_rest(train: Train, start: Rest | Ramp, settle_revolutions: int):
+def settled_from_rest(train: Train, start: Rest | Ramp, settle_revolutions: int, change_tol: float = SETTLED_CHANGE,
+                      changes: list | None = None):
     """(x, s, revolutions) where a start from rest (after the ramp of a :class:`Ramp`) settles
-    within ``settle_revolutions``."""
+    within ``settle_revolutions`` (:func:`settle` with ``change_tol`` and ``changes``)."""
     # the crank at theta_1 = 0 with a small speed (the section needs omega > 0), the wings still
     x = np.zeros(9)
     x[0] = 1e-3
@@ -275,7 +286,7 @@ def settled_from_rest(train: Train, start: Rest | Ramp, settle_revolutions: int)
     n = 0
     if isinstance(start, Ramp):
         x, s, n = ramped_from_rest(train, start, x, s)
-    x, s, m = settle(train, x, s, settle_revolutions)
+    x, s, m = settle(train, x, s, settle_revolutions, change_tol=change_tol, changes=changes)
     return x, s, n + m
 
 
