@@ -8,7 +8,8 @@ process, so every scheduler evaluates the same samples. Each sample is the vehic
 dimensions switched on by its start-up procedure (its ``[startup]``:
 :func:`flapmech.solvers.drivetrain.solve.vehicle_start`) at each state of charge studied (its
 cell behind its driver, :func:`flapmech.vehicle.vehicle_at`), or on its bench ``[supply]`` when
-it carries no cell. A sample flies at a state when the operating point converged, is stable and
+it carries no cell; the march from rest hands over to Newton early (``SAMPLE_SETTLE_CHANGE``),
+only where it is heading to Newton's orbit, so the verdict is the start-up's. A sample flies at a state when the operating point converged, is stable and
 its total lift exceeds its weight: the nominal built weight (:mod:`flapmech.report.codesign`'s
 budget with the vehicle's cell, as ``flapmech flight`` weighs it) with the built parts' and the
 holders' masses scaled by their samples.
@@ -46,8 +47,8 @@ REGRESSION_SAMPLES_PER_COEFFICIENT = 4
 _Z95 = 1.959963984540054  # the standard normal's 97.5 % quantile
 _OUTPUTS = ("mean_crank_speed_hz", "total_lift_N", "speed_ripple")
 #: A sample's march from rest hands over to Newton at this relative change of crank speed a
-#: revolution (``DriveTrainShooting.settle_change``): a third fewer revolutions than the default's
-#: 1e-5 on the default and the co-designed vehicle, the same orbits (to 3e-8 in crank speed over 40
+#: revolution (``DriveTrainShooting.settle_change``): about 30 % fewer revolutions than the default's
+#: 1e-5 on the default and the co-designed vehicle, the same orbits (to 1.2e-7 in crank speed over 40
 #: samples of each); a march not then heading to Newton's orbit goes on to the default's criterion.
 SAMPLE_SETTLE_CHANGE = 1e-3
 #: Most samples per task: ~1 s of compute, against a task's few milliseconds of scheduling.
