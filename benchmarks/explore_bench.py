@@ -18,7 +18,9 @@ result (``StudyRun.points_wall_s``):
 - ``round trip ms``: an empty task's (the warm-up's probe), from which the fewest points per task
   are chosen so that it stays under 10 % of a task's compute (``fewest/most`` points per task).
 
-Medians over ``--repeat`` runs; ratios against the serial run of the same points in this process.
+The serial run's CPU time a point (this process's, which hardly grows with the machine's load)
+with the processes' overhead gives what 2 processes do on 2 idle cores, 2 / (CPU + 2 x overhead),
+printed beside the measured rate. Medians over ``--repeat`` runs; ratios against the serial run of the same points in this process.
 Targets: >= 500 points per second on 2 processes; on the LocalCluster the scheduler's share < 10 %
 of the compute; and the results identical across schedulers. On a shared machine the wall rates
 move with the load (printed), the compute and overhead per point say where the time goes.
@@ -32,6 +34,7 @@ import os
 import statistics
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
@@ -58,10 +61,12 @@ def timed_run(study, scheduler, workers=None):
     from flapmech.explore import run_study
     from flapmech.explore.schedulers import scheduler_from_text
 
+    c0 = time.process_time()
     run = run_study(study, None, scheduler=scheduler_from_text(scheduler, workers))
+    cpu = (time.process_time() - c0) / study.n_points  # this process's CPU: the serial run's points
     assert run.computed == study.n_points
     t = run.dataset["compute_time_s"].values.ravel()
-    return dict(rate=run.steady_points_per_s, wall_rate=run.points_per_s, warmup=run.warmup_s,
+    return dict(cpu=cpu, rate=run.steady_points_per_s, wall_rate=run.points_per_s, warmup=run.warmup_s,
                 compute=float(np.median(t)), overhead=run.scheduler_overhead_per_point_s, share=run.scheduler_share,
                 round_trip=run.task_round_trip_s, batches=run.batch_sizes,
                 bad=int((run.dataset["status"].values != "ok").sum()), dataset=run.dataset)
@@ -94,7 +99,7 @@ def main(argv=None):
     for label, sched, workers in (("serial", "serial", None), ("processes (2)", "processes", 2),
                                   ("LocalCluster (2)", "local", 2)):
         runs = [timed_run(study, sched, workers) for _ in range(args.repeat)]
-        med = {k: statistics.median(r[k] for r in runs) for k in ("rate", "wall_rate", "warmup", "compute",
+        med = {k: statistics.median(r[k] for r in runs) for k in ("cpu", "rate", "wall_rate", "warmup", "compute",
                                                                   "overhead", "share", "round_trip")}
         results[label] = dict(med, batches=runs[-1]["batches"], bad=max(r["bad"] for r in runs),
                               datasets=[r["dataset"] for r in runs])
@@ -110,6 +115,9 @@ def main(argv=None):
             for name in ("mean_lift_N", "mean_input_power_W", "flap_amplitude_deg", "status"):
                 np.testing.assert_array_equal(ds[name].values, ref["datasets"][0][name].values)
     proc, dask = results["processes (2)"], results["LocalCluster (2)"]
+    idle = 2 / (ref["cpu"] + 2 * proc["overhead"])
+    print(f"serial: {1e3 * ref['cpu']:.2f} ms of CPU a point (CPU time hardly grows with the load); 2 processes "
+          f"on idle cores: 2 / ({1e3 * ref['cpu']:.2f} + 2 x {1e3 * proc['overhead']:.3f} ms) = {idle:.0f} points/s")
     print(f"2 processes: {proc['rate']:.0f} points/s (target >= {TARGET_POINTS_PER_S:.0f}: "
           f"{'met' if proc['rate'] >= TARGET_POINTS_PER_S else 'NOT met'}), {1e3 * proc['overhead']:.3f} ms "
           f"scheduler overhead a point; LocalCluster (2): the scheduler's share {100 * dask['share']:.1f} % of "

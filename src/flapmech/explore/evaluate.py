@@ -129,10 +129,16 @@ def evaluate_batch(base: Design, keys, compute: dict, ids, values) -> list[dict]
 
 
 def warm_up_point(base: Design, keys, compute: dict, values) -> float:
-    """Solve one point twice in this process and return the second solve's compute time (s).
+    """Solve one point's steady state twice in this process; the estimated compute time (s) of the
+    point on a warm worker.
 
     The first solve loads the compiled kernels (a new worker's start-up); the second is what a
-    point costs a warm worker, the unit a batch is sized in.
+    steady state costs a warm worker, the unit a batch is sized in. A ``peak`` point is estimated
+    as ``n_freq`` such steady states (at the middle of its range), and is not solved whole here.
     """
-    evaluate_point(base, keys, values, compute)
-    return float(evaluate_point(base, keys, values, compute)["compute_time_s"])
+    steady = compute
+    if compute["kind"] == "peak":
+        steady = dict(compute, kind="steady", frequency_hz=0.5 * (compute["freq_min_hz"] + compute["freq_max_hz"]))
+    evaluate_point(base, keys, values, steady)
+    seconds = float(evaluate_point(base, keys, values, steady)["compute_time_s"])
+    return seconds * (compute["n_freq"] if compute["kind"] == "peak" else 1)
