@@ -20,7 +20,8 @@ result (``StudyRun.points_wall_s``):
 
 The serial run's CPU time a point (this process's, which hardly grows with the machine's load)
 with the processes' overhead gives what 2 processes do on 2 idle cores, 2 / (CPU + 2 x overhead),
-printed beside the measured rate. Medians over ``--repeat`` runs; ratios against the serial run of the same points in this process.
+printed beside the measured rate. Medians over ``--repeat`` runs; ratios against the serial run
+of the same points in this process.
 Targets: >= 500 points per second on 2 processes; on the LocalCluster the scheduler's share < 10 %
 of the compute; and the results identical across schedulers. On a shared machine the wall rates
 move with the load (printed), the compute and overhead per point say where the time goes.
@@ -42,7 +43,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 SPEC = """
 name = "bench"
 base = "default"
-batch_size = {batch}
+{batch}
 [fixed]
 aero.n_strips = {strips}
 [parameters]
@@ -76,7 +77,9 @@ def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--points", type=int, default=1024, help="points in the study (a square grid near it)")
     ap.add_argument("--strips", type=int, default=20, help="blade elements of the design (default 20)")
-    ap.add_argument("--batch", type=int, default=16, help="most points per task (default 16)")
+    ap.add_argument("--batch", type=int, default=0,
+                    help="most points per task (default: the spec's default, 16, raised where a task's round trip "
+                         "needs more)")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each scheduler; medians are reported")
     args = ap.parse_args(argv)
 
@@ -89,11 +92,13 @@ def main(argv=None):
     n2 = max(2, int(round(args.points / n1)))
     with tempfile.TemporaryDirectory() as tmp:
         spec = Path(tmp) / "bench.toml"
-        spec.write_text(SPEC.format(batch=args.batch, strips=args.strips, n1=n1, n2=n2))
+        spec.write_text(SPEC.format(batch=f"batch_size = {args.batch}" if args.batch else "", strips=args.strips,
+                                    n1=n1, n2=n2))
         study = load_study(spec)
     flapmech.steady_state(study.base, 9.2)  # numba warm in this process
     load = os.getloadavg()[0]
-    print(f"{study.n_points} steady states ({args.strips} strips, 9.2 Hz), at most {args.batch} a task; "
+    tasks = f"at most {args.batch} points a task" if args.batch else "tasks sized by the run"
+    print(f"{study.n_points} steady states ({args.strips} strips, 9.2 Hz), {tasks}; "
           f"medians of {args.repeat}; load average {load:.1f}")
     results = {}
     for label, sched, workers in (("serial", "serial", None), ("processes (2)", "processes", 2),

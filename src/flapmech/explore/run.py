@@ -167,7 +167,9 @@ def run_study(study, out=None, *, scheduler: Scheduler = Processes(), batch_size
         ``Processes(workers=None)`` (default: every local core), ``LocalCluster(workers)``,
         ``Serial()`` or ``Cluster("tcp://HOST:PORT")`` (:mod:`flapmech.explore.schedulers`).
     batch_size : int, optional
-        Most points per task (default: the spec's ``batch_size``). Tasks shrink towards the end of
+        Most points per task (default: the spec's ``batch_size``; where the spec leaves it out,
+        at least the fewest below, so that a scheduler with a long round trip gets large enough
+        tasks). Tasks shrink towards the end of
         the run so that the workers finish together, but not below the batch in which the
         scheduler's round trip stays under ``schedulers.SCHEDULER_SHARE`` of the points' compute
         (:func:`fewest_points_per_task`, from the warm-up: a Dask cluster's few milliseconds a task
@@ -264,8 +266,6 @@ def _compute(study, pending, records, journal, scheduler: Scheduler, batch_size,
     backend = open_backend(scheduler)
     nw = backend.workers
     most = batch_size or study.batch_size
-    # enough tasks to keep every worker busy to the end, at most `most` points each
-    regular = max(1, min(most, math.ceil(pending.size / (4 * nw))))
     suspects: deque = deque()
     inflight: dict = {}
     # serial: journal every batch as it is done; parallel: two batches queued per worker
@@ -292,7 +292,12 @@ def _compute(study, pending, records, journal, scheduler: Scheduler, batch_size,
     try:
         warm = _warm_up(backend, (base, keys, compute, X[pending[0]]))
         point_s = float(np.median(warm.results)) if warm.results else math.nan
-        fewest = min(regular, fewest_points_per_task(warm.round_trip_s, point_s))
+        need = fewest_points_per_task(warm.round_trip_s, point_s)
+        if batch_size is None and "batch_size" in study.defaults_taken:
+            most = max(most, need)  # left to the run: large enough for the scheduler's share
+        # enough tasks to keep every worker busy to the end, at most `most` points each
+        regular = max(1, min(most, math.ceil(pending.size / (4 * nw))))
+        fewest = min(regular, need)
         t0 = time.perf_counter()
         while cursor < pending.size or suspects or inflight:
             if suspects:

@@ -9,10 +9,11 @@ dimensions switched on by its start-up procedure (its ``[startup]``:
 :func:`flapmech.solvers.drivetrain.solve.vehicle_start`) at each state of charge studied (its
 cell behind its driver, :func:`flapmech.vehicle.vehicle_at`), or on its bench ``[supply]`` when
 it carries no cell; the march from rest hands over to Newton early (``SAMPLE_SETTLE_CHANGE``),
-only where it is heading to Newton's orbit, so the verdict is the start-up's. A sample flies at a state when the operating point converged, is stable and
-its total lift exceeds its weight: the nominal built weight (:mod:`flapmech.report.codesign`'s
-budget with the vehicle's cell, as ``flapmech flight`` weighs it) with the built parts' and the
-holders' masses scaled by their samples.
+only where it is heading to Newton's orbit, so the verdict is the start-up's. A sample flies at
+a state when the operating point converged, is stable and its total lift exceeds its weight: the
+nominal built weight (:mod:`flapmech.report.codesign`'s budget with the vehicle's cell, as
+``flapmech flight`` weighs it) with the built parts' and the holders' masses scaled by their
+samples.
 
 The sensitivities are the slopes of a least-squares plane of the limiting lift / weight (the
 smallest over the states) on the normalized samples u: the change of lift / weight from nominal
