@@ -113,7 +113,8 @@ def evaluate_point(base: Design, keys, values, compute: dict) -> dict:
 
 
 def evaluate_batch(base: Design, keys, compute: dict, ids, values) -> list[dict]:
-    """Records of a batch of points (``ids`` with their rows of ``values``), in order.
+    """Records of a batch of points (``ids`` with their rows of ``values``, sequences or arrays:
+    an (n,) integer and an (n, len(keys)) float array pickle as two buffers), in order.
 
     Each record carries ``id`` and the worker's process id (``pid``) for the journal.
     """
@@ -125,3 +126,19 @@ def evaluate_batch(base: Design, keys, compute: dict, ids, values) -> list[dict]
         rec["pid"] = pid
         out.append(rec)
     return out
+
+
+def warm_up_point(base: Design, keys, compute: dict, values) -> float:
+    """Solve one point's steady state twice in this process; the estimated compute time (s) of the
+    point on a warm worker.
+
+    The first solve loads the compiled kernels (a new worker's start-up); the second is what a
+    steady state costs a warm worker, the unit a batch is sized in. A ``peak`` point is estimated
+    as ``n_freq`` such steady states (at the middle of its range), and is not solved whole here.
+    """
+    steady = compute
+    if compute["kind"] == "peak":
+        steady = dict(compute, kind="steady", frequency_hz=0.5 * (compute["freq_min_hz"] + compute["freq_max_hz"]))
+    evaluate_point(base, keys, values, steady)
+    seconds = float(evaluate_point(base, keys, values, steady)["compute_time_s"])
+    return seconds * (compute["n_freq"] if compute["kind"] == "peak" else 1)
