@@ -34,7 +34,7 @@ from flapmech.solvers.newton import MapEvaluation, Newton, newton
 from flapmech.solvers.peak import response_peak
 from flapmech.solvers.response import FrequencyResponse
 from flapmech.solvers.response_curve import HalfPeriodCurve, ResponsePoint, arc_point, fold_gap, settle
-from flapmech.solvers.shooting import Shooting, steady_state
+from flapmech.solvers.shooting import MIRROR_WITHIN, Shooting, mirror_residual, steady_state
 
 
 @dataclass(frozen=True)
@@ -89,6 +89,9 @@ _MU_REUSE = 0.8
 _GAP_REUSE = 0.35
 _MAX_JAC_AGE = 4
 _SMOOTH_RESIDUAL = 1e-4
+#: The tolerance of a whole-period solve warm-started from the sweep's last point (an orbit that
+#: breaks the symmetry at a graze of the lock)
+_ASYMMETRIC_TOL = 1e-10
 
 
 def frequency_response(design: Design, frequencies_hz, *, method: Continuation = Continuation(),
@@ -265,25 +268,47 @@ class _Tracer:
             return None  # the curve is not smooth here (a kink of the map): so may be its multipliers
         return p
 
-    def fresh(self, lam, requested=True):
+    def fresh(self, lam, requested=True, near: ResponsePoint | None = None):
         """A shooting solve from scratch at lambda, then the same corrector at its section (kept:
-        a fallback sweep starts where the upward one solved afresh, with the same result)."""
+        a fallback sweep starts where the upward one solved afresh, with the same result).
+        ``near``: the sweep's last point, where the whole-period shooting starts if the orbit
+        breaks the symmetry (``steady_state``'s ``neighbour``)."""
         key = (float(lam), bool(requested))
         if key not in self._fresh:
-            self._fresh[key] = self._fresh_solve(lam, requested)
+            self._fresh[key] = self._fresh_solve(lam, requested, near)
         pt = self._fresh[key]
         return None if pt is None else replace(pt, info=dict(pt.info))
 
-    def _fresh_solve(self, lam, requested):
+    def _fresh_solve(self, lam, requested, near=None):
         f = lam * self.f_ref
         # period-1 orbits only: the response follows them (a subharmonic is a point of no curve here)
-        ss = steady_state(self.design, f, method=Shooting(rtol=self.m.rtol, tol=self.m.tol, max_periods=1),
-                          oscillator=self.osc)
-        self.work[0] += ss.rhs_evaluations
-        if not ss.converged:
-            return None
+        method = Shooting(rtol=self.m.rtol, tol=self.m.tol, max_periods=1)
+        ss = None
+        if near is not None and near.symmetric:
+            # the natural step and the creep from ``near`` failed: where the wing grazes its lock the
+            # orbit next to a symmetric one breaks the symmetry; whole-period shooting from near's
+            # state at the same drive phase finds it without the cold solve's transients; converged
+            # tightly, so that its Floquet multipliers (sensitive there: the map has a square-root
+            # term) do not depend on where it started
+            start = (near.phase / (2 * math.pi * f), self.curve(near.phase).to_state(near.u)[0])
+            ss = steady_state(self.design, f, method=replace(method, symmetric=False, tol=_ASYMMETRIC_TOL),
+                              oscillator=self.osc, initial=start)
+            self.work[0] += ss.rhs_evaluations
+            if not (ss.converged and mirror_residual(ss) > MIRROR_WITHIN * method.tol):
+                ss = None  # none, or the symmetric orbit: the cold solve decides, as without near
+        if ss is None:
+            ss = steady_state(self.design, f, method=method, oscillator=self.osc)
+            self.work[0] += ss.rhs_evaluations
+            if not ss.converged:
+                return None
+        return self._point(lam, requested, ss, ss.symmetric_orbit)
+
+    def _point(self, lam, requested, ss, symmetric):
+        """The response's point of the converged steady state ``ss`` at lambda: a symmetric orbit
+        through the natural corrector at its section, one that breaks the symmetry as it is."""
+        f = lam * self.f_ref
         phase = (2 * math.pi * f * ss.section_time_s) % (2 * math.pi)
-        if not ss.symmetric_orbit:
+        if not symmetric:
             # the orbit broke the mirror symmetry: a point of the response, but not of the curve
             # the half-period map continues (the sweep starts afresh after it)
             info = dict(frequency_hz=f, amplitude_deg=ss.flap_amplitude_deg, rotation_deg=ss.max_rotation_deg,
@@ -370,7 +395,7 @@ class _Tracer:
             if pt is None and hist:
                 pt = self.creep(hist, lam, branch)
             if pt is None:
-                pt = self.fresh(lam)
+                pt = self.fresh(lam, near=hist[-1] if hist else None)
                 if pt is not None:
                     pt.branch = branch
                     if hist and main and pt.symmetric:  # (an asymmetric orbit is not a jump of this curve)

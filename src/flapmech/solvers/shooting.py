@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from flapmech.design import Design
-from flapmech.dynamics.model import OMEGA, PSI_STAR, Oscillator, outputs_along
+from flapmech.dynamics.model import AERO_ON, OMEGA, PSI_STAR, Oscillator, outputs_along
 from flapmech.solvers.simulate import run
 from flapmech.dynamics.springs import lock_state
 from flapmech.errors import check_range
@@ -39,13 +39,25 @@ SUBHARMONIC_CLOSURE = 1e-5
 #: neighbourhood (a Newton step into a chattering state) and is abandoned.
 MAX_STEPS_PER_HALF_PERIOD = 200_000
 
+#: The Floquet multipliers come from a Jacobian computed within this many tolerances of the orbit:
+#: an evaluation Newton integrates without the variational equations (predicted to converge)
+#: carries them where the iterate before it was farther (a good seed reaches the fine tolerance
+#: in fewer, longer steps). They cost no right-hand sides, only time.
+MULTIPLIERS_WITHIN = 10.0
+
+#: A whole-period orbit whose half period maps its section state to minus itself within this many
+#: tolerances is the mirror-symmetric orbit (the ones that break the symmetry miss it by ~1e-3).
+MIRROR_WITHIN = 10.0
+
 
 @dataclass(frozen=True)
 class Shooting:
     """Settings of the shooting solver (an immutable strategy object).
 
     rtol : integration tolerance of the converged orbit (1e-7 gives cycle means to about 1e-8).
-    coarse_rtol : integration tolerance of the Newton iterations far from the orbit.
+    coarse_rtol : integration tolerance of the first Newton iteration far from the orbit (the later
+    ones before the fine stage, nearer, at the geometric mean of coarse_rtol and rtol: a step from
+    there lands within the fine map's tolerance, where one from coarse_rtol lands at its error).
     tol : Newton tolerance on the scaled periodicity residual (rad, and rad/s divided by omega).
     max_iter : Newton iterations at most.
     transient_cycles : drive periods integrated from the initial guess before Newton starts.
@@ -188,7 +200,16 @@ def _scale(w):
     return np.array([1.0, 1.0, 1.0 / w, 1.0 / w])
 
 
-def harmonic_guess(osc: Oscillator):
+#: The flapping inertia the orbits of the default design behave as if they had, as a fraction of
+#: J(psi*), fitted to its converged orbits from 7.5 to 12 Hz (0.76-0.85; 0.99 with the air off):
+#: the normal force of the flip at stroke reversal (the (3/4) c psi_dot of Eq. 8) acts against
+#: theta at theta = +-A, an extra stiffness growing as omega^2 (docs/benchmarks.md, "Wing steady
+#: state"). The upper end of the fit: the seed's error in phase costs more Newton steps below
+#: resonance than above it.
+FLIP_INERTIA_FRACTION = 0.85
+
+
+def harmonic_guess(osc: Oscillator, flip: bool = False):
     """A first guess of the orbit from one-harmonic balance of the flapping equation.
 
     With psi held at the lock, theta obeys J theta_dd + c theta_d + K_f1 theta = K_f1 phi, with J
@@ -196,14 +217,37 @@ def harmonic_guess(osc: Oscillator):
     blade elements do for theta = A sin(omega t - lag) (mean |theta_d|^3 = 4/(3 pi) (A omega)^3).
     Returns (t0, y0) at the stroke reversal theta = +A, where the wing is taken half-way through
     its rotation from -psi* to +psi*, turning over about a quarter period.
+
+    ``flip``: model the flip at stroke reversal (the seed of the periodic steady state): the
+    flapping inertia is ``FLIP_INERTIA_FRACTION`` J(psi*) where the air acts (the flip's normal
+    force stiffens the flapping), and the rotation turns sinusoidally over half a period,
+    psi = -psi* cos(omega (t - t_r) + pi/3) from psi = -psi*/2 at the reversal t_r of that
+    motion (rate (sqrt 3 / 2) psi* omega there). The state is given at the same t0 (the
+    reversal of the guess without the flip), so that the section, and with it the sampling of
+    the orbit, stays where it was. Without ``flip``, the one-harmonic guess above (the
+    subharmonic search's march and the drive train's start-up begin there).
     """
+    t0, A, _ = _one_harmonic(osc, 1.0)
+    ps = osc.params[PSI_STAR]
+    w = osc.params[OMEGA]
+    if not (flip and osc.params[AERO_ON]):
+        return t0, np.array([A, -0.5 * ps, 0.0, 4.0 * ps * w / math.pi])
+    t_r, A, lag = _one_harmonic(osc, FLIP_INERTIA_FRACTION)
+    arg = min(max(w * (t0 - t_r) + math.pi / 3.0, 0.0), math.pi)  # the flip's progress at t0
+    return t0, np.array([A * math.sin(w * t0 - lag), -ps * math.cos(arg), A * w * math.cos(w * t0 - lag),
+                         ps * w * math.sin(arg)])
+
+
+def _one_harmonic(osc: Oscillator, inertia_fraction: float):
+    """One-harmonic balance of the flapping equation with the inertia ``inertia_fraction`` J(psi*):
+    (t at theta = +A, A in rad, lag in rad with theta = A sin(omega t - lag))."""
     from flapmech.aerodynamics.coefficients import normal_force_coefficient
-    from flapmech.dynamics.model import AERO, AERO_ON, KF1, PHI0, RHO, flap_inertia_at_lock
+    from flapmech.dynamics.model import AERO, KF1, PHI0, RHO, flap_inertia_at_lock
 
     p = osc.params
     w = p[OMEGA]
     ps = p[PSI_STAR]
-    J = flap_inertia_at_lock(p)  # Eq. (18) at the lock
+    J = inertia_fraction * flap_inertia_at_lock(p)  # Eq. (18) at the lock
     K = max(p[KF1], 1e-12)
     a = math.pi / 2 - ps
     cd = normal_force_coefficient(a, int(p[AERO])) * math.sin(a) if p[AERO_ON] else 0.0
@@ -219,8 +263,7 @@ def harmonic_guess(osc: Oscillator):
             break
         A = 0.5 * (A + A_new)
     lag = -math.atan2(H.imag, H.real)  # theta = A sin(omega t - lag)
-    t0 = (math.pi / 2 + lag) / w  # theta = +A, theta_d = 0
-    return t0, np.array([A, -0.5 * ps, 0.0, 4.0 * ps * w / math.pi])
+    return (math.pi / 2 + lag) / w, A, lag  # theta = +A, theta_d = 0
 
 
 def _section(osc, y_start, t_start, cycles, rtol):
@@ -263,17 +306,21 @@ def steady_state(design: Design, frequency_hz: float | None = None, *, method: S
     oscillator : Oscillator, optional
         A prepared kernel model (physics switched off for analytic checks).
 
-    Without ``initial``, Newton starts from a one-harmonic estimate (:func:`harmonic_guess`);
-    if that does not converge, it starts again after a three-period transient from it, and if
-    the half-period (mirror-symmetric) shooting still fails -- the orbit may have broken the
-    symmetry, which the lock and the capture at the stop allow -- it shoots over the whole
-    period from a longer transient. If that finds no orbit, or only an unstable one (where the
+    Without ``initial``, Newton starts from a one-harmonic estimate with the flip at stroke
+    reversal (:func:`harmonic_guess`); if that does not converge, it starts again after a
+    three-period transient from it, and if the half-period (mirror-symmetric) shooting still fails
+    -- the orbit may have broken the symmetry, which the lock and the capture at the stop allow --
+    it shoots over the whole period from a longer transient (and, where that orbit is the
+    mirror-symmetric one after all, over half a period from it). Where the symmetric orbit found
+    is unstable, a stable one that breaks the symmetry (whole period, after the longer transient)
+    is returned instead if there is one. If that finds no orbit, or only an unstable one (where the
     wing grazes its lock), it looks for the subharmonic orbit a march settles on
     (``Shooting.max_periods``) and returns it if it converges (and is stable, in the second case):
     the result's ``periods`` says how many drive periods it repeats after.
     """
     out = _solve(design, frequency_hz, method, initial, oscillator)
-    if out.converged or initial is not None:
+    symmetric = method.symmetric and method.periods == 1
+    if initial is not None or (out.converged and (out.stable or not symmetric)):
         return out
     n_fev = out.rhs_evaluations
     retries = []
@@ -281,11 +328,26 @@ def steady_state(design: Design, frequency_hz: float | None = None, *, method: S
         retries.append(replace(method, transient_cycles=3.0))
     if method.symmetric:
         retries.append(replace(method, transient_cycles=max(method.transient_cycles, 10.0), symmetric=False))
-    for m in retries:
+    for m in retries if not out.converged else ():
         out = _solve(design, frequency_hz, m, None, oscillator)
         n_fev += out.rhs_evaluations
         if out.converged:
             break
+    if out.converged and symmetric and out.symmetric_orbit and not out.stable:
+        # an unstable symmetric orbit: where it lost its stability by breaking the symmetry, the wing
+        # settles on a stable orbit that breaks it, found over the whole period after a transient
+        alt = _solve(design, frequency_hz, retries[-1], None, oscillator)
+        n_fev += alt.rhs_evaluations
+        if alt.converged and alt.stable and mirror_residual(alt) > MIRROR_WITHIN * method.tol:
+            out = alt
+    if out.converged and symmetric and not out.symmetric_orbit and mirror_residual(out) <= (
+            MIRROR_WITHIN * method.tol):
+        # the whole-period shooting found the mirror-symmetric orbit the half-period one missed (its
+        # Newton stalled near a graze of the lock): the symmetric orbit, from there
+        sym = _solve(design, frequency_hz, method, (out.section_time_s, out.section_state), oscillator)
+        n_fev += sym.rhs_evaluations
+        if sym.converged:
+            out = sym
     # no period-1 orbit, or only an unstable one that breaks the symmetry (where the wing grazes its
     # lock): the motion may settle on a subharmonic orbit instead
     lost = not out.converged or (not out.symmetric_orbit and not out.stable)
@@ -298,6 +360,16 @@ def steady_state(design: Design, frequency_hz: float | None = None, *, method: S
         elif not out.converged:
             out = replace(out, message=f"{out.message}; {sub.message}")
     return replace(out, rhs_evaluations=n_fev)
+
+
+def mirror_residual(ss: SteadyState) -> float:
+    """How far a whole-period orbit is from the mirror symmetry: max |y(t0 + T/2) + y(t0)|, scaled
+    as the shooting residual (0 for a symmetric orbit; ~1e-3 where the wing grazes its lock)."""
+    n = ss.t.size - 1
+    if n < 2 or n % 2:
+        return math.inf
+    y = np.array([ss.theta_rad, ss.psi_rad, ss.theta_dot_rad_s, ss.psi_dot_rad_s])
+    return float(np.max(np.abs(_scale(2 * math.pi * ss.frequency_hz) * (y[:, n // 2] + y[:, 0]))))
 
 
 def _subharmonic(design, frequency_hz, method, oscillator, why="not found") -> SteadyState:
@@ -353,7 +425,7 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     D = _scale(w)
     n_transient = 0
     if initial is None:
-        t_g, y_g = harmonic_guess(osc)
+        t_g, y_g = harmonic_guess(osc, flip=True)
         if method.transient_cycles > 0:
             sec = _section(osc, y_g, t_g, method.transient_cycles, 1e-6)
             if sec is None:
@@ -368,18 +440,30 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
     held = s0 not in (-1, 0, 1)
     n_fev = [n_transient]
+    last_fine = [math.inf]  # the residual of the last fine evaluation
+    last_any = [math.inf]  # ... of the last evaluation
 
     def evaluate(z, with_var, fine):
         x = z / D
+        with_var = with_var or (fine and last_fine[0] > MULTIPLIERS_WITHIN * method.tol)
         s = s0 if held else int(lock_state(x[1], osc.params[PSI_STAR]))
-        rtol = method.rtol if fine else max(method.coarse_rtol, method.rtol)
+        if fine:
+            rtol = method.rtol
+        elif math.isinf(last_any[0]):
+            rtol = max(method.coarse_rtol, method.rtol)
+        else:
+            rtol = math.sqrt(max(method.coarse_rtol, method.rtol) * method.rtol)
         tr = run(osc, x, t0, t0 + span, t_out, s0=s, rtol=rtol, atol=rtol * 1e-3, monodromy=with_var,
                  max_steps=MAX_STEPS_PER_HALF_PERIOD)
         n_fev[0] += tr.n_fev
         if not tr.ok:
             return None
         J = D[:, None] * (tr.monodromy - sign * np.eye(4)) / D[None, :] if with_var else None
-        return MapEvaluation(D * (tr.y_end[:4] - sign * x), J, (x, tr))
+        F = D * (tr.y_end[:4] - sign * x)
+        last_any[0] = float(np.max(np.abs(F)))
+        if fine:
+            last_fine[0] = last_any[0]
+        return MapEvaluation(F, J, (x, tr))
 
     nm = newton(evaluate, D * x, Newton(tol=method.tol, max_iter=method.max_iter),
                 fine_from_start=method.coarse_rtol <= method.rtol)
