@@ -1,21 +1,25 @@
 """The frequency response with chord steps (Jacobian reuse) against the full-Newton sweep.
 
 ``Continuation()`` starts each natural step with chord steps on the previous point's Jacobian
-and a cubic predictor; ``Continuation(reuse_jacobian=False, predictor_points=3)`` is the full-Newton
+and a quartic predictor; ``Continuation(reuse_jacobian=False, predictor_points=3)`` is the full-Newton
 sweep (a Jacobian for every point, quadratic predictor). Both solve the same shooting
 equations to the same tolerance, so they must return the same curve: the same orbits at the
 requested frequencies to the convergence tolerance, the same stability labels, the same folds.
 """
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from flapmech.solvers import Continuation, frequency_response
+from flapmech.dynamics.model import Oscillator
+from flapmech.solvers import Continuation, Shooting, frequency_response, steady_state
+from flapmech.solvers.simulate import run
 from helpers import hardening_wing as _hardening
 
 FULL = Continuation(reuse_jacobian=False, predictor_points=3)
+REFERENCE = Path(__file__).parent / "data" / "default-response-7-12hz.csv"
 
 
 def _at(fr, g):
@@ -57,6 +61,56 @@ def test_chord_sweep_does_less_work(default_pair):
     _, chord, full = default_pair
     assert chord.variational_evaluations < 0.8 * full.variational_evaluations
     assert chord.rhs_evaluations < full.rhs_evaluations
+
+
+def test_the_sweep_gives_the_reference_response_at_every_requested_frequency(default_pair):
+    """The stored response (tests/data): the same orbit at every requested frequency, to a few
+    times the shooting tolerance (amplified near the kinks at 8.5 Hz, as between the two sweeps),
+    the same stability label and symmetry, the same peak."""
+    f, chord, _ = default_pair
+    ref = np.genfromtxt(REFERENCE, delimiter=",", comments="#", names=True)
+    head = REFERENCE.read_text().splitlines()[2].lstrip("# ").split()
+    peak = {k: float(v) for k, v in (item.split("=") for item in head)}
+    assert ref.size == f.size
+    for row in ref:
+        g = float(row["frequency_hz"])
+        i = _at(chord, g)
+        assert i.size == 1, g
+        i = i[0]
+        assert bool(chord.stable[i]) == bool(row["stable"]), g
+        assert bool(chord.symmetric_orbit[i]) == bool(row["symmetric_orbit"]), g
+        for name in ("flap_amplitude_deg", "mean_lift_N", "mean_input_power_W"):
+            assert getattr(chord, name)[i] == pytest.approx(row[name], rel=5e-5), (name, g)
+    assert chord.peak_frequency_hz == pytest.approx(peak["peak_frequency_hz"], rel=1e-6)
+    assert chord.peak_amplitude_deg == pytest.approx(peak["peak_amplitude_deg"], rel=1e-9)
+
+
+def test_the_orbits_that_break_the_symmetry_are_the_cold_solves_orbits(design, default_pair):
+    """Where the wing grazes its lock the sweep shoots the whole period from its last point: the
+    orbit is the one a cold solve (its transients, no neighbour) finds, the same stability."""
+    _, chord, _ = default_pair
+    asym = np.flatnonzero(~chord.symmetric_orbit)
+    assert asym.size == 2
+    for k in asym:
+        g = chord.frequency_hz[k]
+        cold = steady_state(design, g, method=Shooting(max_periods=1))
+        assert cold.converged and not cold.symmetric_orbit, g
+        assert bool(cold.stable) == bool(chord.stable[k])
+        assert chord.mean_lift_N[k] == pytest.approx(cold.mean_lift_N, rel=1e-6)
+        assert chord.flap_amplitude_deg[k] == pytest.approx(cold.flap_amplitude_deg, rel=1e-6)
+
+
+def test_the_sweep_does_at_most_2_9_times_its_floor_in_counted_work(design, default_pair):
+    """The floor: one integration of each requested point's own orbit from its section state (half
+    a period; a whole one where it breaks the symmetry) at the sweep's rtol, nothing else."""
+    _, chord, _ = default_pair
+    osc = Oscillator.from_design(design)
+    m = chord.requested
+    floor = 0
+    for g, t0, x, sym in zip(chord.frequency_hz[m], chord.section_time_s[m], chord.section_state[m],
+                             chord.symmetric_orbit[m]):
+        floor += run(osc.at_frequency(g), x, t0, t0 + (0.5 if sym else 1.0) / g, rtol=1e-7, atol=1e-10).n_fev
+    assert chord.rhs_evaluations <= 2.9 * floor
 
 
 @pytest.fixture(scope="module")

@@ -6,7 +6,10 @@ import numpy as np
 import pytest
 
 import flapmech
+from flapmech.dynamics.model import Oscillator
 from flapmech.solvers import Shooting, steady_state
+from flapmech.solvers.shooting import harmonic_guess
+from flapmech.solvers.simulate import run
 
 DATA = Path(__file__).parent / "data"
 
@@ -24,6 +27,46 @@ def test_fast_default_schedule_matches_a_tight_solve(design):
     mu_f = np.sort(np.abs(fast.floquet_multipliers))
     mu_t = np.sort(np.abs(tight.floquet_multipliers))
     assert np.allclose(mu_f, mu_t, atol=1e-3)
+
+
+def _scaled(f):
+    w = 2 * np.pi * f
+    return np.array([1.0, 1.0, 1.0 / w, 1.0 / w])
+
+
+@pytest.mark.parametrize("f", [7.5, 9.2, 10.0, 11.0])
+def test_the_seed_with_the_flip_starts_nearer_the_orbit_at_the_same_section(design, f):
+    osc = Oscillator.from_design(design).at_frequency(f)
+    ss = steady_state(design, f)
+    t_flip, flip = harmonic_guess(osc, flip=True)
+    t_plain, plain = harmonic_guess(osc)
+    assert ss.converged and t_flip == t_plain == ss.section_time_s
+    d_flip = np.max(np.abs(_scaled(f) * (flip - ss.section_state)))
+    d_plain = np.max(np.abs(_scaled(f) * (plain - ss.section_state)))
+    assert d_flip < 0.75 * d_plain, (d_flip, d_plain)
+    # with the air off the flip's stiffness is gone: the same flapping guess as without it
+    still = Oscillator.from_design(design, aero=False).at_frequency(f)
+    assert harmonic_guess(still, flip=True)[1][0] == harmonic_guess(still)[1][0]
+
+
+def test_the_coarse_stage_nears_the_orbit_within_the_fine_tolerance(design):
+    """The coarse stage's later iterates are integrated at sqrt(coarse_rtol rtol): at the orbit the
+    map there is within the Newton tolerance of the fine map's zero, at coarse_rtol it is not (a
+    step from it would land at the coarse map's error, one more fine evaluation)."""
+    m = Shooting()
+    ss = steady_state(design)
+    f, t0, x = ss.frequency_hz, ss.section_time_s, ss.section_state
+    osc = Oscillator.from_design(design).at_frequency(f)
+
+    def residual(rtol):
+        y = run(osc, x, t0, t0 + 0.5 / f, rtol=rtol, atol=rtol * 1e-3).y_end[:4]
+        return np.max(np.abs(_scaled(f) * (y + x)))
+
+    assert residual(m.rtol) <= m.tol
+    assert residual(np.sqrt(m.coarse_rtol * m.rtol)) <= 0.5 * m.tol < m.tol < residual(m.coarse_rtol)
+    # the cold solve: three evaluations, 2.5 times one integration of its orbit at most
+    floor = run(osc, x, t0, t0 + 0.5 / f, rtol=m.rtol, atol=m.rtol * 1e-3).n_fev
+    assert ss.iterations == 3 and ss.rhs_evaluations <= 2.5 * floor
 
 
 def test_an_orbit_that_breaks_the_mirror_symmetry_is_found_over_the_whole_period():

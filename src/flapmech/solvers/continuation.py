@@ -49,7 +49,7 @@ class Continuation:
     unknowns (rad, rad/s over omega_ref, f/f_ref).  reuse_jacobian : a natural step starts with
     chord steps on the previous point's Jacobian (no variational equations; refreshed where the
     chord contracts poorly, near |mu| = 1 or a fold, and every few points; False: a Jacobian
-    for every point).  predictor_points : points of the polynomial predictor (4: cubic).
+    for every point).  predictor_points : points of the polynomial predictor (5: quartic).
     """
 
     rtol: float = 1e-7
@@ -61,7 +61,7 @@ class Continuation:
     arclength: bool = True
     max_step: float = 0.05
     reuse_jacobian: bool = True
-    predictor_points: int = 4
+    predictor_points: int = 5
 
 
 # A fold of G is where a half-period multiplier crosses -1, an eigenvalue 1 + mu_h of G_z crosses
@@ -69,7 +69,7 @@ class Continuation:
 # passes the section, so its secant is no guide; the multipliers do not depend on the section).
 _FOLD_NEAR = 0.1  # min |eig(G_z)| below which a fold is near: go on in arclength
 _FOLD_POSSIBLE = 0.3  # ... below which a failed or jumping natural step is taken to have passed one
-_MIN_STEP = 1e-5  # arclength step (scaled) below which the corrector has stalled (a kink)
+_MIN_STEP = 1e-3  # arclength step (scaled) below which the corrector has stalled (a kink)
 # A natural corrector whose residual has not halved in two iterations, after three, is cycling
 # across a kink of the map (the wing grazing its lock: the map has a square-root term there)
 _STALL_WINDOW, _STALL_AFTER = 2, 3
