@@ -68,12 +68,13 @@ def test_the_sweep_gives_the_reference_response_at_every_requested_frequency(def
     times the shooting tolerance (amplified near the kinks at 8.5 Hz, as between the two sweeps),
     the same stability label and symmetry, the same peak."""
     f, chord, _ = default_pair
-    ref = np.genfromtxt(REFERENCE, delimiter=",", comments="#", names=True)
-    head = REFERENCE.read_text().splitlines()[2].lstrip("# ").split()
-    peak = {k: float(v) for k, v in (item.split("=") for item in head)}
-    assert ref.size == f.size
+    lines = REFERENCE.read_text().splitlines()
+    peak = {k: float(v) for k, v in (item.split("=") for item in lines[2].lstrip("# ").split())}
+    names = lines[3].split(",")
+    ref = [dict(zip(names, map(float, line.split(",")))) for line in lines[4:] if line]
+    assert len(ref) == f.size
     for row in ref:
-        g = float(row["frequency_hz"])
+        g = row["frequency_hz"]
         i = _at(chord, g)
         assert i.size == 1, g
         i = i[0]
