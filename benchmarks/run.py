@@ -5,8 +5,9 @@
     the solve's fine tolerance, from the orbit's section state), and in wall time against a naive
     reference: scipy solve_ivp (DOP853) on a numpy right-hand side of the same model and strip
     count, marching from rest until successive cycles agree to 1e-6;
-(b) a 200-point frequency response of the default design, against one cold steady state measured in
-    the same run.
+(b) a 200-point frequency response of the default design: in counted work against its floor (one
+    integration of each requested point's own orbit, nothing else), and in wall time against cold
+    steady states timed interleaved with it.
 
 Targets: (a) <= 2x its floor in counted work; <= 5 ms and >= 300x the baseline (the wall-clock
 ratio, kept beside it); (b) <= 1.5x its floor in counted work, <= 1 s.
