@@ -99,6 +99,21 @@ def test_the_flight_ends_at_the_cutoff():
     assert last.terminal_voltage_V == pytest.approx(3.35, abs=2e-3)
 
 
+def test_full_throttle_cutoff_is_where_the_terminal_voltage_meets_the_cutoff():
+    # a fixed point on the current: V_oc(s) - R_i I(s) = V_cutoff at the current drawn at s itself
+    from flapmech.solvers.drivetrain import drivetrain_steady_state, vehicle_start
+    from flapmech.solvers.drivetrain.flight import full_throttle_cutoff
+
+    v = default_vehicle().replace(battery=dict(FLAT_CELL, cutoff_voltage_V=3.35), startup=SOFT_START)
+    full = drivetrain_steady_state(vehicle_at(v, 1.0), start=vehicle_start(v))
+    soc, cut = full_throttle_cutoff(v, full, iterations=6, tol=1e-5)
+    assert cut.converged and 0.0 < soc < 1.0
+    terminal = v.battery.open_circuit_voltage_V(soc) - v.battery.internal_resistance_ohm * cut.mean_current_A
+    assert terminal == pytest.approx(3.35, abs=1e-4)
+    # the full-charge current would put it elsewhere: the iteration is not a no-op here
+    assert abs(v.battery.state_of_charge_at_cutoff(full.mean_current_A) - soc) > 1e-3
+
+
 def test_flight_cli_json(files, capsys):
     assert main(["flight", str(files / "flat.toml"), "--mission", str(files / "light.toml"), "--samples", "10",
                  "--json"]) == 0

@@ -337,13 +337,14 @@ class _Setup:
 
     @staticmethod
     def _cutoff_soc(vehicle) -> float:
-        """The charge at which the cell's terminal voltage reaches its cutoff at the nominal vehicle's
-        mean motor current at full charge (0 where the nominal vehicle finds no operating point)."""
+        """The charge at which the nominal vehicle's cell reaches its cutoff at full throttle, at the
+        current it draws there, flown down from full charge (0 where no operating point is found)."""
         from flapmech.solvers.drivetrain import drivetrain_steady_state
+        from flapmech.solvers.drivetrain.flight import full_throttle_cutoff
         from flapmech.vehicle import vehicle_at
 
         full = drivetrain_steady_state(vehicle_at(vehicle, 1.0), start=_switch_on(vehicle, 1.0))
-        return vehicle.battery.state_of_charge_at_cutoff(full.mean_current_A) if full.converged else 0.0
+        return full_throttle_cutoff(vehicle, full)[0] if full.converged else 0.0
 
     def weights(self, u: np.ndarray) -> np.ndarray:
         """Each row's weight (N): the nominal with the built parts' and holders' masses scaled."""
@@ -450,7 +451,8 @@ def tolerance_study(vehicle=None, tolerances: Tolerances | None = None, *, sampl
     scheduler : Serial, Processes, LocalCluster, Cluster or its command-line word
     soc : sequence of float or "cutoff", or None
         The states of charge switched on at (``"cutoff"``: where the cell's terminal voltage reaches
-        its cutoff at the nominal vehicle's full-charge current); None, or a vehicle without a
+        its cutoff at the current the nominal vehicle draws there at full throttle, as the co-design
+        finds it, :func:`~flapmech.solvers.drivetrain.flight.full_throttle_cutoff`); None, or a vehicle without a
         cell: the bench supply.
     worst_case_only : bool
         Only the fixed-corner worst case, its directions from one-at-a-time differences (2 n + 1

@@ -31,6 +31,7 @@ from dataclasses import dataclass
 
 from flapmech.errors import ConvergenceError, InputError
 from flapmech.solvers.drivetrain import Warm, drivetrain_steady_state
+from flapmech.solvers.drivetrain.flight import full_throttle_cutoff
 from flapmech.vehicle import vehicle_at
 
 #: States of charge from full (1) down at which the flown branch is checked, before cutoff.
@@ -114,11 +115,6 @@ def _point(soc: float, how: str, st, previous=None) -> CellPoint:
     return CellPoint(float(soc), how, st, ok)
 
 
-def _cutoff_soc(vehicle, st) -> float:
-    """The state of charge where the terminal voltage at ``st``'s full-throttle current meets the cutoff."""
-    return vehicle.battery.state_of_charge_at_cutoff(vehicle.driver.cell_current_A(1.0, st.mean_current_A))
-
-
 def cell_checks(vehicle, full, start, weight_N: float) -> CellChecks:
     """Full throttle on the flown branch and from the start-up at cutoff (module docstring).
 
@@ -140,18 +136,7 @@ def cell_checks(vehicle, full, start, weight_N: float) -> CellChecks:
         flown.append(pt)
         if pt.steady is not None and pt.steady.converged:
             last = pt.steady
-    soc_cut = _cutoff_soc(vehicle, last)
-    cut = None
-    for _ in range(CUTOFF_ITERATIONS):
-        cut = _solve(vehicle_at(vehicle, soc_cut, 1.0), Warm(last))
-        if cut is None or not cut.converged:
-            break
-        again = _cutoff_soc(vehicle, cut)
-        if abs(again - soc_cut) < CUTOFF_TOL:
-            break
-        soc_cut, cut = again, None
-    if cut is None:  # the last iterate moved: solve where it points
-        cut = _solve(vehicle_at(vehicle, soc_cut, 1.0), Warm(last))
+    soc_cut, cut = full_throttle_cutoff(vehicle, last, iterations=CUTOFF_ITERATIONS, tol=CUTOFF_TOL)
     flown.append(_point(soc_cut, "flown", cut, last))
     started = _point(soc_cut, "start-up", _solve(vehicle_at(vehicle, soc_cut, 1.0), start))
     return CellChecks(tuple(flown), started, float(soc_cut), float(weight_N))

@@ -179,6 +179,40 @@ class HoverFlight(Result):
         return fig
 
 
+def full_throttle_cutoff(vehicle: Vehicle, near: DriveTrainSteadyState, *, iterations: int = 2,
+                         tol: float = 2e-3) -> tuple[float, DriveTrainSteadyState | None]:
+    """Where the cell reaches its cutoff at full throttle: (state of charge, operating point there).
+
+    The terminal voltage V_oc(s) - R_i I meets the cutoff voltage at the current I the vehicle draws
+    there, so the state of charge is a fixed point on that current: from ``near``'s current, each
+    iterate solved warm from ``near`` (the branch the vehicle flies on), at most ``iterations`` times,
+    stopped when the state of charge moves less than ``tol``. The operating point is None where a
+    solve raised, or not converged where it stopped so.
+    """
+
+    def solve(soc):
+        try:
+            return drivetrain_steady_state(vehicle_at(vehicle, soc, 1.0), start=Warm(near))
+        except ConvergenceError:
+            return None
+
+    def at_cutoff(st):
+        return vehicle.battery.state_of_charge_at_cutoff(vehicle.driver.cell_current_A(1.0, st.mean_current_A))
+
+    soc, cut = at_cutoff(near), None
+    for _ in range(iterations):
+        cut = solve(soc)
+        if cut is None or not cut.converged:
+            break
+        again = at_cutoff(cut)
+        if abs(again - soc) < tol:
+            break
+        soc, cut = again, None
+    if cut is None:  # the last iterate moved: solve where it points
+        cut = solve(soc)
+    return float(soc), cut
+
+
 def _sample(vehicle: Vehicle, soc: float, d: float, st: DriveTrainSteadyState) -> HoverSample:
     b = vehicle.battery
     current = vehicle.driver.cell_current_A(d, st.mean_current_A)
