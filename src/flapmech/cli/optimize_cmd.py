@@ -68,7 +68,8 @@ def optimize_cmd(
     scheduler: Optional[str] = typer.Option(
         None, "--scheduler", metavar="serial|processes|local|tcp://HOST:PORT",
         help="Where the co-design's starts run (as `flapmech explore`): this process, a process pool, a local "
-             "Dask cluster or a running Dask scheduler. The result does not depend on it. Default: serial."),
+             "Dask cluster or a running Dask scheduler. The result does not depend on it. Default: the mission's "
+             "search.workers processes forked from this one."),
     workers: Optional[int] = typer.Option(
         None, "--workers", help="Workers of a local scheduler (default: the cores)."),
     json_out: bool = typer.Option(
@@ -114,7 +115,7 @@ def optimize_cmd(
             if value is not None:
                 raise InputError("is the ideal drive's (the co-design finds its own operating point, by COBYLA)",
                                  key=flag)
-        _codesign(m, out, start, scheduler or "serial", workers, json_out)
+        _codesign(m, out, start, scheduler, workers, json_out)
         return
     for flag, value in (("--scheduler", scheduler), ("--workers", workers)):
         if value is not None:
@@ -158,13 +159,16 @@ def _verdict(s) -> None:
     raise typer.Exit(1)
 
 
-def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
+def _codesign(m, out, start, scheduler: str | None, workers, json_out: bool) -> None:
     """``optimize --drive coupled``: the co-designed vehicle, written as a vehicle file."""
     from flapmech.files import check_output_file
     from flapmech.explore.schedulers import scheduler_from_text
     from flapmech.optimize.codesign import codesign
 
-    where = scheduler_from_text(scheduler, workers)
+    # default: the codesign's own pool of search.workers forked processes
+    where = None if scheduler is None and workers is None else scheduler_from_text(scheduler or "serial", workers)
+    n = min(m.search.workers, m.codesign.starts or m.search.starts)
+    on_what = (scheduler or "serial") if where is not None else ("serial" if n <= 1 else f"{n} forked processes")
     path = out if out is not None else Path(f"{m.name}-coupled.toml")
     check_output_file(path, "--out", (".toml",), "vehicle file")
     start_design = resolve_design(start) if start is not None else None
@@ -172,7 +176,7 @@ def _codesign(m, out, start, scheduler: str, workers, json_out: bool) -> None:
     on = "its [battery], full charge to cutoff" if m.codesign.power_source == "battery" else \
         f"{m.actuator.voltage_V:g} V"
     progress(f"co-designing {m.name} on the coupled drive train on {on} ({m.codesign.starts or m.search.starts} "
-             f"starts on {scheduler}, from {m.codesign.startup})")
+             f"starts on {on_what}, from {m.codesign.startup})")
     with stage_bar("co-designing") as on_progress:
         res = codesign(m, start=start_design, scheduler=where, progress=on_progress)
     progress("co-designed; writing the vehicle")

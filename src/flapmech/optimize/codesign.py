@@ -5,11 +5,15 @@
    random points around it (seeded).
 2. Each start: COBYLA on the scaled free variables (wing, springs, holder inertia, gear ratio,
    flywheel radius), every requirement of :data:`coupled.REQUIREMENTS` an inequality, at most
-   ``codesign.max_evaluations`` candidates. Starts run on the study schedulers
-   (``scheduler=Serial() | Processes(workers) | LocalCluster(workers) | Cluster(address)``); each start is deterministic, so the
-   result does not depend on where it ran.
-3. The best start (feasible first, then objective) is re-solved from the mission's start-up (the
-   ramp itself for ``startup = "ramp"``), rebuilt and re-weighed; on the battery
+   ``codesign.max_evaluations`` candidates. A candidate COBYLA asks for again (its objective and
+   each constraint are separate calls) is looked up, not solved again. Starts run on the study
+   schedulers (``scheduler=Serial() | Processes(workers) | LocalCluster(workers) | Cluster(address)``;
+   by default ``search.workers`` worker processes forked from this one, which inherit the compiled
+   kernels); each start is deterministic and the outcomes are taken in start order, so the result
+   does not depend on where it ran.
+3. The best start (feasible first, then objective) is checked from the mission's start-up: for
+   ``startup = "rest"`` that is the search's own solve of the candidate, reused; for ``"ramp"`` it
+   is re-solved along the ramp, rebuilt and re-weighed. On the battery
    (``codesign.power_source = "battery"``, :mod:`flapmech.optimize.cell`) it also flies the hover
    from full charge to cutoff (``hover_flight``). The summary says whether it still meets every
    requirement and, if not, which one binds. A mission no vehicle meets is reported infeasible with
@@ -26,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 from flapmech.design import Design
-from flapmech.explore.schedulers import Scheduler, Serial, map_on
+from flapmech.explore.schedulers import ProcessBackend, Scheduler, Serial, as_scheduler, open_backend
 from flapmech.optimize.coupled import (CoupledAnalysis, CoupledProblem, analyse, constraint_vector, flight_time_s,
                                        violation)
 from flapmech.optimize.mission import Mission, default_mission
@@ -48,6 +52,9 @@ class StartOutcome:
     violation: float
     evaluations: int
     message: str
+    #: The analysis of ``values`` the search made (None where it was not kept): the final check
+    #: from the mission's start-up reuses it where the search solved from that start-up.
+    analysis: CoupledAnalysis | None = field(default=None, repr=False, compare=False)
 
     def to_dict(self) -> dict:
         return dict(index=self.index, feasible=self.feasible, objective=self.objective, violation=self.violation,
@@ -94,7 +101,7 @@ def run_start(mission: Mission, start: Design | None, index: int, values: dict, 
                    options=dict(maxiter=mission.codesign.max_evaluations, rhobeg=0.1, tol=1e-4, catol=SLACK / 2))
     a = best[0] if best else get(res.x)
     return StartOutcome(index=index, values=a.values, feasible=violation(a) == 0.0, objective=a.objective,
-                        violation=violation(a), evaluations=len(cache), message=str(res.message))
+                        violation=violation(a), evaluations=len(cache), message=str(res.message), analysis=a)
 
 
 def _objective(a: CoupledAnalysis) -> float:
@@ -241,8 +248,8 @@ def _linkage_summary(vehicle) -> dict:
                 transmission_angle_max_rad=mu_hi)
 
 
-def codesign(mission: Mission | None = None, *, start: Design | None = None, scheduler: Scheduler = Serial(),
-             progress=None) -> CoDesignResult:
+def codesign(mission: Mission | None = None, *, start: Design | None = None, scheduler: Scheduler | None = None,
+             progress=None, reuse: bool = True) -> CoDesignResult:
     """Co-design wing, springs, gear ratio and flywheel on the coupled drive train (module docstring).
 
     Parameters
@@ -251,25 +258,90 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
         Default :func:`default_mission` with ``actuator.drive = "coupled"``.
     start : Design, optional
         Starting wing; it also supplies what is not a design variable (as for :func:`optimize`).
-    scheduler : Scheduler
-        Where the starts run: ``Serial()`` (default), ``Processes(workers)``, ``LocalCluster(workers)``,
-        ``Cluster(address)`` (``flapmech explore``'s schedulers); the result is the same on each.
+    scheduler : Scheduler, optional
+        Where the starts run: ``Serial()``, ``Processes(workers)``, ``LocalCluster(workers)``,
+        ``Cluster(address)`` (``flapmech explore``'s schedulers); default (None) ``search.workers``
+        processes forked from this one (this process alone for one start or one worker, or inside a
+        pool's worker). The result is the same on each.
     progress : callable(message, fraction), optional
+    reuse : bool
+        Take the final check from the mission's start-up from the search's own analysis of the best
+        candidate where the search solved it from that start-up (``startup = "rest"``); False solves
+        it again (the same numbers, one candidate's work more).
     """
+    return submit_codesign(mission, start=start, scheduler=scheduler, progress=progress, reuse=reuse).result()
+
+
+def submit_codesign(mission: Mission | None = None, *, start: Design | None = None,
+                    scheduler: Scheduler | None = None, progress=None, reuse: bool = True) -> "PendingCoDesign":
+    """:func:`codesign` with its starts submitted and not waited for: the caller goes on with other
+    work while they run on ``scheduler`` (on ``Serial()`` they run here, before this returns);
+    :meth:`PendingCoDesign.result` waits for them and finishes the co-design. Arguments as
+    :func:`codesign`'s."""
     t0 = time.perf_counter()
     mission = default_mission().replace(actuator=dict(drive="coupled")) if mission is None else mission
     p = CoupledProblem.create(mission, start)
     points = start_points(p, mission.codesign.starts or mission.search.starts, mission.search.seed)
     if progress:
         progress(f"{len(points)} starts of at most {mission.codesign.max_evaluations} coupled operating points", 0.05)
-    outcomes = map_on(scheduler, run_start,
-                      [(mission, start, i, v, p.linkage) for i, v in enumerate(points)])
+    calls = [(mission, start, i, v, p.linkage) for i, v in enumerate(points)]
+    pool = (_forked_pool(min(mission.search.workers, len(calls))) if scheduler is None
+            else open_backend(as_scheduler(scheduler)))
+    if pool is None:  # one worker: here, one start after another
+        pool = Serial().open()
+    try:
+        futures = [pool.submit(tuple(args), fn=run_start) for args in calls]
+    except BaseException:
+        pool.close(cancel=True)
+        raise
+    return PendingCoDesign(p, futures, pool, t0, reuse, progress)
+
+
+def _forked_pool(workers: int):
+    """The study schedulers' ``ProcessBackend`` of ``workers`` forked processes (they inherit the
+    compiled kernels), or None for one worker, inside a pool's (daemonic) worker, or without fork."""
+    import multiprocessing as mp
+
+    if workers <= 1 or mp.current_process().daemon:
+        return None
+    try:
+        return ProcessBackend(workers, start="fork")
+    except (ValueError, OSError):
+        return None
+
+
+@dataclass
+class PendingCoDesign:
+    """A co-design whose starts are running (:func:`submit_codesign`)."""
+
+    problem: CoupledProblem
+    futures: list
+    pool: object  # the scheduler's backend the starts were submitted to
+    t0: float
+    reuse: bool = True
+    progress: object = None
+    _result: "CoDesignResult | None" = field(default=None, repr=False)
+
+    def result(self) -> "CoDesignResult":
+        """Wait for the starts (outcomes in start order, whichever finished first) and finish: the
+        best start checked from the mission's start-up, judged (module docstring, step 3)."""
+        if self._result is None:
+            try:
+                outcomes = [f.result() for f in self.futures]
+            finally:
+                self.pool.close()
+            self._result = _finish(self.problem, outcomes, self.t0, self.reuse, self.progress)
+        return self._result
+
+
+def _finish(p: CoupledProblem, outcomes: list, t0: float, reuse: bool, progress) -> "CoDesignResult":
+    mission = p.mission
     order = sorted(outcomes, key=lambda o: (not o.feasible, o.objective if o.feasible else o.violation))
     if progress:
-        progress("re-solving the best start from the mission's start-up", 0.9)
+        progress("checking the best start from the mission's start-up", 0.9)
     result = None
     for o in order:  # the best start that still meets every requirement at full resolution
-        a = final_analysis(p, o.values)
+        a = final_analysis(p, o.values, searched=o.analysis if reuse else None)
         result = result or a
         if a.ok and violation(a) == 0.0 and (a.flight is None or a.flight.feasible):
             result = a
@@ -285,15 +357,23 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
                           evaluations=sum(o.evaluations for o in outcomes), elapsed_s=time.perf_counter() - t0)
 
 
-def final_analysis(p: CoupledProblem, values: dict) -> CoupledAnalysis:
+def final_analysis(p: CoupledProblem, values: dict, searched: CoupledAnalysis | None = None) -> CoupledAnalysis:
     """``values`` from the mission's own start-up (the ramp itself for ``startup = "ramp"``), its
     wing part driven at the operating point's crank speed (what the wing commands read). On the
     battery the hovering flight from full charge to cutoff is flown too
-    (:func:`flapmech.solvers.drivetrain.hover_flight`, holding lift_margin x the built weight)."""
+    (:func:`flapmech.solvers.drivetrain.hover_flight`, holding lift_margin x the built weight).
+
+    ``searched``: the search's analysis of ``values``; for ``startup = "rest"`` the search solved
+    from that start-up already, and the check is a copy of it (the same solve, not repeated)."""
+    from dataclasses import replace
+
     from flapmech.solvers.drivetrain import hover_flight
 
-    start = "rest" if p.mission.codesign.startup == "rest" else "ramp"
-    a = analyse(p, values, start=start)
+    rest = p.mission.codesign.startup == "rest"
+    if searched is not None and rest and searched.values == values:
+        a = replace(searched)
+    else:
+        a = analyse(p, values, start="rest" if rest else "ramp")
     if a.ok:
         a.vehicle = p.vehicle(values, frequency_hz=a.steady.mean_crank_speed_hz)
         if p.on_battery and violation(a) == 0.0:
