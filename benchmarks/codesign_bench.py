@@ -1,14 +1,19 @@
 """Co-design benchmark: the default mission co-designed on the coupled drive train.
 
-``python benchmarks/codesign_bench.py [--repeats N] [--scheduler serial|processes] [--power-source battery|supply]``
+``python benchmarks/codesign_bench.py [--repeats N] [--scheduler default|serial|processes] [--power-source battery|supply]``
 
 Each run is what ``flapmech optimize --drive coupled`` does: the multi-start COBYLA search (every
-candidate solved from rest, built and weighed), the best start re-solved from the mission's
-start-up. ``battery`` (the default mission's ``codesign.power_source``): every candidate on the
+candidate solved from rest, built and weighed), the best start checked from the mission's
+start-up. Every repeat runs it twice: the baseline (the starts one after another in this process,
+the best start solved again from the start-up: ``codesign(scheduler=Serial(), reuse=False)``) and
+the search as ``flapmech optimize`` runs it (``--scheduler default``: the starts on the mission's
+``search.workers`` forked processes, the search's own solve of the best candidate reused); target:
+the second in at most half the baseline's wall time, with the same optimum. ``battery`` (the default mission's ``codesign.power_source``): every candidate on the
 mission's cell, at full charge, mid charge and cutoff, and the optimum's hovering flight from full
 charge to cutoff; target 180 s. ``supply``: the paper's fixed 3.3 V, the search of ``flapmech
 reproduce`` (4 starts of 160 operating points); target 120 s. Prints the median wall and CPU time
-against the target with the load average, and the requirements on the result. Results must not
+of both against the target with the load average, their ratio, both optima, and the requirements
+on the result. Results must not
 change between repeats or schedulers (the search is deterministic). Numba loading is done before
 timing. Machines are shared: wall time counts other jobs too, CPU time (this process and its
 finished children) does not.
@@ -28,6 +33,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 from optimize_bench import _cpu  # noqa: E402  (CPU seconds of this process and its finished children)
 
 TARGET_S = dict(battery=180.0, supply=120.0)
+#: The search on both cores against the serial baseline, wall time.
+RATIO_TARGET = 0.5
 LIFT_TO_WEIGHT = 1.1
 RIPPLE = 0.10
 
@@ -36,15 +43,25 @@ def _met(ok: bool) -> str:
     return "met" if ok else "NOT met"
 
 
+def _objective(d: dict) -> float:
+    """The objective of the start the result came from (the best of the starts)."""
+    ok = [s for s in d["starts"] if s["feasible"]]
+    return min(s["objective"] for s in ok) if ok else min(s["objective"] for s in d["starts"])
+
+
+def _mN(lift_N) -> str:
+    return "none" if lift_N is None else f"{1e3 * lift_N:.4f} mN"
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=1)
-    ap.add_argument("--scheduler", default="serial")
+    ap.add_argument("--scheduler", default="default")
     ap.add_argument("--power-source", choices=tuple(TARGET_S), default="battery")
     args = ap.parse_args(argv)
 
     import flapmech  # noqa: F401  (numba cache load)
-    from flapmech.explore.schedulers import scheduler_from_text
+    from flapmech.explore.schedulers import Serial, scheduler_from_text
     from flapmech.optimize import codesign, default_mission
     from flapmech.solvers.drivetrain import Resonant, Rest, drivetrain_steady_state
     from flapmech.vehicle import default_vehicle
@@ -55,18 +72,22 @@ def main(argv=None) -> int:
         mission = mission.replace(codesign=dict(power_source="supply", starts=4, max_evaluations=160))
     target = TARGET_S[args.power_source]
     load0 = os.getloadavg()[0]
+    where = None if args.scheduler == "default" else scheduler_from_text(args.scheduler, 2)
     walls, cpus, results = [], [], []
+    base_walls, base_cpus, base_results = [], [], []
     for _ in range(args.repeats):
-        t0, c0 = time.perf_counter(), _cpu()
-        res = codesign(mission, scheduler=scheduler_from_text(args.scheduler, 2))
-        walls.append(time.perf_counter() - t0)
-        cpus.append(_cpu() - c0)
-        d = res.to_dict()
-        d.pop("elapsed_s")
-        results.append(d)
+        for w, c, r, kw in ((base_walls, base_cpus, base_results, dict(scheduler=Serial(), reuse=False)),
+                            (walls, cpus, results, dict(scheduler=where))):
+            t0, c0 = time.perf_counter(), _cpu()
+            res = codesign(mission, **kw)
+            w.append(time.perf_counter() - t0)
+            c.append(_cpu() - c0)
+            d = res.to_dict()
+            d.pop("elapsed_s")
+            r.append(d)
     d = results[-1]
-    same = all(r == d for r in results)
-    wall = statistics.median(walls)
+    same = all(r == d for r in results + base_results)
+    wall, base = statistics.median(walls), statistics.median(base_walls)
     starts = mission.codesign.starts or mission.search.starts
     print(f"co-design of {mission.name} on the coupled drive train ({args.power_source}), {starts} starts on "
           f"{args.scheduler}, {args.repeats} run(s)")
@@ -74,6 +95,14 @@ def main(argv=None) -> int:
           f"target <= {target:.0f} s: {_met(wall <= target)} (ratio {wall / target:.2f}); load average "
           f"{load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; "
           f"{'deterministic' if same else 'RESULTS DIFFER'}")
+    b = base_results[-1]
+    print(f"  baseline (serial, the best start solved again): wall median {base:.1f} s, cpu median "
+          f"{statistics.median(base_cpus):.1f} s; ratio {wall / base:.2f} (target <= {RATIO_TARGET}: "
+          f"{_met(wall <= RATIO_TARGET * base)})")
+    for label, r in (("baseline", b), ("search", d)):
+        print(f"  optimum ({label}): best start's objective {_objective(r):.6f}, "
+              f"gear ratio {r['gear_ratio']:.6f}, flywheel {1e3 * r['flywheel_radius_m']:.6f} mm, span "
+              f"{1e3 * r['span_m']:.6f} mm, lift {_mN(r['total_lift_N'])}")
     print(f"  {res.message}")
     if d["total_lift_N"] is None:
         return 0

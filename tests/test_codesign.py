@@ -156,11 +156,61 @@ def test_a_mission_no_vehicle_can_lift_is_infeasible_with_the_lift_named():
 
 
 def test_the_starts_give_the_same_result_on_every_scheduler():
+    """Serial, spawned processes and the default (search.workers forked processes) agree to the last
+    digit, and so does the search that solves the best candidate again instead of reusing it."""
     m = coupled_mission(codesign=dict(starts=2, max_evaluations=16))
-    a, b = (codesign(m, scheduler=s).to_dict() for s in (Serial(), Processes(2)))
+    runs = [codesign(m, scheduler=Serial(), reuse=False), codesign(m, scheduler=Processes(2)), codesign(m)]
+    dicts = [r.to_dict() for r in runs]
+    for d in dicts:
+        d.pop("elapsed_s")
+    assert dicts[0] == dicts[1] == dicts[2]
+    assert len(dicts[0]["starts"]) == 2 and m.search.workers == 2
+
+
+def _counting_analyse(monkeypatch):
+    """Count ``analyse`` calls by candidate and start-up (the search and the final check call it by
+    the codesign module's name)."""
+    import importlib
+
+    cd = importlib.import_module("flapmech.optimize.codesign")  # the module, not the function of that name
+    calls = []
+    real = cd.analyse
+
+    def counted(p, values, **kw):
+        calls.append((tuple(sorted(values.items())), kw.get("start")))
+        return real(p, values, **kw)
+
+    monkeypatch.setattr(cd, "analyse", counted)
+    return calls
+
+
+def test_a_candidate_revisited_is_not_solved_again(monkeypatch):
+    """COBYLA asks for the objective and each constraint of a candidate separately and may come back
+    to one: every candidate is analysed once, and the final check from rest is the search's own
+    analysis of the best one (``reuse``); without reuse it is one solve more, of that same candidate."""
+    m = coupled_mission(codesign=dict(starts=1, max_evaluations=16))
+    calls = _counting_analyse(monkeypatch)
+    r = codesign(m, scheduler=Serial())
+    searched = [c for c, how in calls if how is None]
+    assert len(searched) == len(set(searched)) == r.evaluations
+    assert len(calls) == r.evaluations  # no solve for the final check
+    calls.clear()
+    again = codesign(m, scheduler=Serial(), reuse=False)
+    assert len(calls) == again.evaluations + 1
+    (final, how), = [c for c in calls if c[1] is not None]
+    assert how == "rest" and final in {c for c, _ in calls[:-1]}  # a candidate the search solved
+    a, b = r.to_dict(), again.to_dict()
     for d in (a, b):
         d.pop("elapsed_s")
     assert a == b
+
+
+def test_the_ramp_start_up_is_solved_again_from_the_ramp(monkeypatch):
+    """The search under ``startup = "ramp"`` solves from the resonant point: nothing to reuse."""
+    m = coupled_mission(codesign=dict(startup="ramp", ramp_s=0.6, starts=1, max_evaluations=16))
+    calls = _counting_analyse(monkeypatch)
+    r = codesign(m, scheduler=Serial())
+    assert [how for _, how in calls if how is not None] == ["ramp"] and len(calls) == r.evaluations + 1
 
 
 def test_an_ideal_mission_is_refused_by_the_co_design_entry_and_vice_versa():

@@ -333,6 +333,11 @@ class PendingCoDesign:
             self._result = _finish(self.problem, outcomes, self.t0, self.reuse, self.progress)
         return self._result
 
+    def cancel(self) -> None:
+        """Stop the starts not yet finished and release the workers (no result follows)."""
+        if self._result is None:
+            self.pool.close(cancel=True)
+
 
 def _finish(p: CoupledProblem, outcomes: list, t0: float, reuse: bool, progress) -> "CoDesignResult":
     mission = p.mission

@@ -301,16 +301,30 @@ def codesign_section(page, save, ideal_vehicle, codesigned_vehicle, *, mission=N
     return sec, cmp
 
 
+def _default_codesign_mission():
+    from flapmech.optimize import default_mission
+
+    return default_mission().replace(actuator=dict(drive="coupled"), codesign=dict(
+        power_source="supply", starts=4, max_evaluations=160))
+
+
+def submit_default_codesign():
+    """:func:`default_codesign`'s search submitted to its worker processes and not waited for
+    (``optimize.codesign.submit_codesign``): ``flapmech reproduce`` starts it first and writes the
+    other sections while it runs. Returns the ``PendingCoDesign``."""
+    from flapmech.optimize.codesign import submit_codesign
+
+    return submit_codesign(_default_codesign_mission())
+
+
 @lru_cache(maxsize=1)
 def default_codesign():
     """The co-design of the default mission at the paper's fixed 3.3 V (``codesign.power_source =
-    "supply"``, serial; about 30 s), computed once per process: the co-designed vehicle of
-    ``flapmech reproduce``, which runs every vehicle at the paper's voltage (the battery's co-design
-    is ``flapmech optimize --drive coupled``, docs/codesign.md)."""
-    from flapmech.optimize import codesign, default_mission
-
-    return codesign(default_mission().replace(actuator=dict(drive="coupled"), codesign=dict(
-        power_source="supply", starts=4, max_evaluations=160)))
+    "supply"``, 4 starts of at most 160 candidates on the mission's ``search.workers`` processes),
+    computed once per process: the co-designed vehicle of ``flapmech reproduce``, which runs every
+    vehicle at the paper's voltage (the battery's co-design is ``flapmech optimize --drive
+    coupled``, docs/codesign.md)."""
+    return submit_default_codesign().result()
 
 
 def step_codesign(run) -> None:
@@ -319,10 +333,13 @@ def step_codesign(run) -> None:
     from flapmech.vehicle import default_vehicle
 
     ideal = run.optimized().get("peak-power")
+    pending = run.cache.pop("codesign", None)  # submitted when the run began (reproduce)
     if ideal is None:  # a report on a user's design has no optimized design to compare
+        if pending is not None:
+            pending.cancel()
         return
-    run.say("co-designing the vehicle on the coupled drive train (the default mission at 3.3 V; ~30 s)")
-    result = default_codesign()
+    run.say("co-designing the vehicle on the coupled drive train (the default mission at 3.3 V)")
+    result = default_codesign() if pending is None else pending.result()
     page = run.page
     note = (f"The co-design (<code>flapmech optimize --drive coupled</code>, {result.evaluations} operating points "
             f"in {len(result.starts)} starts): "

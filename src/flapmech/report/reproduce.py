@@ -15,7 +15,11 @@ through :meth:`flapmech.report.html.Page.num`, so page and JSON cannot disagree;
 :mod:`flapmech.report.run`. The optimized designs are :func:`flapmech.optimize.paper_designs`
 (optimized once per process).
 
-The run is deterministic: no dates or timings in the files.
+The run is deterministic: no dates or timings in the files. On a machine with fork (Linux), the
+work that needs nothing from the other steps starts first in worker processes and runs while the
+steps write their sections: the co-design's starts (:func:`flapmech.report.codesign.submit_default_codesign`,
+on the mission's ``search.workers`` processes) and the build page (:func:`step_build`, in one
+process); the files are the same as when every step runs in this process.
 """
 
 from __future__ import annotations
@@ -27,7 +31,7 @@ from pathlib import Path
 from flapmech.build.package import build_vehicle, write_package
 from flapmech.build.page import write_build_page
 from flapmech.report.aero_models import step_aero_models
-from flapmech.report.codesign import step_codesign
+from flapmech.report.codesign import step_codesign, submit_default_codesign
 from flapmech.report.html import Page, esc
 from flapmech.report.response import step_frequency_response
 from flapmech.report.run import Run, write_designs
@@ -68,6 +72,9 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
     page.store("meta.flapmech_version", __version__)
     page.store("meta.design_name", design.name)
     run = Run(out, figdir, page, design, progress)
+    # independent of every section: started first, collected where the page needs them
+    run.cache["codesign"] = submit_default_codesign()
+    build = _submit_build(out, figdir, design)
 
     steps = (("mission and mass budget", step_mission),
              ("aerodynamics (Fig. 5)", step_aerodynamics),
@@ -81,13 +88,17 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
              ("design table", step_design_table),
              ("the paper's numbers", step_paper_numbers),
              ("discrepancies", step_discrepancies))
-    for label, step in steps:
-        run.say(label)
-        step(run)
-
-    run.say("build page")
-
-    run.files += step_build(out, figdir, design)
+    try:
+        for label, step in steps:
+            run.say(label)
+            step(run)
+        run.say("build page")
+        run.files += build.result()
+    finally:
+        pending = run.cache.pop("codesign", None)
+        if pending is not None:  # a step failed (or none needed it): stop its workers
+            pending.cancel()
+        build.close()
     run.say("writing files")
     page.store("meta.optimized_designs", sorted(run.optimized()))
     write_designs(run)
@@ -97,6 +108,37 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
     report.write_text(page.render(), encoding="utf-8")
     run.say("done")
     return report
+
+
+class _Build:
+    """The build page (:func:`step_build`) running in a forked process, or here when it is asked
+    for where fork is not available."""
+
+    def __init__(self, out, figdir, design):
+        import multiprocessing as mp
+
+        from flapmech.explore.schedulers import ProcessBackend
+
+        self.args = (out, figdir, design)
+        self.pool = self.future = None
+        if not mp.current_process().daemon:
+            try:
+                self.pool = ProcessBackend(1, start="fork")
+                self.future = self.pool.submit(self.args, fn=step_build)
+            except (ValueError, OSError):
+                self.close()
+
+    def result(self) -> list[str]:
+        return step_build(*self.args) if self.future is None else self.future.result()
+
+    def close(self) -> None:
+        if self.pool is not None:
+            self.pool.close(cancel=self.future is not None and not self.future.done())
+            self.pool = None
+
+
+def _submit_build(out, figdir, design) -> _Build:
+    return _Build(out, figdir, design)
 
 
 def step_build(out, figdir, design=None) -> list[str]:
