@@ -3,9 +3,11 @@
 ``python benchmarks/report_bench.py [--repeats N]``
 
 Prints the median wall and CPU time of ``--repeats`` builds (default 1) into a temporary
-directory against the 2-minute target. The numba kernels are loaded first, so the
-figure is the report itself. Machines are shared and noisy: wall time counts other jobs too,
-CPU time (this process and its worker processes) does not.
+directory against the 30 s target, with the load average. The numba kernels are loaded first, so
+the figure is the report itself. Machines are shared and noisy: wall time counts other jobs too,
+CPU time (this process and its worker processes: the co-design's starts, the optimizer's, the
+build page) does not; CPU time over the cores is the least wall time the work can take on this
+machine.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
-TARGET_S = 120.0
+TARGET_S = 30.0
 
 
 def _cpu() -> float:
@@ -39,6 +41,7 @@ def main(argv=None) -> int:
     from flapmech.report.reproduce import reproduce
 
     flapmech.steady_state(flapmech.default_design())  # numba: load (or compile) the kernels first
+    load0 = os.getloadavg()[0]
     walls, cpus = [], []
     for _ in range(args.repeats):
         with tempfile.TemporaryDirectory() as out:
@@ -50,7 +53,9 @@ def main(argv=None) -> int:
     wall, cpu = statistics.median(walls), statistics.median(cpus)
     print(f"flapmech reproduce: wall median {wall:.1f} s, cpu median {cpu:.1f} s over {args.repeats} run(s); "
           f"target <= {TARGET_S:.0f} s: {'met' if wall <= TARGET_S else 'NOT met'} "
-          f"(ratio {wall / TARGET_S:.2f} of the target)")
+          f"(ratio {wall / TARGET_S:.2f} of the target); cpu / {os.cpu_count()} cores {cpu / os.cpu_count():.1f} s "
+          f"({'met' if cpu / os.cpu_count() <= TARGET_S else 'NOT met'}); load average {load0:.1f} -> "
+          f"{os.getloadavg()[0]:.1f}")
     return 0
 
 
