@@ -134,28 +134,6 @@ def test_the_checks_agree_with_independent_solves(problem):
     assert socs[0] == 1.0 and socs[-1] == s_cut and socs == sorted(socs, reverse=True)
 
 
-def test_the_discharge_on_the_previous_points_jacobian_is_the_same_orbit(problem):
-    """The search's warm solves down the discharge step on the section-map derivative of the point
-    before (``reuse_jacobian``): each point is the orbit a Newton with its own Jacobian on every
-    iteration finds, to the solver's tolerance (the work: benchmarks/codesign_bench.py)."""
-    import dataclasses
-
-    from flapmech.optimize.cell import cell_checks
-
-    values = problem.start_values()
-    fresh = dataclasses.replace(problem, reuse_jacobian=False)
-    a, b = analyse(problem, values), analyse(fresh, values)
-    assert a.ok and b.ok
-    for p, q in zip(a.cell.points, b.cell.points):
-        assert p.how == q.how and p.state_of_charge == pytest.approx(q.state_of_charge, abs=1e-6)
-        assert p.lift_N == pytest.approx(q.lift_N, rel=1e-6)
-        assert p.steady.mean_crank_speed_hz == pytest.approx(q.steady.mean_crank_speed_hz, rel=1e-7)
-    for k in a.requirements:
-        assert a.requirements[k] == pytest.approx(b.requirements[k], abs=1e-6)
-    again = cell_checks(a.vehicle, a.steady, Rest(), a.weight_N, reuse_jacobian=True)
-    assert [p.lift_N for p in again.points] == [p.lift_N for p in a.cell.points]  # deterministic
-
-
 # ------------------------------------------------------------------------------- the co-design
 
 def test_the_result_reports_both_start_ups_and_its_flight(result):

@@ -119,7 +119,7 @@ def _cutoff_soc(vehicle, st) -> float:
     return vehicle.battery.state_of_charge_at_cutoff(vehicle.driver.cell_current_A(1.0, st.mean_current_A))
 
 
-def cell_checks(vehicle, full, start, weight_N: float, reuse_jacobian: bool = False) -> CellChecks:
+def cell_checks(vehicle, full, start, weight_N: float) -> CellChecks:
     """Full throttle on the flown branch and from the start-up at cutoff (module docstring).
 
     Parameters
@@ -132,25 +132,18 @@ def cell_checks(vehicle, full, start, weight_N: float, reuse_jacobian: bool = Fa
         The start-up (a start strategy) used again at cutoff.
     weight_N : float
         The built weight (N).
-    reuse_jacobian : bool
-        Each warm solve down the discharge as ``Warm(reuse_jacobian=True)``: chord steps on the
-        section-map derivative of the point before (the same orbit to the solver's tolerance, about
-        half the work).
     """
-    def warm(st):
-        return Warm(st, reuse_jacobian=reuse_jacobian)
-
     flown = [_point(1.0, "flown", full)]
     last = full
     for soc in CHECKED_STATES_OF_CHARGE[1:]:
-        pt = _point(soc, "flown", _solve(vehicle_at(vehicle, soc, 1.0), warm(last)), last)
+        pt = _point(soc, "flown", _solve(vehicle_at(vehicle, soc, 1.0), Warm(last)), last)
         flown.append(pt)
         if pt.steady is not None and pt.steady.converged:
             last = pt.steady
     soc_cut = _cutoff_soc(vehicle, last)
     cut = None
     for _ in range(CUTOFF_ITERATIONS):
-        cut = _solve(vehicle_at(vehicle, soc_cut, 1.0), warm(last))
+        cut = _solve(vehicle_at(vehicle, soc_cut, 1.0), Warm(last))
         if cut is None or not cut.converged:
             break
         again = _cutoff_soc(vehicle, cut)
@@ -158,7 +151,7 @@ def cell_checks(vehicle, full, start, weight_N: float, reuse_jacobian: bool = Fa
             break
         soc_cut, cut = again, None
     if cut is None:  # the last iterate moved: solve where it points
-        cut = _solve(vehicle_at(vehicle, soc_cut, 1.0), warm(last))
+        cut = _solve(vehicle_at(vehicle, soc_cut, 1.0), Warm(last))
     flown.append(_point(soc_cut, "flown", cut, last))
     started = _point(soc_cut, "start-up", _solve(vehicle_at(vehicle, soc_cut, 1.0), start))
     return CellChecks(tuple(flown), started, float(soc_cut), float(weight_N))

@@ -73,13 +73,11 @@ def start_points(p: CoupledProblem, n: int, seed: int) -> list[dict]:
     return out
 
 
-def run_start(mission: Mission, start: Design | None, index: int, values: dict, linkage=None,
-              reuse_jacobian: bool = True) -> StartOutcome:
-    """COBYLA from ``values`` (a module-level function: the schedulers run it in other processes);
-    ``reuse_jacobian`` as :attr:`CoupledProblem.reuse_jacobian`."""
+def run_start(mission: Mission, start: Design | None, index: int, values: dict, linkage=None) -> StartOutcome:
+    """COBYLA from ``values`` (a module-level function: the schedulers run it in other processes)."""
     from scipy.optimize import minimize
 
-    p = CoupledProblem.create(mission, start, linkage, reuse_jacobian=reuse_jacobian)
+    p = CoupledProblem.create(mission, start, linkage)
     cache: dict[bytes, CoupledAnalysis] = {}
     best: list[CoupledAnalysis] = []
 
@@ -268,11 +266,8 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
     progress : callable(message, fraction), optional
     reuse : bool
         Take the final check from the mission's start-up from the search's own analysis of the best
-        candidate where the search solved it from that start-up (``startup = "rest"``), and on the
-        battery step each warm solve down the discharge on the section-map derivative of the point
-        before (:attr:`CoupledProblem.reuse_jacobian`). False: the best candidate solved again and a
-        fresh Jacobian on every Newton iteration (the same optimum to the solver's tolerance; at
-        the mission's 3.3 V the same numbers), about twice the work on the battery.
+        candidate where the search solved it from that start-up (``startup = "rest"``); False solves
+        it again (the same numbers, one candidate's work more).
     """
     return submit_codesign(mission, start=start, scheduler=scheduler, progress=progress, reuse=reuse).result()
 
@@ -285,11 +280,11 @@ def submit_codesign(mission: Mission | None = None, *, start: Design | None = No
     :func:`codesign`'s."""
     t0 = time.perf_counter()
     mission = default_mission().replace(actuator=dict(drive="coupled")) if mission is None else mission
-    p = CoupledProblem.create(mission, start, reuse_jacobian=reuse)
+    p = CoupledProblem.create(mission, start)
     points = start_points(p, mission.codesign.starts or mission.search.starts, mission.search.seed)
     if progress:
         progress(f"{len(points)} starts of at most {mission.codesign.max_evaluations} coupled operating points", 0.05)
-    calls = [(mission, start, i, v, p.linkage, reuse) for i, v in enumerate(points)]
+    calls = [(mission, start, i, v, p.linkage) for i, v in enumerate(points)]
     pool = (_forked_pool(min(mission.search.workers, len(calls))) if scheduler is None
             else open_backend(as_scheduler(scheduler)))
     if pool is None:  # one worker: here, one start after another

@@ -63,13 +63,9 @@ class CoupledProblem:
     fixed: dict
     free: tuple
     scaling: Scaling
-    #: On the battery, each warm solve down the discharge steps on the section-map derivative of the
-    #: point before (``cell_checks(reuse_jacobian=True)``: the same orbit to the solver's tolerance).
-    reuse_jacobian: bool = True
 
     @classmethod
-    def create(cls, mission: Mission, start: Design | None = None, linkage=None,
-               reuse_jacobian: bool = True) -> "CoupledProblem":
+    def create(cls, mission: Mission, start: Design | None = None, linkage=None) -> "CoupledProblem":
         from flapmech.aerodynamics.sectional import optimal_angle_of_attack
         from flapmech.design import default_design
 
@@ -96,7 +92,7 @@ class CoupledProblem:
         if linkage is None:
             linkage = buildable_linkage(mission)
         return cls(mission=mission, base=base, template=_template(mission), linkage=linkage, ranges=ranges,
-                   fixed=fixed, free=free, scaling=Scaling.from_ranges(ranges, free), reuse_jacobian=reuse_jacobian)
+                   fixed=fixed, free=free, scaling=Scaling.from_ranges(ranges, free))
 
     @property
     def on_battery(self) -> bool:
@@ -336,8 +332,7 @@ def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, sta
                                requirements=dict(linkage=margin), names=names)
     a = CoupledAnalysis(values, veh, True, "ok", steady=st, package=pkg, budget=vehicle_budget(pkg, veh), names=names)
     if p.on_battery:
-        a.cell = cell_checks(veh, st, start_from(start, veh.startup.ramp_s), a.weight_N,
-                             reuse_jacobian=p.reuse_jacobian)
+        a.cell = cell_checks(veh, st, start_from(start, veh.startup.ramp_s), a.weight_N)
         a.requirements = {**requirement_values(p, a), **cell_requirement_values(m, a.cell)}
         if m.requirements.objective == "max-flight-time" and a.requirements["hover"] >= 0.0:
             a.hover, a.hover_throttle = cell_hover(veh, a.cell, m.requirements.lift_margin * a.weight_N)
