@@ -49,6 +49,15 @@ def _objective(d: dict) -> float:
     return min(s["objective"] for s in ok) if ok else min(s["objective"] for s in d["starts"])
 
 
+def _longest_worker(counts, workers: int) -> int:
+    """Candidates solved by the busiest worker when each start goes, in start order, to the worker
+    that is free first (what the process pool does), a candidate counted as one unit of time."""
+    load = [0] * max(1, workers)
+    for n in counts:
+        load[load.index(min(load))] += n
+    return max(load)
+
+
 def _mN(lift_N) -> str:
     return "none" if lift_N is None else f"{1e3 * lift_N:.4f} mN"
 
@@ -99,6 +108,11 @@ def main(argv=None) -> int:
     print(f"  baseline (serial, the best start solved again): wall median {base:.1f} s, cpu median "
           f"{statistics.median(base_cpus):.1f} s; ratio {wall / base:.2f} (target <= {RATIO_TARGET}: "
           f"{_met(wall <= RATIO_TARGET * base)})")
+    counts = [st["evaluations"] for st in d["starts"]]
+    longest = _longest_worker(counts, min(mission.search.workers, len(counts)))
+    print(f"  counted work: starts of {', '.join(map(str, counts))} candidates; the baseline solves "
+          f"{sum(counts) + 1} (the best one again), the busiest of {min(mission.search.workers, len(counts))} "
+          f"workers {longest}: ratio {longest / (sum(counts) + 1):.2f} in counted work")
     for label, r in (("baseline", b), ("search", d)):
         print(f"  optimum ({label}): best start's objective {_objective(r):.6f}, "
               f"gear ratio {r['gear_ratio']:.6f}, flywheel {1e3 * r['flywheel_radius_m']:.6f} mm, span "
