@@ -1,6 +1,7 @@
 """Co-design benchmark: the default mission co-designed on the coupled drive train.
 
-``python benchmarks/codesign_bench.py [--repeats N] [--scheduler default|serial|processes] [--power-source battery|supply]``
+``python benchmarks/codesign_bench.py [--repeats N] [--scheduler default|serial|processes]
+[--power-source battery|supply]``
 
 Each run is what ``flapmech optimize --drive coupled`` does: the multi-start COBYLA search (every
 candidate solved from rest, built and weighed), the best start checked from the mission's
@@ -8,15 +9,16 @@ start-up. Every repeat runs it twice: the baseline (the starts one after another
 the best start solved again from the start-up: ``codesign(scheduler=Serial(), reuse=False)``) and
 the search as ``flapmech optimize`` runs it (``--scheduler default``: the starts on the mission's
 ``search.workers`` forked processes, the search's own solve of the best candidate reused); target:
-the second in at most half the baseline's wall time, with the same optimum. ``battery`` (the default mission's ``codesign.power_source``): every candidate on the
-mission's cell, at full charge, mid charge and cutoff, and the optimum's hovering flight from full
-charge to cutoff; target 180 s. ``supply``: the paper's fixed 3.3 V, the search of ``flapmech
-reproduce`` (4 starts of 160 operating points); target 120 s. Prints the median wall and CPU time
-of both against the target with the load average, their ratio, both optima, and the requirements
-on the result. Results must not
-change between repeats or schedulers (the search is deterministic). Numba loading is done before
-timing. Machines are shared: wall time counts other jobs too, CPU time (this process and its
-finished children) does not.
+the second in at most half the baseline's wall time, with the same optimum, and the same ratio in
+counted work (the candidates the busiest worker solves). ``battery`` (the default mission's
+``codesign.power_source``): every candidate on the mission's cell, at full charge, mid charge and
+cutoff, and the optimum's hovering flight from full charge to cutoff; target 180 s. ``supply``:
+the paper's fixed 3.3 V, the search of ``flapmech reproduce`` (4 starts of 160 operating points);
+target 120 s. Prints the median wall and CPU time of both against the target with the load
+average, their ratio, both optima, and the requirements on the result. Results must not change
+between repeats, schedulers or the baseline (the search is deterministic). Numba loading is done
+before timing. Machines are shared: wall time counts other jobs too, CPU time (this process and
+its finished children) does not.
 """
 
 from __future__ import annotations
@@ -112,7 +114,8 @@ def main(argv=None) -> int:
     longest = _longest_worker(counts, min(mission.search.workers, len(counts)))
     print(f"  counted work: starts of {', '.join(map(str, counts))} candidates; the baseline solves "
           f"{sum(counts) + 1} (the best one again), the busiest of {min(mission.search.workers, len(counts))} "
-          f"workers {longest}: ratio {longest / (sum(counts) + 1):.2f} in counted work")
+          f"workers {longest}: ratio {longest / (sum(counts) + 1):.2f} in counted work (target <= {RATIO_TARGET}: "
+          f"{_met(longest <= RATIO_TARGET * (sum(counts) + 1))})")
     for label, r in (("baseline", b), ("search", d)):
         print(f"  optimum ({label}): best start's objective {_objective(r):.6f}, "
               f"gear ratio {r['gear_ratio']:.6f}, flywheel {1e3 * r['flywheel_radius_m']:.6f} mm, span "
