@@ -3,7 +3,8 @@
 A :class:`Vehicle` is a design (its sections ``environment``, ``wing``, ``springs``, ``drive``,
 ``aero``, exactly as in :mod:`flapmech.design`) plus the drive-train sections
 
-* ``[motor]``: a motor + gearbox preset or motor file, and optionally another gear ratio;
+* ``[motor]``: a motor + gearbox preset or motor file, and optionally another gear ratio or motor
+  constants (resistance, torque and back-EMF constants, frictions) replacing the preset's;
 * ``[supply]``: the supply voltage and the series resistance of battery and wiring;
 * ``[flywheel]``: on the motor shaft, an inertia or a solid disc (radius, thickness, material);
   none is allowed;
@@ -68,12 +69,36 @@ SIDES = ("right", "left")
 
 @dataclass(frozen=True)
 class Motor(Section):
-    """The motor and gearbox, referred to the crank (see :class:`flapmech.actuator.motor.MotorGearbox`)."""
+    """The motor and gearbox, referred to the crank (see :class:`flapmech.actuator.motor.MotorGearbox`).
+
+    ``preset`` gives every constant; each key below it left unset keeps the preset's value, one
+    set replaces it (e.g. a motor constant calibrated to a bench test, ``flapmech calibrate``).
+    Speeds, torques and frictions are the motor's own shafts' (the gear ratios refer them to the crank).
+    """
 
     preset: str = spec(TEXT, default="kp00",
                        doc="a motor preset (`flapmech motor`) or a motor TOML file, relative to this file")
     gear_ratio: float | None = spec("1", 0, 1e5, lo_open=True, default=None,
                                     doc="total reduction n replacing the motor's (its output stage n_i kept)")
+    resistance_ohm: float | None = spec("ohm", 0, 1e4, lo_open=True, default=None,
+                                        doc="armature resistance R_m replacing the motor's")
+    torque_constant_Nm_per_A: float | None = spec("N*m/A", 0, 10, lo_open=True, default=None,
+                                                  doc="torque constant K_m replacing the motor's")
+    back_emf_constant_V_s_per_rad: float | None = spec("V*s/rad", 0, 10, lo_open=True, default=None,
+                                                       doc="back-EMF constant K_b replacing the motor's")
+    motor_friction_Nms_per_rad: float | None = spec("N*m*s/rad", 0, 1, default=None,
+                                                    doc="viscous friction B_m of the rotor replacing the motor's")
+    intermediate_friction_Nms_per_rad: float | None = spec("N*m*s/rad", 0, 1, default=None,
+                                                           doc="viscous friction B_i of the intermediate shaft "
+                                                               "replacing the gearbox's")
+    shaft_friction_Nms_per_rad: float | None = spec("N*m*s/rad", 0, 1, default=None,
+                                                    doc="viscous friction B_s of the crank shaft replacing the "
+                                                        "gearbox's")
+
+    def overrides(self) -> dict:
+        """The :class:`~flapmech.actuator.motor.MotorGearbox` fields this section sets (SI), by field name."""
+        return {f.name: getattr(self, f.name) for f in fields(self)
+                if f.name != "preset" and getattr(self, f.name) is not None}
 
 
 @dataclass(frozen=True)
@@ -290,8 +315,9 @@ class Vehicle(Document):
         return Design(name=self.name, keys_from_file=keys, **{s: getattr(self, s) for s in DESIGN_SECTIONS})
 
     def motor_gearbox(self):
-        """The :class:`~flapmech.actuator.motor.MotorGearbox` of ``[motor]`` with ``[supply]`` and the
-        gear ratio applied (InputError keyed ``motor.preset`` for an unknown preset or file)."""
+        """The :class:`~flapmech.actuator.motor.MotorGearbox` of ``[motor]``'s preset with the section's
+        other keys (the gear ratio, motor constants) and ``[supply]`` applied (InputError keyed
+        ``motor.preset`` for an unknown preset or file, ``motor.<key>`` for a motor it refuses)."""
         from flapmech.actuator.motor import load_motor
 
         preset = self.motor.preset
@@ -301,8 +327,10 @@ class Vehicle(Document):
             m = load_motor(preset)
         except InputError as err:
             raise InputError(err.message, source=err.source, key="motor.preset" if err.key == "motor" else err.key) from None
-        changes = {k: v for k, v in (("gear_ratio", self.motor.gear_ratio), ("voltage_V", self.supply.voltage_V),
-                                     ("battery_resistance_ohm", self.supply.series_resistance_ohm)) if v is not None}
+        changes = self.motor.overrides()
+        changes.update({k: v for k, v in (("voltage_V", self.supply.voltage_V),
+                                          ("battery_resistance_ohm", self.supply.series_resistance_ohm))
+                        if v is not None})
         try:
             return replace(m, **changes)
         except InputError as err:

@@ -2,7 +2,9 @@
 
 The residual of a measured value y_i with standard uncertainty s_i is (model_i - y_i) / s_i,
 the model being the steady state (:func:`flapmech.steady_state`) at that row's frequency of the
-design with the fitted keys changed. The keys are scaled by their start values (x = value /
+design with the fitted keys changed; for a vehicle's rows at supply voltages, the drive train's
+steady state at that row's voltage (:mod:`flapmech.calibrate.drive_train`, which says how its
+orbits are started). The keys are scaled by their start values (x = value /
 start), so inertias of 1e-6 kg m^2 and stiffnesses of 1e-2 N m/rad take steps of the same size,
 and bounded by their fields' allowed ranges. Steady states are warm-started: at the first
 evaluation along the sorted frequencies, each from its neighbour's orbit; afterwards each
@@ -31,12 +33,15 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from flapmech.calibrate.measurements import DRIVE_TRAIN_QUANTITIES, Measurements
+from flapmech.calibrate.drive_train import DriveTrainModel
+from flapmech.calibrate.keys import bounds, fit_keys, is_drive_train_key, start_value, with_values
+from flapmech.calibrate.measurements import DRIVE_TRAIN_QUANTITIES, SUPPLY_COLUMN, Measurements
 from flapmech.calibrate.result import Calibration
-from flapmech.design import Design, field_metadata
 from flapmech.dynamics.model import Oscillator
 from flapmech.errors import InputError
+from flapmech.solvers.drivetrain import DriveTrainShooting
 from flapmech.solvers.shooting import Shooting, steady_state
+from flapmech.vehicle import Vehicle
 
 TWO_PI = 2.0 * math.pi
 
@@ -55,6 +60,7 @@ class LeastSquares:
     """Settings of the calibration (an immutable strategy object).
 
     shooting : the steady-state solver at each measured frequency (period-1 orbits).
+    drive_train : the drive train's periodic solver at each measured supply voltage (a vehicle's rows).
     max_evaluations : model evaluations (every measured frequency once) the optimizer may take,
     besides those of its finite-difference Jacobians.
     diff_step : forward-difference step of the optimizer's Jacobian, relative to the start values.
@@ -71,48 +77,13 @@ class LeastSquares:
     """
 
     shooting: Shooting = Shooting(max_periods=1)
+    drive_train: DriveTrainShooting = DriveTrainShooting()
     max_evaluations: int = 40
     diff_step: float = 2e-3
     covariance_step: float = 1e-2
     xtol: float = 1e-4
     ftol: float = 1e-4
     restarts: int = 3
-
-
-def fit_keys(keys, design: Design | None = None) -> tuple[str, ...]:
-    """Validated dotted keys to fit: numeric, not integer, given once. Raises InputError keyed ``--fit``."""
-    keys = tuple(k.strip() for k in keys)
-    if not keys or any(not k for k in keys):
-        raise InputError("needs one or more dotted design keys, e.g. springs.K_f1_Nm_per_rad", key="--fit")
-    seen = set()
-    for k in keys:
-        try:
-            m = field_metadata(k)
-        except InputError as err:
-            raise InputError(f"{k}: {err.message}", key="--fit") from None
-        if m.get("choices") or m.get("integer"):
-            raise InputError(f"{k} is not a continuous number; only numeric keys with a unit are fitted",
-                             key="--fit")
-        if k in seen:
-            raise InputError(f"{k} is given twice", key="--fit")
-        if design is not None and _get(design, k) is None:
-            raise InputError(f"{k} is not set in this design (its mass model does not use it)", key="--fit")
-        seen.add(k)
-    return keys
-
-
-def _get(design, key):
-    sec, name = key.split(".")
-    return getattr(getattr(design, sec), name)
-
-
-def with_values(design, keys, values):
-    """``design`` (or a vehicle) with the dotted ``keys`` set to ``values`` (SI), validated."""
-    changes: dict = {}
-    for k, v in zip(keys, values):
-        sec, name = k.split(".")
-        changes.setdefault(sec, {})[name] = float(v)
-    return design.replace(**changes)
 
 
 def predict(ss, quantity: str) -> float:
@@ -210,24 +181,13 @@ class _Model:
             if ss is None or not ss.converged:
                 continue
             fresh = {q: predict(ss, q) for q in self.data.quantities}
-            if _misfit(self.data, i, fresh) < _misfit(self.data, i, {q: v[i] for q, v in followed.items()}) - 1e-6:
+            if self.data.misfit(i, fresh) < self.data.misfit(i, {q: v[i] for q, v in followed.items()}) - 1e-6:
                 self.known[float(f)] = ((TWO_PI * f * ss.section_time_s) % TWO_PI,
                                         np.asarray(ss.section_state, float).copy(), bool(ss.symmetric_orbit))
                 changed += 1
         if changed:
             self._last = (None, None)
         return changed
-
-
-def _misfit(data: Measurements, i: int, pred: dict) -> float:
-    """Sum of squared weighted residuals of point ``i`` (inf where a prediction is missing)."""
-    total = 0.0
-    for q in data.quantities:
-        y = data.values[q][i]
-        if math.isfinite(y):
-            r = (pred[q] - y) / data.std[q][i]
-            total += r * r if math.isfinite(r) else math.inf
-    return total
 
 
 def _residuals(data: Measurements, pred: dict) -> np.ndarray:
@@ -240,33 +200,21 @@ def _residuals(data: Measurements, pred: dict) -> np.ndarray:
     return np.concatenate(out)
 
 
-def _bounds(keys, start, scale):
-    lo, hi = [], []
-    for k, v0, s in zip(keys, start, scale):
-        m = field_metadata(k)
-        a = -np.inf if m["lo"] is None else m["lo"] / s
-        b = np.inf if m["hi"] is None else m["hi"] / s
-        if m["lo_open"]:
-            a = np.nextafter(a, np.inf) + 1e-9 * abs(v0 / s)
-        if m["hi_open"]:
-            b = np.nextafter(b, -np.inf) - 1e-9 * abs(v0 / s)
-        lo.append(a)
-        hi.append(b)
-    return np.array(lo), np.array(hi)
-
-
 def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastSquares()) -> Calibration:
-    """Fit the dotted ``keys`` of ``design`` (or a vehicle's wing keys) to the measurements ``data``.
+    """Fit the dotted ``keys`` of ``design`` (or a vehicle) to the measurements ``data``.
 
     Parameters
     ----------
     design : Design or Vehicle
-        The start; its other keys stay as they are.
+        The start; its other keys stay as they are. Rows at supply voltages need a vehicle.
     data : Measurements
-        From :func:`flapmech.calibrate.load_measurements` or
-        :func:`~flapmech.calibrate.measurements_from_table`.
+        From :func:`flapmech.calibrate.load_measurements`,
+        :func:`~flapmech.calibrate.measurements_from_table` (a wing's rows at drive frequencies)
+        or :func:`~flapmech.calibrate.measurements_at_voltages` (a vehicle's at supply voltages).
     keys : sequence of str
-        Dotted keys with a unit, e.g. ``("springs.K_f1_Nm_per_rad", "wing.holder_inertia_kg_m2")``.
+        Dotted keys with a unit, e.g. ``("springs.K_f1_Nm_per_rad", "wing.holder_inertia_kg_m2")``;
+        for a vehicle's rows also drive-train keys such as ``motor.resistance_ohm`` (unset in the
+        file: the start is the motor preset's value).
     method : LeastSquares
         Solver settings.
 
@@ -282,20 +230,20 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
     if not isinstance(method, LeastSquares):
         raise InputError("must be a strategy object such as LeastSquares(...)", key="method")
     keys = fit_keys(keys, design)
-    for q in data.quantities:
-        if q in DRIVE_TRAIN_QUANTITIES:
-            raise InputError(f"{q} needs the drive train (a vehicle's motor and supply); calibrating to it is "
-                             "not available: leave the column out", key=q, source=data.source)
+    _check_rows(design, data, keys)
     m, n = data.n_values, len(keys)
     if m < n:
         raise InputError(f"{m} measured values cannot fix {n} parameters; measure more or fit fewer keys",
                          source=data.source)
-    start = np.array([_get(design, k) for k in keys], float)
+    start = np.array([start_value(design, k) for k in keys], float)
     scale = np.array([abs(v) if v != 0 else 1.0 for v in start])
-    lo, hi = _bounds(keys, start, scale)
+    lo, hi = bounds(keys, start, scale, design)
     pad = 1e-4 * np.maximum(np.abs(start / scale), 1.0)  # least_squares starts strictly inside its bounds
     x0 = np.minimum(np.maximum(start / scale, lo + pad), hi - pad)
-    model = _Model(design, keys, scale, data, method.shooting)
+    if data.at_supply:
+        model = DriveTrainModel(design, keys, scale, data, method.drive_train)
+    else:
+        model = _Model(design, keys, scale, data, method.shooting)
     pred0, _ = model(x0)
 
     def fun(x):
@@ -324,6 +272,7 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
             break
     x = res.x
     pred, ok = model(x)
+    frequency = _frequency(model, ok, data)
     r = _residuals(data, pred)
     J = _jacobian(fun, x, lo, hi, method.covariance_step, True)
     chi2 = float(r @ r)
@@ -358,10 +307,37 @@ def calibrate(design, data: Measurements, keys, *, method: LeastSquares = LeastS
         correlation=corr, singular_value_ratio=ratio, residual_rms=_rms(data, pred),
         residual_rms_start=_rms(data, pred0), reduced_chi_square=chi2 / dof if dof > 0 else float("nan"),
         std_scaled_by_residuals=bool(by_residuals), points_used=int(np.sum(ok)), values_used=m,
-        evaluations=model.evaluations, steady_solves=model.solves, frequency_hz=data.frequency_hz.copy(),
+        evaluations=model.evaluations, steady_solves=model.solves,
+        frequency_hz=frequency,
+        supply_voltage_V=None if not data.at_supply else data.supply_voltage_V.copy(),
         measured={q: data.values[q].copy() for q in data.quantities},
         measured_std={q: data.std[q].copy() for q in data.quantities},
         predicted_start=pred0, predicted=pred, design=model.design_at(x))
+
+
+def _check_rows(design, data: Measurements, keys) -> None:
+    """A vehicle's rows at supply voltages need a vehicle; a drive-train key needs such rows."""
+    if data.at_supply and not isinstance(design, Vehicle):
+        raise InputError(f"the rows are a vehicle's operating points at its supply voltages, and {design.name} is a "
+                         "design without a drive train: calibrate a vehicle file (flapmech vehicle export writes one)",
+                         key=SUPPLY_COLUMN, source=data.source)
+    if not data.at_supply:
+        for q in data.quantities:
+            if q in DRIVE_TRAIN_QUANTITIES:
+                raise InputError(f"{q} needs the drive train: give each row's {SUPPLY_COLUMN}", key=q,
+                                 source=data.source)
+        for k in keys:
+            if is_drive_train_key(k):
+                raise InputError(f"{k} acts on the drive train, which these rows at drive frequencies leave out: "
+                                 f"measure at supply voltages (a {SUPPLY_COLUMN} column)", key="--fit")
+
+
+def _frequency(model, ok, data: Measurements) -> np.ndarray:
+    """Each point's drive frequency (Hz): the rows' own, or a vehicle's crank speed in the orbits
+    ``model`` solved last (NaN where not ``ok``)."""
+    if not data.at_supply:
+        return data.frequency_hz.copy()
+    return np.array([model.known[i].mean_crank_speed_hz if ok[i] else np.nan for i in range(ok.size)])
 
 
 def _jacobian(fun, x, lo, hi, h, central):

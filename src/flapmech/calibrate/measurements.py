@@ -1,11 +1,17 @@
-"""Measurements of a built wing: one operating point per row, read from CSV and validated.
+"""Measurements of a built wing or vehicle: one operating point per row, read from CSV and validated.
 
-Two forms, told apart by the header:
+Three forms, told apart by the header:
 
-- **operating points**: a ``frequency_hz`` column and one column per measured quantity
-  (:data:`QUANTITIES`; units in the name), each optionally with a ``<name>_std`` column, its
-  standard uncertainty in the same unit. An empty cell is a quantity not measured at that
-  frequency. Lines starting with ``#`` are comments (provenance, conditions).
+- **operating points of a wing**: a ``frequency_hz`` column (the drive frequency each row was
+  measured at) and one column per measured quantity (:data:`QUANTITIES`; units in the name), each
+  optionally with a ``<name>_std`` column, its standard uncertainty in the same unit. An empty
+  cell is a quantity not measured at that frequency. Lines starting with ``#`` are comments
+  (provenance, conditions).
+- **operating points of a vehicle on its bench supply**: a ``supply_voltage_V`` column (each row's
+  supply voltage, the vehicle's ``[supply] voltage_V`` there) and measured quantities, among them
+  what only the drive train predicts (:data:`DRIVE_TRAIN_QUANTITIES`): ``frequency_hz`` is then the
+  crank speed the vehicle settles at, measured like the others, and ``electrical_power_W`` what
+  the supply delivers.
 - **a time series** (video tracking of one or more periods): ``t_s``, ``theta_deg``, ``psi_deg``
   and optionally ``lift_N`` (one wing). It is reduced to one operating point
   (:func:`reduce_time_series`): the waveform itself is not fitted.
@@ -38,8 +44,14 @@ QUANTITIES = {
     "mean_input_power_W": "cycle-mean mechanical input power of one wing",
 }
 
-#: Quantities that need the drive train (a vehicle file); read, then refused by the fit.
-DRIVE_TRAIN_QUANTITIES = ("electrical_power_W", "supply_voltage_V")
+#: The column of a vehicle's bench supply voltage (V): with it each row is the vehicle's operating point there.
+SUPPLY_COLUMN = "supply_voltage_V"
+
+#: Quantities only the drive train predicts, measured in a file with a ``supply_voltage_V`` column.
+DRIVE_TRAIN_QUANTITIES = {
+    "frequency_hz": "mean crank speed the vehicle settles at (= its flapping frequency)",
+    "electrical_power_W": "cycle-mean electrical power the supply delivers, V I",
+}
 
 #: Standard uncertainty taken where a quantity has no ``_std`` column, relative to its value.
 DEFAULT_RELATIVE_STD = 0.03
@@ -49,11 +61,15 @@ TIME_SERIES_COLUMNS = ("t_s", "theta_deg", "psi_deg", "lift_N")
 
 @dataclass(frozen=True)
 class Measurements:
-    """Measured operating points, sorted by frequency (SI but angles in deg, as the columns name them).
+    """Measured operating points, sorted by frequency or, at a supply, by voltage (SI but angles in
+    deg, as the columns name them).
 
     ``values[q]`` and ``std[q]`` are arrays over the points (NaN: not measured there);
     ``std_given[q]`` says whether the file gave the uncertainty (False: :data:`DEFAULT_RELATIVE_STD`
     of the value was taken). ``source`` is the file; ``form`` ``"points"`` or ``"time_series"``.
+    ``supply_voltage_V`` is None for a wing's points at their drive frequencies ``frequency_hz``;
+    for a vehicle's points it holds each row's supply voltage (V), and ``frequency_hz`` the
+    measured crank speed (NaN where not measured; it is also ``values["frequency_hz"]``).
     """
 
     frequency_hz: np.ndarray
@@ -63,10 +79,32 @@ class Measurements:
     source: str = "<measurements>"
     form: str = "points"
     rows: tuple = field(default=())  # the file's row of each point (spreadsheet numbering)
+    supply_voltage_V: np.ndarray | None = None
 
     @property
     def quantities(self) -> tuple[str, ...]:
         return tuple(self.values)
+
+    @property
+    def at_supply(self) -> bool:
+        """Whether the points are a vehicle's at its supply voltages (the drive train's operating points)."""
+        return self.supply_voltage_V is not None
+
+    @property
+    def axis(self) -> tuple[str, np.ndarray]:
+        """(column name, values) of the independent variable: the supply voltage or the drive frequency."""
+        return (SUPPLY_COLUMN, self.supply_voltage_V) if self.at_supply else ("frequency_hz", self.frequency_hz)
+
+    def misfit(self, i: int, pred: dict) -> float:
+        """Sum of squared weighted residuals of point ``i`` for predictions ``pred`` (quantity ->
+        value at that point); inf where a prediction is missing."""
+        total = 0.0
+        for q in self.quantities:
+            y = self.values[q][i]
+            if math.isfinite(y):
+                r = (pred[q] - y) / self.std[q][i]
+                total += r * r if math.isfinite(r) else math.inf
+        return total
 
     @property
     def n_values(self) -> int:
@@ -78,17 +116,29 @@ def measurements_from_table(frequency_hz, values: dict, std: dict | None = None,
                             source: str = "<measurements>") -> Measurements:
     """Measurements from arrays (e.g. synthetic data): ``values`` quantity -> array over frequencies,
     ``std`` quantity -> array (missing: :data:`DEFAULT_RELATIVE_STD` of the value)."""
-    f = np.asarray(frequency_hz, float)
+    return _from_table(np.asarray(frequency_hz, float), values, std, source, False)
+
+
+def measurements_at_voltages(supply_voltage_V, values: dict, std: dict | None = None, *,
+                             source: str = "<measurements>") -> Measurements:
+    """A vehicle's measured operating points from arrays over its supply voltages (V): ``values``
+    quantity -> array, among them :data:`DRIVE_TRAIN_QUANTITIES` (``frequency_hz`` the crank speed);
+    ``std`` as :func:`measurements_from_table`'s."""
+    return _from_table(np.asarray(supply_voltage_V, float), values, std, source, True)
+
+
+def _from_table(x, values: dict, std: dict | None, source: str, at_supply: bool) -> Measurements:
     std = std or {}
     cols = {}
+    what = "supply voltages" if at_supply else "frequencies"
     for q, v in values.items():
-        _check_quantity(q, source, None)
+        _check_quantity(q, source, None, at_supply)
         cols[q] = np.asarray(v, float)
-        if cols[q].shape != f.shape:
-            raise InputError(f"has {cols[q].size} values for {f.size} frequencies", key=q, source=source)
+        if cols[q].shape != x.shape:
+            raise InputError(f"has {cols[q].size} values for {x.size} {what}", key=q, source=source)
         if q in std:
             cols[f"{q}_std"] = np.asarray(std[q], float)
-    return _build(f, cols, source, "points", tuple(range(2, f.size + 2)))
+    return _build(x, cols, source, "points", tuple(range(2, x.size + 2)), at_supply)
 
 
 def load_measurements(path) -> Measurements:
@@ -110,40 +160,60 @@ def load_measurements(path) -> Measurements:
         raise InputError("has a header but no data rows", source=src)
     if "t_s" in header:
         return _time_series(header, rows[1:], numbers, src)
+    at_supply = SUPPLY_COLUMN in header
+    axis = SUPPLY_COLUMN if at_supply else "frequency_hz"
     for h in header:
-        _check_column(h, src, numbers[0])
-    if "frequency_hz" not in header:
-        raise InputError("no frequency_hz column; each row is one operating point at its drive frequency",
-                         key=f"row {numbers[0]}", source=src)
+        _check_column(h, src, numbers[0], at_supply)
+    if axis not in header:
+        raise InputError("no frequency_hz column; each row is one operating point at its drive frequency (or, "
+                         f"of a vehicle, at its {SUPPLY_COLUMN})", key=f"row {numbers[0]}", source=src)
     data = _numbers(header, rows[1:], numbers[1:], src)
-    f = data["frequency_hz"]
-    for i, v in enumerate(f):
-        where = f"row {numbers[i + 1]}, column frequency_hz"
+    x = data[axis]
+    name, unit = ("supply voltage", "V") if at_supply else ("frequency", "Hz")
+    for i, v in enumerate(x):
+        where = f"row {numbers[i + 1]}, column {axis}"
         if not math.isfinite(v):
-            raise InputError("missing frequency; every row needs its drive frequency", key=where, source=src)
-        if not 0 < v <= 1000:
-            raise InputError(f"{v:g} Hz is out of range; allowed (0, 1000] Hz", key=where, source=src)
-        if np.any(f[:i] == v):
-            first = numbers[1 + int(np.flatnonzero(f[:i] == v)[0])]
-            raise InputError(f"duplicate frequency {v:g} Hz (also row {first}); give one row per frequency",
+            raise InputError(f"missing {name}; every row needs its {'supply' if at_supply else 'drive'} {name}",
                              key=where, source=src)
-    cols = {h: data[h] for h in header if h != "frequency_hz"}
-    return _build(f, cols, src, "points", tuple(numbers[1:]))
+        if not 0 < v <= 1000:
+            raise InputError(f"{v:g} {unit} is out of range; allowed (0, 1000] {unit}", key=where, source=src)
+        if np.any(x[:i] == v):
+            first = numbers[1 + int(np.flatnonzero(x[:i] == v)[0])]
+            raise InputError(f"duplicate {name} {v:g} {unit} (also row {first}); give one row per {name}",
+                             key=where, source=src)
+    for i, f in enumerate(data.get("frequency_hz", ()) if at_supply else ()):
+        if math.isfinite(f) and not 0 < f <= 1000:
+            raise InputError(f"{f:g} Hz is out of range; allowed (0, 1000] Hz",
+                             key=f"row {numbers[i + 1]}, column frequency_hz", source=src)
+    cols = {h: data[h] for h in header if h != axis}
+    return _build(x, cols, src, "points", tuple(numbers[1:]), at_supply)
 
 
-def _check_quantity(name: str, src: str, where: str | None) -> None:
-    if name in QUANTITIES or name in DRIVE_TRAIN_QUANTITIES:
+def _check_quantity(name: str, src: str, where: str | None, at_supply: bool = False) -> None:
+    if name in QUANTITIES or (at_supply and name in DRIVE_TRAIN_QUANTITIES):
         return
-    allowed = ", ".join(("frequency_hz",) + tuple(QUANTITIES) + DRIVE_TRAIN_QUANTITIES)
-    raise InputError(f"unknown column; allowed: {allowed}, each optionally with <name>_std",
-                     key=where or name, source=src)
+    key = where or name
+    if name == SUPPLY_COLUMN:
+        raise InputError("the supply voltage is each row's set point, taken as exact; state the uncertainty it "
+                         "causes in the measured quantities instead", key=key, source=src)
+    if name == "frequency_hz":
+        raise InputError("the drive frequency is each row's set point, taken as exact; state the uncertainty "
+                         "it causes in the measured quantities instead", key=key, source=src)
+    if name in DRIVE_TRAIN_QUANTITIES:
+        raise InputError(f"{name} needs the drive train: give each row's {SUPPLY_COLUMN} (the rows are then a "
+                         "vehicle's operating points at its supply voltages)", key=key, source=src)
+    extra = (SUPPLY_COLUMN,) + tuple(DRIVE_TRAIN_QUANTITIES) if at_supply else ("frequency_hz",)
+    allowed = ", ".join(extra + tuple(QUANTITIES))
+    raise InputError(f"unknown column; allowed: {allowed}, each optionally with <name>_std"
+                     + ("" if at_supply else f" (with {SUPPLY_COLUMN}: {', '.join(DRIVE_TRAIN_QUANTITIES)})"),
+                     key=key, source=src)
 
 
-def _check_column(h: str, src: str, row: int) -> None:
-    if h == "frequency_hz":
+def _check_column(h: str, src: str, row: int, at_supply: bool) -> None:
+    if h == (SUPPLY_COLUMN if at_supply else "frequency_hz"):
         return
     base = h[:-4] if h.endswith("_std") else h
-    _check_quantity(base, src, f"row {row}, column {h}")
+    _check_quantity(base, src, f"row {row}, column {h}", at_supply)
 
 
 def _numbers(header, rows, numbers, src) -> dict:
@@ -167,9 +237,10 @@ def _numbers(header, rows, numbers, src) -> dict:
     return out
 
 
-def _build(f, cols: dict, src: str, form: str, rows: tuple) -> Measurements:
-    """Sort by frequency, check the uncertainties, take the default where none is given."""
-    order = np.argsort(f, kind="stable")
+def _build(x_axis, cols: dict, src: str, form: str, rows: tuple, at_supply: bool = False) -> Measurements:
+    """Sort by the independent variable ``x_axis`` (the drive frequency, or the supply voltage when
+    ``at_supply``), check the uncertainties, take the default where none is given."""
+    order = np.argsort(x_axis, kind="stable")
     rows_sorted = tuple(rows[i] for i in order)
     values, std, given = {}, {}, {}
     for q in (c for c in cols if not c.endswith("_std")):
@@ -203,7 +274,11 @@ def _build(f, cols: dict, src: str, form: str, rows: tuple) -> Measurements:
             raise InputError(f"has no {c[:-4]} column beside it", key=c, source=src)
     if not values:
         raise InputError("no measured quantity; add a column such as flap_amplitude_deg", source=src)
-    return Measurements(np.asarray(f, float)[order], values, std, given, src, form, rows_sorted)
+    axis = np.asarray(x_axis, float)[order]
+    if at_supply:
+        f = values.get("frequency_hz", np.full(axis.size, np.nan)).copy()
+        return Measurements(f, values, std, given, src, form, rows_sorted, supply_voltage_V=axis)
+    return Measurements(axis, values, std, given, src, form, rows_sorted)
 
 
 def _time_series(header, rows, numbers, src) -> Measurements:

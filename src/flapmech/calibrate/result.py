@@ -19,6 +19,8 @@ _LABELS = {
     "mean_lift_N": ("mean lift, one wing (mN)", 1e3),
     "total_lift_N": ("mean lift, both wings (mN)", 1e3),
     "mean_input_power_W": ("input power, one wing (W)", 1.0),
+    "frequency_hz": ("crank speed (Hz)", 1.0),
+    "electrical_power_W": ("electrical power (W)", 1.0),
 }
 
 
@@ -35,9 +37,12 @@ class Calibration(Result):
     or the residuals exceeded the stated ones) and the intervals use Student's t.
     ``residual_rms`` (and ``residual_rms_start``) are per quantity, in its unit.
     ``points_used`` counts the operating points whose steady state converged at the optimum,
-    ``values_used`` the measured values (the residuals). Per point, sorted by frequency:
-    ``measured``, ``measured_std``, ``predicted_start`` and ``predicted`` (quantity -> array).
-    ``design`` is the calibrated design (or vehicle); ``design_file`` where it was written.
+    ``values_used`` the measured values (the residuals). Per point, sorted by frequency (or by
+    supply voltage): ``measured``, ``measured_std``, ``predicted_start`` and ``predicted``
+    (quantity -> array). ``frequency_hz`` is each point's drive frequency (Hz): a wing's
+    measured rows', or for a vehicle's rows at supply voltages ``supply_voltage_V`` (V; None
+    otherwise) the crank speed predicted at the optimum. ``design`` is the calibrated design (or
+    vehicle); ``design_file`` where it was written.
     """
 
     converged: bool
@@ -65,6 +70,7 @@ class Calibration(Result):
     measured_std: dict
     predicted_start: dict
     predicted: dict
+    supply_voltage_V: np.ndarray | None = None
     design: object = field(default=None, repr=False)
     design_file: str = ""
     data_file: str = ""
@@ -85,11 +91,24 @@ class Calibration(Result):
             residual_rms_start=self.residual_rms_start, reduced_chi_square=self.reduced_chi_square,
             std_scaled_by_residuals=self.std_scaled_by_residuals, singular_value_ratio=self.singular_value_ratio,
             values_used=self.values_used, evaluations=self.evaluations, steady_solves=self.steady_solves,
-            points=dict(frequency_hz=self.frequency_hz, measured=self.measured, measured_std=self.measured_std,
+            points=dict(**({} if self.supply_voltage_V is None else {"supply_voltage_V": self.supply_voltage_V}),
+                        frequency_hz=self.frequency_hz, measured=self.measured, measured_std=self.measured_std,
                         predicted_start=self.predicted_start, predicted=self.predicted))
 
+    @property
+    def axis(self) -> tuple[str, np.ndarray]:
+        """(name, values) of the points' independent variable: ``supply_voltage_V`` or ``frequency_hz``."""
+        if self.supply_voltage_V is not None:
+            return "supply_voltage_V", self.supply_voltage_V
+        return "frequency_hz", self.frequency_hz
+
     def _repr_title(self) -> str:
-        return f"Calibration of {len(self.keys)} keys to {self.values_used} values at {self.frequency_hz.size} frequencies"
+        return f"Calibration of {len(self.keys)} keys to {self.values_used} values at {self.points_text()}"
+
+    def points_text(self) -> str:
+        """'8 frequencies' or '6 supply voltages'."""
+        name, x = self.axis
+        return f"{x.size} {'supply voltages' if name == 'supply_voltage_V' else 'frequencies'}"
 
     def _repr_figures(self) -> dict:
         out = {k.split(".")[-1]: float(self.value[i]) for i, k in enumerate(self.keys[:3])}
@@ -101,28 +120,33 @@ class Calibration(Result):
         return self.message if len(self.message) < 140 else self.message[:137] + "..."
 
     def to_xarray(self):
-        """One ``point`` per measured frequency: each quantity measured, its std, predicted before and
-        after; the estimates as attributes."""
+        """One point per measured frequency (or supply voltage, then with the predicted crank speed
+        ``frequency_hz`` along it): each quantity measured, its std, predicted before and after;
+        the estimates as attributes."""
         import xarray as xr
 
+        dim, x = self.axis
         data = {}
+        if dim != "frequency_hz" and "frequency_hz" not in self.measured:
+            data["frequency_hz"] = (dim, self.frequency_hz)
         for q in self.measured:
-            data[q] = ("frequency_hz", self.measured[q])
-            data[f"{q}_std"] = ("frequency_hz", self.measured_std[q])
-            data[f"{q}_predicted_start"] = ("frequency_hz", self.predicted_start[q])
-            data[f"{q}_predicted"] = ("frequency_hz", self.predicted[q])
+            data[q] = (dim, self.measured[q])
+            data[f"{q}_std"] = (dim, self.measured_std[q])
+            data[f"{q}_predicted_start"] = (dim, self.predicted_start[q])
+            data[f"{q}_predicted"] = (dim, self.predicted[q])
         attrs = {f"{k}": float(self.value[i]) for i, k in enumerate(self.keys)}
         attrs.update({f"{k}_std": float(self.std[i]) for i, k in enumerate(self.keys)})
         attrs.update(converged=int(self.converged), message=self.message)
-        return xr.Dataset(data, coords={"frequency_hz": self.frequency_hz}, attrs=attrs)
+        return xr.Dataset(data, coords={dim: x}, attrs=attrs)
 
     def plot(self, ax=None):
         """Measured (with 1-sigma error bars) against predicted before (dashed) and after (solid)
-        the fit, one panel per quantity against drive frequency. ``ax``: one Axes (the first
-        quantity), one per quantity, or None for a new Figure (no pyplot). Returns the Figure."""
+        the fit, one panel per quantity against drive frequency (or supply voltage). ``ax``: one
+        Axes (the first quantity), one per quantity, or None for a new Figure (no pyplot). Returns
+        the Figure."""
         from flapmech.style import legend_outside
 
-        f = self.frequency_hz
+        dim, f = self.axis
 
         def panel(q):
             label, k = _LABELS.get(q, (q, 1.0))
@@ -140,7 +164,7 @@ class Calibration(Result):
         panels = [panel(q) for q in self.measured]
         fig, axes = draw_panels(ax, panels, figsize=(7.5, 2.4 * len(panels) + 0.8), sharex=True)
         legend_outside(axes[0])
-        axes[-1].set_xlabel("drive frequency (Hz)")
+        axes[-1].set_xlabel("supply voltage (V)" if dim == "supply_voltage_V" else "drive frequency (Hz)")
         fitted = ", ".join(k.split(".")[-1] for k in self.keys)
         axes[0].set_title(f"measured and predicted, fitting {fitted}"
                           + ("" if self.converged else " (NOT converged)"), fontsize=10)

@@ -1,4 +1,4 @@
-"""``flapmech calibrate``: fit design keys to measurements of the built wing."""
+"""``flapmech calibrate``: fit design keys to measurements of the built wing, or vehicle keys to a bench test."""
 
 from __future__ import annotations
 
@@ -27,10 +27,13 @@ def calibrate_cmd(
     data: Path = typer.Argument(..., help=(
         "Measurement CSV: frequency_hz and measured quantities (flap_amplitude_deg, flap_amplitude_pp_deg, "
         "rotation_max_deg, mean_lift_N, total_lift_N, mean_input_power_W), each optionally with <name>_std; "
-        "or a time series t_s, theta_deg, psi_deg[, lift_N] (docs/calibration.md)."), show_default=False),
+        "or, of a vehicle on its bench supply, supply_voltage_V and those quantities, frequency_hz (the crank "
+        "speed) and electrical_power_W among them; or a time series t_s, theta_deg, psi_deg[, lift_N] "
+        "(docs/calibration.md)."), show_default=False),
     fit: str = typer.Option(..., "--fit", metavar="KEY[,KEY...]", help=(
         "Comma-separated dotted design keys to fit, e.g. springs.K_f1_Nm_per_rad,wing.holder_inertia_kg_m2; "
-        "each stays within its allowed range.")),
+        "against a vehicle's rows at supply voltages also drive-train keys, e.g. motor.resistance_ohm (unset: "
+        "the motor preset's value is the start); each stays within its allowed range.")),
     out: Path = typer.Option(..., "--out", help="Write the calibrated design (or vehicle) to this TOML file; "
                                                 "never the input."),
     json_out: bool = typer.Option(False, "--json", help=(
@@ -39,12 +42,14 @@ def calibrate_cmd(
         "--fit), residual_rms (per quantity, in its unit), points_used, design_file (empty when not converged: "
         "nothing is written), then data_file, notes, residual_rms_start, reduced_chi_square, "
         "std_scaled_by_residuals, singular_value_ratio, values_used, evaluations, steady_solves and points "
-        "(per frequency: measured, measured_std, predicted_start, predicted). Exit status 0 even when the fit "
+        "(per frequency, or per supply voltage with supply_voltage_V and the predicted crank speed frequency_hz: "
+        "measured, measured_std, predicted_start, predicted). Exit status 0 even when the fit "
         "did not converge (converged is false); without --json that is 1.")),
     plot: Optional[Path] = typer.Option(None, "--plot", help=(
         "Write measured (with error bars) against predicted, before and after the fit, to this PNG/SVG.")),
 ):
-    """Calibrate design keys to measurements: weighted least squares on periodic steady states."""
+    """Calibrate design keys to measurements: weighted least squares on periodic steady states (of the
+    wing at the measured drive frequencies, or of a vehicle's drive train at the measured supply voltages)."""
     from flapmech.calibrate import calibrate, fit_keys, load_measurements
     from flapmech.vehicle import load_vehicle_or_none
 
@@ -78,13 +83,13 @@ def calibrate_cmd(
 
 
 def _print(cal, name: str) -> None:
+    from flapmech.calibrate.keys import key_metadata
     from flapmech.calibrate.result import format_value as fmt
-    from flapmech.design import field_metadata
 
-    lines = [f"{name}: calibrated to {cal.values_used} values at {cal.frequency_hz.size} frequencies "
+    lines = [f"{name}: calibrated to {cal.values_used} values at {cal.points_text()} "
              f"({'converged' if cal.converged else 'NOT converged'})"]
     for i, k in enumerate(cal.keys):
-        unit = field_metadata(k)["unit"]
+        unit = key_metadata(k, cal.design)["unit"]
         if cal.identifiable[i]:
             lines.append(f"  {k} = {fmt(cal.value[i])} +- {fmt(cal.std[i])} {unit} (95 %: {fmt(cal.ci95_low[i])} "
                          f"to {fmt(cal.ci95_high[i])}; start {fmt(cal.start[i])})")
