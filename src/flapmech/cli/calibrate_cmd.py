@@ -48,8 +48,10 @@ def calibrate_cmd(
     plot: Optional[Path] = typer.Option(None, "--plot", help=(
         "Write measured (with error bars) against predicted, before and after the fit, to this PNG/SVG.")),
 ):
-    """Calibrate design keys to measurements: weighted least squares on periodic steady states (of the
-    wing at the measured drive frequencies, or of a vehicle's drive train at the measured supply voltages)."""
+    """Calibrate design or vehicle keys to measurements: weighted least squares on periodic steady states.
+
+    The wing's at the measured drive frequencies, or a vehicle's drive train's at the measured supply
+    voltages (a supply_voltage_V column: a bench test of the built vehicle)."""
     from flapmech.calibrate import calibrate, fit_keys, load_measurements
     from flapmech.vehicle import load_vehicle_or_none
 
