@@ -102,8 +102,8 @@ def predict(ss, quantity: str) -> float:
         return 2.0 * ss.mean_lift_N
     if quantity == "mean_input_power_W":
         return ss.mean_input_power_W
-    raise InputError(f"{quantity} needs the drive train (a vehicle's motor and supply); calibrating to it "
-                     "is not available: leave the column out", key=quantity)
+    raise InputError(f"{quantity} needs the drive train (a vehicle's motor and supply): give each row's "
+                     f"{SUPPLY_COLUMN}", key=quantity)
 
 
 class _Model:
