@@ -18,9 +18,10 @@ from flapmech.calibrate.drive_train import DriveTrainModel
 from flapmech.solvers.drivetrain import DriveTrainShooting, Rest, drivetrain_steady_state
 from flapmech.vehicle import default_vehicle, load_vehicle
 
-KEYS = ("motor.resistance_ohm", "springs.K_f1_Nm_per_rad")
-QUANTITIES = ("frequency_hz", "flap_amplitude_deg", "total_lift_N", "electrical_power_W")
-NOISE = {"frequency_hz": 0.02, "flap_amplitude_deg": 0.3, "total_lift_N": 0.002, "electrical_power_W": 0.02}
+KEYS = ("motor.resistance_ohm", "springs.K_r1_Nm_per_rad")
+QUANTITIES = ("frequency_hz", "flap_amplitude_deg", "rotation_max_deg", "total_lift_N", "electrical_power_W")
+NOISE = {"frequency_hz": 0.02, "flap_amplitude_deg": 0.3, "rotation_max_deg": 0.3, "total_lift_N": 0.002,
+         "electrical_power_W": 0.02}
 #: Below the default vehicle's jump to its fast operating point (near 3.1 V): one orbit per voltage.
 VOLTAGES = np.array([2.3, 2.4, 2.5, 2.6, 2.7, 2.8])
 
@@ -34,7 +35,7 @@ def vehicle():
 def bench(vehicle, values, rng, voltages=VOLTAGES):
     """Measurements made by flapmech's drive train of ``vehicle`` with ``KEYS`` at ``values``,
     each solved afresh from rest (no warm start shared with the fit), plus Gaussian noise."""
-    v = vehicle.replace(motor=dict(resistance_ohm=values[0]), springs=dict(K_f1_Nm_per_rad=values[1]))
+    v = vehicle.replace(motor=dict(resistance_ohm=values[0]), springs=dict(K_r1_Nm_per_rad=values[1]))
     exact = {q: [] for q in QUANTITIES}
     for volts in voltages:
         ss = drivetrain_steady_state(v.replace(supply=dict(voltage_V=float(volts))), start=Rest())
@@ -48,7 +49,7 @@ def bench(vehicle, values, rng, voltages=VOLTAGES):
 @pytest.mark.parametrize("seed, factors", [(0, (1.10, 0.90)), (1, (0.92, 1.08))])
 def test_a_bench_round_trip_recovers_the_motor_resistance_and_the_spring(vehicle, seed, factors):
     rng = np.random.default_rng(seed)
-    start = np.array([vehicle.motor_gearbox().resistance_ohm, vehicle.springs.K_f1_Nm_per_rad])
+    start = np.array([vehicle.motor_gearbox().resistance_ohm, vehicle.springs.K_r1_Nm_per_rad])
     true = start * np.asarray(factors)
     data = bench(vehicle, true, rng)
     cal = calibrate(vehicle, data, KEYS)
@@ -57,10 +58,12 @@ def test_a_bench_round_trip_recovers_the_motor_resistance_and_the_spring(vehicle
     # the motor key unset in the vehicle starts at the preset's value
     assert cal.start[0] == pytest.approx(1.635722)
     assert np.all((cal.ci95_low <= true) & (true <= cal.ci95_high)), (cal.ci95_low, true, cal.ci95_high)
+    # the fit explains the data down to the noise, from a start the crank speed alone refutes
     for q, rms in cal.residual_rms.items():
-        assert rms < 2.5 * NOISE[q] < cal.residual_rms_start[q], (q, rms, cal.residual_rms_start[q])
+        assert rms < min(2.5 * NOISE[q], cal.residual_rms_start[q]), (q, rms, cal.residual_rms_start[q])
+    assert cal.residual_rms_start["frequency_hz"] > 5 * NOISE["frequency_hz"]
     assert 0.2 < cal.reduced_chi_square < 3.0
-    assert cal.points_used == VOLTAGES.size and cal.values_used == 4 * VOLTAGES.size
+    assert cal.points_used == VOLTAGES.size and cal.values_used == len(QUANTITIES) * VOLTAGES.size
     # one steady state per row per evaluation, and a few more (lost warm starts, the restarts' fresh solves)
     assert VOLTAGES.size * cal.evaluations <= cal.steady_solves < 2 * VOLTAGES.size * cal.evaluations
     np.testing.assert_array_equal(cal.supply_voltage_V, VOLTAGES)
@@ -77,7 +80,7 @@ def test_the_calibrated_vehicle_file_reproduces_the_fitted_predictions(vehicle, 
     """The command writes a vehicle whose [motor] sets the fitted constant; loaded back and solved
     afresh from rest at a measured voltage it gives what the fit predicted there."""
     rng = np.random.default_rng(4)
-    true = np.array([1.635722 * 1.1, vehicle.springs.K_f1_Nm_per_rad])
+    true = np.array([1.635722 * 1.1, vehicle.springs.K_r1_Nm_per_rad])
     data = bench(vehicle, true, rng, VOLTAGES[::2])
     src = tmp_path / "vehicle.toml"
     vehicle.save(src)
@@ -231,13 +234,13 @@ def test_a_bench_file_reads_sorted_by_voltage_with_the_crank_speed_measured(tmp_
 
 
 def test_the_example_bench_test_is_what_its_comments_say():
-    """examples/bench-test.csv: the default vehicle with the resistance +10 % and K_f1 -10 %, within
+    """examples/bench-test.csv: the default vehicle with the resistance +10 % and K_r1 -10 %, within
     a few of its stated standard uncertainties of what flapmech predicts for that vehicle."""
     from pathlib import Path
 
     data = load_measurements(Path(__file__).resolve().parents[1] / "examples" / "bench-test.csv")
     v = default_vehicle()
-    true = np.array([1.1 * v.motor_gearbox().resistance_ohm, 0.9 * v.springs.K_f1_Nm_per_rad])
+    true = np.array([1.1 * v.motor_gearbox().resistance_ohm, 0.9 * v.springs.K_r1_Nm_per_rad])
     pred, ok = DriveTrainModel(v, KEYS, true, data, DriveTrainShooting())(np.ones(2))
     assert ok.all() and data.supply_voltage_V.size == 7
     for q in QUANTITIES:
