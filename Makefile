@@ -28,8 +28,12 @@ chromium:
 	    echo "make chromium: chromium missing and not root; the browser test will be skipped"; \
 	  fi; }
 
-# On every core (pytest-xdist), a test file's tests on one worker so that its fixtures are built once
+# On every core (pytest-xdist), a test file's tests on one worker so that its fixtures are built once.
+# The kernels are compiled first, in one process: the workers and the commands the tests run then
+# all load them from numba's cache instead of compiling them side by side.
 test: $(STAMP) chromium
+	$(VENV)/bin/flapmech steady > /dev/null
+	$(VENV)/bin/flapmech drivetrain > /dev/null
 	$(PY) -m pytest -q -n auto --dist loadfile --durations=15
 
 # Every benchmark, each printing medians and ratios against its baseline or target (~4 minutes)
