@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= flapmech-report
 
-.PHONY: demo test test-parallel bench install clean chromium
+.PHONY: demo test test-parallel kernels bench install clean chromium
 
 install: $(STAMP)
 
@@ -28,17 +28,17 @@ chromium:
 	    echo "make chromium: chromium missing and not root; the browser test will be skipped"; \
 	  fi; }
 
+kernels: $(STAMP)
+	$(VENV)/bin/flapmech steady > /dev/null
+	$(VENV)/bin/flapmech drivetrain > /dev/null
+
 # The kernels are compiled first, in one process; every test and command then loads them from numba's
 # cache. One process: the tutorial's optimization, run beside the other tests on pytest-xdist workers,
 # has ended at another local optimum (`make test-parallel` runs it so, in about 9 minutes on 2 cores).
-test: $(STAMP) chromium
-	$(VENV)/bin/flapmech steady > /dev/null
-	$(VENV)/bin/flapmech drivetrain > /dev/null
+test: $(STAMP) chromium kernels
 	$(PY) -m pytest -q --durations=15
 
-test-parallel: $(STAMP) chromium
-	$(VENV)/bin/flapmech steady > /dev/null
-	$(VENV)/bin/flapmech drivetrain > /dev/null
+test-parallel: $(STAMP) chromium kernels
 	$(PY) -m pytest -q -n auto --dist loadfile --durations=15
 
 # Every benchmark, each printing medians and ratios against its baseline or target (~4 minutes)
