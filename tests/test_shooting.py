@@ -15,8 +15,8 @@ DATA = Path(__file__).parent / "data"
 
 
 def test_fast_default_schedule_matches_a_tight_solve(design):
-    # default: coarse iterations at rtol 1e-5, the last ones at 1e-7, the final one without
-    # variational equations (its Floquet multipliers come from the iterate before it)
+    # default: the seed's iterate at rtol 1e-2 (bounces cut at 1e-2 psi*), the coarse ones at
+    # 1e-6, the last ones at 1e-7 (its Floquet multipliers from a fine iterate within 10 tol)
     fast = steady_state(design)
     tight = steady_state(design, method=Shooting(rtol=1e-11, coarse_rtol=1e-11, tol=1e-10))
     assert fast.converged and tight.converged and fast.symmetric_orbit
@@ -64,9 +64,35 @@ def test_the_coarse_stage_nears_the_orbit_within_the_fine_tolerance(design):
 
     assert residual(m.rtol) <= m.tol
     assert residual(np.sqrt(m.coarse_rtol * m.rtol)) <= 0.5 * m.tol < m.tol < residual(m.coarse_rtol)
-    # the cold solve: three evaluations, 2.5 times one integration of its orbit at most
+    # the cold solve: three evaluations, twice one integration of its orbit at most
     floor = run(osc, x, t0, t0 + 0.5 / f, rtol=m.rtol, atol=m.rtol * 1e-3).n_fev
-    assert ss.iterations == 3 and ss.rhs_evaluations <= 2.5 * floor
+    assert ss.iterations == 3 and ss.rhs_evaluations <= 2.0 * floor
+
+
+@pytest.mark.parametrize("f", [7.5, 9.2, 11.0])
+def test_the_step_from_the_seed_on_the_cheap_map_lands_as_near_as_one_on_the_fine_map(design, f):
+    """The seed's iterate is integrated at seed_rtol with the bounces below seed_capture psi*
+    cut short: its Newton step from the seed lands at most twice as far from the orbit as the step
+    on the fine map (rtol 1e-7, bounces to 1e-3 psi*; 1.0-1.8x here) for under 30 % of its
+    right-hand sides (19-25 %)."""
+    m = Shooting()
+    ss = steady_state(design, f)
+    osc = Oscillator.from_design(design).at_frequency(f)
+    t0, y0 = harmonic_guess(osc, flip=True)
+    D = _scaled(f)
+
+    def step(rtol, capture):
+        tr = run(osc, y0, t0, t0 + 0.5 / f, rtol=rtol, atol=rtol * 1e-3, capture=capture, monodromy=True)
+        J = D[:, None] * (tr.monodromy + np.eye(4)) / D[None, :]
+        z = D * y0 - np.linalg.solve(J, D * (tr.y_end[:4] + y0))
+        return np.max(np.abs(z - D * ss.section_state)), tr.n_fev
+
+    d_cheap, n_cheap = step(m.seed_rtol, m.seed_capture)
+    d_fine, n_fine = step(m.rtol, 1e-3)
+    d_seed = np.max(np.abs(D * (y0 - ss.section_state)))
+    assert ss.converged and t0 == ss.section_time_s
+    assert d_cheap <= 2.0 * d_fine and d_cheap <= 0.3 * d_seed, (d_cheap, d_fine, d_seed)
+    assert n_cheap < 0.3 * n_fine
 
 
 def test_an_orbit_that_breaks_the_mirror_symmetry_is_found_over_the_whole_period():

@@ -126,3 +126,39 @@ def test_a_square_root_kink_makes_newton_cycle_and_the_stall_window_stops_it_ear
     assert np.allclose(slow.history, 0.1)  # the residual repeats: |F(+-0.01)| = 0.1
     assert len(fast.history) == 4 and n_slow == len(slow.history) == 9
     assert len(calls) == 4
+
+
+class CoarseFine(Map):
+    """The map above, its coarse evaluations off by a constant ``error`` (an integration at a looser
+    tolerance, whose zero lies beside the fine one); counts the fine evaluations."""
+
+    def __init__(self, A, error):
+        super().__init__(A)
+        self.error, self.fine_calls = error, 0
+
+    def __call__(self, z, with_var, fine):
+        ev = super().__call__(z, with_var, fine)
+        self.fine_calls += bool(fine)
+        if not fine:
+            ev.F = ev.F + self.error
+        return ev
+
+
+def test_fine_predicted_ends_the_coarse_stage_only_where_the_next_step_meets_the_tolerance():
+    """From 0.02 off the zero the first residual (0.04) is below coarse_until (0.1): the fine stage
+    starts there and takes two fine evaluations. Predicted from the rate (C r^2), the coarse stage
+    takes one more step, which lands within tol of the fine zero: one fine evaluation, the same
+    count of evaluations. Where the coarse map's zero is farther than tol from the fine one, the
+    coarse stage converges to it and the fine stage still ends at the fine zero."""
+    z0 = Z_STAR + 2e-2 * np.array([1.0, -0.8, 0.6])
+    err = 1e-9 * np.array([1.0, -2.0, 1.0])  # the coarse map's zero lies ~1e-9 beside the fine one
+    by_level, predicted = CoarseFine(A, err), CoarseFine(A, err)
+    a = newton(by_level, z0, Newton(tol=1e-8))
+    b = newton(predicted, z0, Newton(tol=1e-8, fine_predicted=1e-9))
+    assert a.converged and b.converged
+    assert np.max(np.abs(b.z - Z_STAR)) < 1e-8 and np.max(np.abs(a.z - Z_STAR)) < 1e-8
+    assert predicted.fine_calls == 1 < by_level.fine_calls == 2
+    assert predicted.calls == by_level.calls
+    far = CoarseFine(A, err)
+    c = newton(far, z0, Newton(tol=1e-11, fine_predicted=1e-12))
+    assert c.converged and np.max(np.abs(c.z - Z_STAR)) < 1e-11 and far.fine_calls >= 1

@@ -64,7 +64,11 @@ class Newton:
     stall_window, stall_after : after more than ``stall_after`` iterates, the iteration has stalled
     when the residual is not below half the smallest one before the last ``stall_window`` (a
     corrector cycling across a kink of the map, e.g. the wing grazing its lock, stops early with
-    a window of 2 after 3).
+    a window of 2 after 3).  fine_predicted : with > 0, the coarse stage ends (the next iterate
+    integrated at the fine accuracy) only where, below ``coarse_until``, the next residual is
+    predicted (r_next ~ C r^2, C from the last two residuals) within it, or the residual itself
+    is: a fine evaluation costs more than a coarse one, and one that lands above ``tol`` needs
+    another (0: the coarse stage ends at ``coarse_until``).
     """
 
     tol: float = 1e-6
@@ -83,6 +87,7 @@ class Newton:
     chord_start_below: float = float("inf")
     stall_window: int = 5
     stall_after: int = 8
+    fine_predicted: float = 0.0
 
 
 @dataclass
@@ -226,6 +231,10 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
         coarse = not fine
         if res < method.coarse_until:
             fine = True
+            if coarse and method.fine_predicted > 0.0:
+                # after one coarse residual no rate is known; a rising one predicts nothing
+                fine = res <= method.fine_predicted or (
+                    len(hist) >= 2 and res < hist[-2] and res ** 3 / hist[-2] ** 2 <= method.fine_predicted)
         with_var = True
         if (method.skip_last_variational and not coarse and len(hist) >= 2 and step < method.max_step
                 and res < 100.0 * method.tol):

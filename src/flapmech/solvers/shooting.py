@@ -45,6 +45,11 @@ MAX_STEPS_PER_HALF_PERIOD = 200_000
 #: in fewer, longer steps). They cost no right-hand sides, only time.
 MULTIPLIERS_WITHIN = 10.0
 
+#: From the seed, the coarse stage ends where the next iterate is predicted within this fraction of
+#: the Newton tolerance (``Newton.fine_predicted``): a fine evaluation that lands above it needs
+#: another, which costs more than one more coarse one.
+FINE_PREDICTED = 0.1
+
 #: A whole-period orbit whose half period maps its section state to minus itself within this many
 #: tolerances is the mirror-symmetric orbit (the ones that break the symmetry miss it by ~1e-3).
 MIRROR_WITHIN = 10.0
@@ -58,6 +63,11 @@ class Shooting:
     coarse_rtol : integration tolerance of the first Newton iteration far from the orbit (the later
     ones before the fine stage, nearer, at the geometric mean of coarse_rtol and rtol: a step from
     there lands within the fine map's tolerance, where one from coarse_rtol lands at its error).
+    seed_rtol, seed_capture : a cold solve's first iteration, from the seed (:func:`harmonic_guess`,
+    0.15-0.35 from the orbit), integrates at ``seed_rtol`` with the wing held at the stop once its
+    next bounce would rise less than ``seed_capture`` psi* (every other iteration, and the orbit:
+    1e-3 psi*, ``simulate.run``'s): a map within ~1e-3 of the orbit's, whose Newton step lands
+    about as near the orbit as one on the fine map, for a quarter of its right-hand sides.
     tol : Newton tolerance on the scaled periodicity residual (rad, and rad/s divided by omega).
     max_iter : Newton iterations at most.
     transient_cycles : drive periods integrated from the initial guess before Newton starts.
@@ -80,6 +90,8 @@ class Shooting:
     coarse_rtol: float = 1e-5
     periods: int = 1
     max_periods: int = 6
+    seed_rtol: float = 1e-2
+    seed_capture: float = 1e-2
 
 
 @dataclass(frozen=True, repr=False)
@@ -439,6 +451,7 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     n_span = int(method.samples) // 2 if symmetric else int(method.samples) * n_per
     t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
     held = s0 not in (-1, 0, 1)
+    from_seed = initial is None and method.transient_cycles <= 0
     n_fev = [n_transient]
     last_fine = [math.inf]  # the residual of the last fine evaluation
     last_any = [math.inf]  # ... of the last evaluation
@@ -447,14 +460,20 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         x = z / D
         with_var = with_var or (fine and last_fine[0] > MULTIPLIERS_WITHIN * method.tol)
         s = s0 if held else int(lock_state(x[1], osc.params[PSI_STAR]))
+        seed = {}  # run's own bounce capture, but at the seed
         if fine:
             rtol = method.rtol
+        elif math.isinf(last_any[0]) and from_seed:
+            # the step from the seed lands ~1e-3 from the orbit, however exact its map: neither the
+            # integration error nor the last bounces (below seed_capture psi*) move it farther
+            rtol = max(method.seed_rtol, method.rtol)
+            seed = dict(capture=method.seed_capture)
         elif math.isinf(last_any[0]):
             rtol = max(method.coarse_rtol, method.rtol)
         else:
             rtol = math.sqrt(max(method.coarse_rtol, method.rtol) * method.rtol)
         tr = run(osc, x, t0, t0 + span, t_out, s0=s, rtol=rtol, atol=rtol * 1e-3, monodromy=with_var,
-                 max_steps=MAX_STEPS_PER_HALF_PERIOD)
+                 max_steps=MAX_STEPS_PER_HALF_PERIOD, **seed)
         n_fev[0] += tr.n_fev
         if not tr.ok:
             return None
@@ -465,7 +484,8 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
             last_fine[0] = last_any[0]
         return MapEvaluation(F, J, (x, tr))
 
-    nm = newton(evaluate, D * x, Newton(tol=method.tol, max_iter=method.max_iter),
+    nm = newton(evaluate, D * x, Newton(tol=method.tol, max_iter=method.max_iter,
+                                        fine_predicted=FINE_PREDICTED * method.tol if from_seed else 0.0),
                 fine_from_start=method.coarse_rtol <= method.rtol)
     if nm.evaluation is None:
         return replace(_failed(osc, f, nm.message), rhs_evaluations=n_fev[0])
