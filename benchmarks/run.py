@@ -4,7 +4,8 @@
     work against its floor (one integration of its converged orbit over the shooting interval at
     the solve's fine tolerance, from the orbit's section state), and in wall time against a naive
     reference: scipy solve_ivp (DOP853) on a numpy right-hand side of the same model and strip
-    count, marching from rest until successive cycles agree to 1e-6;
+    count, marching from rest until successive cycles agree to 1e-6; beside it, in counted work
+    only, the same cold solve at nine other frequencies over 7.5-12 Hz against their floors;
 (b) a 200-point frequency response of the default design: in counted work against its floor (one
     integration of each requested point's own orbit, nothing else), and in wall time against cold
     steady states timed interleaved with it.
@@ -153,6 +154,10 @@ def response_floor(design, fr, rtol):
     return n, median_time(lambda: [run(o, x, a, b, rtol=rtol, atol=rtol * 1e-3) for o, x, a, b in jobs], 5)
 
 
+#: Drive frequencies (Hz) of the cold steady states printed beside line (a)
+SPREAD_HZ = (7.5, 8.0, 8.5, 9.0, 9.5, 10.0, 10.5, 11.0, 12.0)
+
+
 def median_time(fn, n):
     ts = []
     for _ in range(n):
@@ -195,6 +200,16 @@ def main():
           f"reference scipy DOP853 + numpy rhs marching {ref_cycles} cycles: {t_ref:.2f} s; "
           f"ratio {t_ref/t_ss:.0f}x (target >= 300x: {'met' if t_ref / t_ss >= 300 else 'NOT met'}); "
           f"mean lift {ss.mean_lift_N:.8f} N agrees to {rel:.1e} (target 1e-4)")
+    # the same solve at other frequencies (counted work only): a schedule tuned to 9.2 Hz alone
+    # would show here
+    spread = [flapmech.steady_state(design, f) for f in SPREAD_HZ]
+    n_spread = sum(s.rhs_evaluations for s in spread)
+    floor_spread = [steady_floor(design, s, Shooting().rtol) for s in spread]
+    worst = max(zip(spread, floor_spread), key=lambda p: p[0].rhs_evaluations / p[1])
+    print(f"    cold steady states at {len(SPREAD_HZ)} frequencies over {SPREAD_HZ[0]:g}-{SPREAD_HZ[-1]:g} Hz: "
+          f"{n_spread} right-hand sides against floors of {sum(floor_spread)}: {n_spread / sum(floor_spread):.2f}x "
+          f"(the most, {worst[0].rhs_evaluations / worst[1]:.2f}x at {worst[0].frequency_hz:g} Hz); "
+          f"{sum(s.converged for s in spread)} of {len(spread)} converged")
     f = np.linspace(7.0, 12.0, 200)
     # the response and cold steady states interleaved, so that both medians see the same load
     ts_fr, ts_ss = [], []
