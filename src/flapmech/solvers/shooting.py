@@ -464,8 +464,9 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         if fine:
             rtol = method.rtol
         elif math.isinf(last_any[0]) and from_seed:
-            # the step from the seed lands ~1e-3 from the orbit, however exact its map: neither the
-            # integration error nor the last bounces (below seed_capture psi*) move it farther
+            # the step from the seed lands 5e-4-0.08 from the orbit however exact its map (the seed's
+            # error, squared): the integration error and the last bounces (below seed_capture psi*)
+            # move it little farther, for a quarter of the right-hand sides
             rtol = max(method.seed_rtol, method.rtol)
             seed = dict(capture=method.seed_capture)
         elif math.isinf(last_any[0]):
