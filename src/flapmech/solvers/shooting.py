@@ -45,11 +45,6 @@ MAX_STEPS_PER_HALF_PERIOD = 200_000
 #: in fewer, longer steps). They cost no right-hand sides, only time.
 MULTIPLIERS_WITHIN = 10.0
 
-#: From the seed, the coarse stage ends where the next iterate is predicted within this fraction of
-#: the Newton tolerance (``Newton.fine_predicted``): a fine evaluation that lands above it needs
-#: another, which costs more than one more coarse one.
-FINE_PREDICTED = 0.1
-
 #: A whole-period orbit whose half period maps its section state to minus itself within this many
 #: tolerances is the mirror-symmetric orbit (the ones that break the symmetry miss it by ~1e-3).
 MIRROR_WITHIN = 10.0
@@ -68,6 +63,10 @@ class Shooting:
     next bounce would rise less than ``seed_capture`` psi* (every other iteration, and the orbit:
     1e-3 psi*, ``simulate.run``'s): a map within ~1e-3 of the orbit's, whose Newton step lands
     about as near the orbit as one on the fine map, for a quarter of its right-hand sides.
+    fine_predicted : from the seed, the coarse stage ends where the next iterate is predicted
+    (C r^2) within this fraction of ``tol`` (``Newton.fine_predicted``; 0: where the residual falls
+    below ``Newton.coarse_until``): a fine evaluation that lands above tol needs another, which
+    costs more than one more coarse one.
     tol : Newton tolerance on the scaled periodicity residual (rad, and rad/s divided by omega).
     max_iter : Newton iterations at most.
     transient_cycles : drive periods integrated from the initial guess before Newton starts.
@@ -92,6 +91,7 @@ class Shooting:
     max_periods: int = 6
     seed_rtol: float = 1e-2
     seed_capture: float = 1e-2
+    fine_predicted: float = 0.1
 
 
 @dataclass(frozen=True, repr=False)
@@ -486,7 +486,7 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         return MapEvaluation(F, J, (x, tr))
 
     nm = newton(evaluate, D * x, Newton(tol=method.tol, max_iter=method.max_iter,
-                                        fine_predicted=FINE_PREDICTED * method.tol if from_seed else 0.0),
+                                        fine_predicted=method.fine_predicted * method.tol if from_seed else 0.0),
                 fine_from_start=method.coarse_rtol <= method.rtol)
     if nm.evaluation is None:
         return replace(_failed(osc, f, nm.message), rhs_evaluations=n_fev[0])
