@@ -31,11 +31,13 @@ power of two (other counts are allowed).
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
 import warnings
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import numpy as np
@@ -43,7 +45,7 @@ import numpy as np
 from flapmech.design import Design, default_design, design_from_dict, field_metadata, load_design
 from flapmech.errors import InputError
 from flapmech.files import read_toml
-from flapmech.spec import error_message
+from flapmech.spec import TEXT, error_message
 from flapmech.units import to_si
 
 SAMPLINGS = ("grid", "lhs", "sobol")
@@ -268,12 +270,42 @@ def apply_changes(base: Design, changes: dict) -> Design:
     """The base design with SI ``changes`` ({"section.field": value}) applied and validated.
 
     Raises :class:`InputError` keyed ``section.field`` when the result is not a valid design.
+    Numbers for numeric fields (a study's points) replace the fields in the sections they change,
+    which validates those sections and the checks across them, the same checks as the design's
+    whole table; other changes, and a point those checks refuse, go through the whole table
+    (:func:`~flapmech.design.design_from_dict`), whose error messages name the key.
     """
+    if all(_numeric_field(key) and _is_number(v) for key, v in changes.items()):
+        by_section: dict[str, dict] = {}
+        for key, v in changes.items():
+            sec, name = key.split(".")
+            by_section.setdefault(sec, {})[name] = v
+        try:
+            design = dataclasses.replace(base, keys_from_file=None, **{
+                sec: dataclasses.replace(getattr(base, sec), **fields_) for sec, fields_ in by_section.items()})
+            design.validate(None)
+            return design
+        except InputError:
+            pass  # the whole table's validation raises it with the section in its key
     d = base.to_dict()
     for key, v in changes.items():
         sec, name = key.split(".")
         d[sec][name] = v
     return design_from_dict(d)
+
+
+def _is_number(value) -> bool:
+    return isinstance(value, (int, float)) and not isinstance(value, bool)
+
+
+@lru_cache(maxsize=None)
+def _numeric_field(key: str) -> bool:
+    """Whether ``key`` names a design field that takes a number (not a choice, a text or a list)."""
+    try:
+        m = field_metadata(key)
+    except InputError:
+        return False
+    return not (m.get("choices") or m.get("multiple") or m["unit"] == TEXT)
 
 
 def study_from_dict(data: dict, *, source: str = "<study>", text: str = "", base_dir: Path | None = None) -> Study:
