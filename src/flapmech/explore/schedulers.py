@@ -12,6 +12,7 @@ starts all run on them.
 
 from __future__ import annotations
 
+import gc
 import math
 import os
 import statistics
@@ -54,9 +55,20 @@ def noop() -> None:
     """An empty task (the scheduler's own cost of a task is its round trip)."""
 
 
+def settle_worker() -> None:
+    """Move what a warmed-up worker holds (flapmech, numba, numpy: some 160 000 objects) out of the
+    garbage collector's reach (``gc.freeze``; worker processes only). It lives as long as the
+    worker, and the first full collection after the imports, which falls among the study's points,
+    would walk all of it: 70-80 ms of CPU, a worker's share of about 15 points."""
+    gc.freeze()
+
+
 def with_pid(fn, *args) -> tuple[int, Any]:
-    """(this process's id, ``fn(*args)``): which worker ran a warm-up call."""
-    return os.getpid(), fn(*args)
+    """(this process's id, ``fn(*args)``): which worker ran a warm-up call (then settled:
+    :func:`settle_worker`)."""
+    out = fn(*args)
+    settle_worker()
+    return os.getpid(), out
 
 
 #: How long (s) a worker done with its warm-up waits for the others (their spawn and import).
@@ -70,6 +82,7 @@ def gathered(fn, args, folder: str, workers: int, wait_s: float) -> tuple[int, A
     from pathlib import Path
 
     out = fn(*args)
+    settle_worker()
     Path(folder, str(os.getpid())).touch()
     t_end = time.monotonic() + wait_s
     while len(os.listdir(folder)) < workers and time.monotonic() < t_end:
