@@ -42,6 +42,9 @@ PEAK_OUTPUTS = {
     "peak_amplitude_deg": ("f", "deg", "flapping amplitude at the peak"),
 }
 
+#: The outputs a steady state carries as its fields (``SteadyState.summary`` names), with their kinds.
+_STEADY_OUTPUTS = tuple((name, k) for name, (k, _, _) in OUTPUTS.items() if name != "wing_mass_kg")
+
 
 def output_names(kind: str) -> tuple[str, ...]:
     return tuple(OUTPUTS) + (tuple(PEAK_OUTPUTS) if kind == "peak" else ())
@@ -96,11 +99,9 @@ def evaluate_point(base: Design, keys, values, compute: dict) -> dict:
         else:
             f = compute.get("frequency_hz")
         ss = steady_state(design, f, oscillator=osc)
-        s = ss.summary()
-        for name in OUTPUTS:
-            if name in s:
-                v = s[name]
-                rec[name] = bool(v) if OUTPUTS[name][0] == "b" else (int(v) if OUTPUTS[name][0] == "i" else float(v))
+        for name, kind_ in _STEADY_OUTPUTS:
+            v = getattr(ss, name)
+            rec[name] = bool(v) if kind_ == "b" else (int(v) if kind_ == "i" else float(v))
         if not ss.converged:
             rec.update(status="not_converged", reason=ss.message)
     except InputError as err:  # e.g. a drive frequency the parameters put out of range
