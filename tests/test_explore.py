@@ -8,7 +8,9 @@ ranges (span 0.11-0.15 m, K_f1 0.018-0.026 N m/rad, its resonance inside 6-12 Hz
 
 from __future__ import annotations
 
+import gc
 import json
+import math
 import os
 import signal
 import subprocess
@@ -234,8 +236,64 @@ def test_the_warm_up_runs_once_on_every_worker_and_times_an_empty_task(where):
         warm = backend.warm_up(os.getpid)
         assert len(warm.results) == 2 and len(set(warm.results)) == 2 and os.getpid() not in warm.results
         assert 0 < warm.round_trip_s < warm.seconds
+        # a warmed worker holds its modules out of the collector's reach; this process does not
+        assert backend.submit((), fn=gc.get_freeze_count).result() > 0
+        assert gc.get_freeze_count() == 0
     finally:
         backend.close()
+
+
+def test_the_serial_warm_up_leaves_this_process_s_collector_alone():
+    before = gc.get_freeze_count()
+    SerialBackend().warm_up(os.getpid)
+    assert gc.get_freeze_count() == before
+
+
+def _whole_table(base, changes):
+    """A design changed through its whole table, every section validated (the reference)."""
+    d = base.to_dict()
+    for key, v in changes.items():
+        sec, name = key.split(".")
+        d[sec][name] = v
+    return flapmech.design_from_dict(d)
+
+
+@pytest.mark.parametrize("which", ["hand", "default"])
+def test_a_point_s_design_is_its_whole_table_validated(which, hand_design):
+    """Numbers replaced in the sections they change give the design (and the refusal, word for word)
+    that the whole table validated gives: in range, out of range, not finite, a fraction for an
+    integer, several sections at once."""
+    from flapmech.explore.spec import apply_changes
+
+    base = hand_design if which == "hand" else flapmech.default_design()
+    rng = np.random.default_rng(7)
+    keys = ("wing.span_m", "wing.chord_m", "wing.taper_ratio", "springs.K_f1_Nm_per_rad", "springs.lock_angle_rad",
+            "drive.amplitude_rad", "drive.frequency_hz", "aero.n_strips", "environment.air_density_kg_m3")
+    odd = (math.nan, math.inf, -1.0, 0.0, 2.5, math.pi / 2, 20.5, 7.0, 0.5, 1e-3)
+    cases = [{"aero.n_strips": 12.0}, {"springs.lock_angle_rad": math.pi / 2}, {"wing.span_m": 2.5},
+             {"wing.span_m": 0.14, "springs.K_f1_Nm_per_rad": 0.03, "aero.n_strips": 8}]
+    for _ in range(120):
+        picked = rng.choice(len(keys), size=int(rng.integers(1, 4)), replace=False)
+        cases.append({keys[k]: float(odd[rng.integers(len(odd))]) if rng.random() < 0.3
+                      else float(getattr(getattr(base, keys[k].split(".")[0]), keys[k].split(".")[1]))
+                      * float(rng.uniform(0.8, 1.2)) for k in picked})
+    outcomes = set()
+    for changes in cases:
+        try:
+            want = _whole_table(base, changes)
+        except InputError as err:
+            with pytest.raises(InputError) as got:
+                apply_changes(base, changes)
+            assert str(got.value) == str(err), changes
+            outcomes.add("refused")
+            continue
+        got = apply_changes(base, changes)
+        assert got == want and repr(got) == repr(want) and got.keys_from_file is None, changes
+        for sec in got.SECTIONS:
+            assert [type(v) for v in vars(getattr(got, sec)).values()] == \
+                [type(v) for v in vars(getattr(want, sec)).values()], (changes, sec)
+        outcomes.add("valid")
+    assert outcomes == {"valid", "refused"}
 
 
 def test_batches_cover_every_point_once_and_shrink_so_the_workers_end_together():
