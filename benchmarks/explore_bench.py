@@ -1,7 +1,7 @@
 """Throughput of ``flapmech explore``: design points per second, serial against 2 local processes
 against a dask.distributed LocalCluster of 2 workers.
 
-    .venv/bin/python benchmarks/explore_bench.py [--points N] [--strips S] [--batch B] [--repeat R]
+    .venv/bin/python benchmarks/explore_bench.py [--points N] [--strips S] [--batch B] [--repeat R] [--parts P]
 
 Each point is one periodic steady state of the default design (``--strips`` blade elements) at
 9.2 Hz, on a grid of wing span and flapping stiffness within about +-7 % of the default's (160 mm,
@@ -18,10 +18,17 @@ result (``StudyRun.points_wall_s``):
 - ``round trip ms``: an empty task's (the warm-up's probe), from which the fewest points per task
   are chosen so that it stays under 10 % of a task's compute (``fewest/most`` points per task).
 
-The serial run's CPU time a point (this process's, which hardly grows with the machine's load)
-with the processes' overhead gives what 2 processes do on 2 idle cores, 2 / (CPU + 2 x overhead),
-printed beside the measured rate. Medians over ``--repeat`` runs; ratios against the serial run
-of the same points in this process.
+The serial run's CPU time a point (this process's, which grows less with the machine's load than
+the wall time does) with the processes' overhead gives what 2 processes do on 2 idle cores,
+2 / (CPU + 2 x overhead), printed beside the measured rate. Medians over ``--repeat`` runs;
+ratios against the serial run of the same points in this process.
+
+A point's CPU time is then taken apart on ``--parts`` of the study's points in this process, each
+part the least of 5 timings of each point (the load only ever adds to a timing): the point's
+design (beside its whole table validated, the reference way, timed alike), its oscillator, the
+steady state's kernel (the compiled integrator's calls) and the rest of the steady state (Newton,
+the shooting map's set-up, the result), and the record; with the right-hand sides a point takes.
+
 Targets: >= 500 points per second on 2 processes; on the LocalCluster the scheduler's share < 10 %
 of the compute; and the results identical across schedulers. On a shared machine the wall rates
 move with the load (printed), the compute and overhead per point say where the time goes.
@@ -56,6 +63,78 @@ TARGET_POINTS_PER_S = 500.0
 TARGET_SHARE = 0.10
 
 
+def whole_table_design(base, changes):
+    """The reference way to a point's design: the base's whole table, changed and validated."""
+    from flapmech.design import design_from_dict
+
+    d = base.to_dict()
+    for key, v in changes.items():
+        sec, name = key.split(".")
+        d[sec][name] = v
+    return design_from_dict(d)
+
+
+def point_parts(study, n_points, repeat):
+    """A point's CPU time (ms) in its parts, each the least of ``repeat`` timings of the point (the
+    machine's load only ever adds), averaged over the study's first ``n_points`` points: the
+    design (and the whole-table validation it replaces), the oscillator, the steady state's
+    kernel (the compiled integrator) and the rest of it, the record; and the right-hand sides."""
+    import numpy as np
+
+    from flapmech.dynamics.model import Oscillator
+    from flapmech.explore.evaluate import evaluate_point
+    from flapmech.explore.spec import apply_changes
+    from flapmech.solvers import steady_state
+
+    simulate = sys.modules["flapmech.solvers.simulate"]
+    integrate = simulate.integrate
+    kernel = [0.0]
+
+    def timed_integrate(*args):
+        c = time.process_time()
+        try:
+            return integrate(*args)
+        finally:
+            kernel[0] += time.process_time() - c
+
+    X = study.points()[:n_points]
+    keys, compute = list(study.keys), study.compute.normalized()
+    f = compute["frequency_hz"]
+    best = np.full((len(X), 6), np.inf)
+    rhs = []
+    clock = time.process_time
+    simulate.integrate = timed_integrate
+    try:
+        for r in range(repeat):
+            for i, row in enumerate(X):
+                changes = dict(zip(keys, (float(v) for v in row)))
+                took = {}
+                # the two ways to the (same) design take turns at going first, which meets colder caches
+                for way in (whole_table_design, apply_changes)[::1 if r % 2 else -1]:
+                    t0 = clock()
+                    design = way(study.base, changes)
+                    took[way] = clock() - t0
+                t2 = clock()
+                osc = Oscillator.from_design(design)
+                t3 = clock()
+                kernel[0] = 0.0
+                ss = steady_state(design, f, oscillator=osc)
+                t4 = clock()
+                k = kernel[0]
+                evaluate_point(study.base, keys, row, compute)
+                t5 = clock()
+                parts = [took[whole_table_design], took[apply_changes], t3 - t2, k, t4 - t3 - k, t5 - t4]
+                best[i] = np.minimum(best[i], parts)
+                if r == 0:
+                    rhs.append(ss.rhs_evaluations)
+    finally:
+        simulate.integrate = integrate
+    ms = 1e3 * best.mean(axis=0)
+    whole, design, osc, kern, rest, point = ms
+    return dict(whole_table=whole, design=design, oscillator=osc, kernel=kern, steady_rest=rest, point=point,
+                record=point - design - osc - kern - rest, rhs=float(np.median(rhs)))
+
+
 def timed_run(study, scheduler, workers=None):
     import numpy as np
 
@@ -81,6 +160,8 @@ def main(argv=None):
                     help="most points per task (default: the spec's default, 16, raised where a task's round trip "
                          "needs more)")
     ap.add_argument("--repeat", type=int, default=3, help="runs of each scheduler; medians are reported")
+    ap.add_argument("--parts", type=int, default=128,
+                    help="points whose CPU time is taken apart in this process (0: none; least of 5 timings each)")
     args = ap.parse_args(argv)
 
     import numpy as np
@@ -120,9 +201,18 @@ def main(argv=None):
             for name in ("mean_lift_N", "mean_input_power_W", "flap_amplitude_deg", "status"):
                 np.testing.assert_array_equal(ds[name].values, ref["datasets"][0][name].values)
     proc, dask = results["processes (2)"], results["LocalCluster (2)"]
+    if args.parts:
+        pt = point_parts(study, min(args.parts, study.n_points), 5)
+        print(f"a point's CPU, its parts (least of 5 timings of each of {min(args.parts, study.n_points)} points): "
+              f"{pt['point']:.2f} ms = design {pt['design']:.3f} (its whole table validated: {pt['whole_table']:.3f}, "
+              f"{pt['whole_table'] / pt['design']:.1f}x) + oscillator {pt['oscillator']:.3f} + steady state's kernel "
+              f"{pt['kernel']:.2f} ({pt['rhs']:.0f} right-hand sides, median) + the rest of the steady state "
+              f"{pt['steady_rest']:.2f} + record {pt['record']:.3f}; 500 points/s on 2 processes needs "
+              f"<= {1e3 * 2 / TARGET_POINTS_PER_S - 2e3 * proc['overhead']:.2f} ms a point")
     idle = 2 / (ref["cpu"] + 2 * proc["overhead"])
-    print(f"serial: {1e3 * ref['cpu']:.2f} ms of CPU a point (CPU time hardly grows with the load); 2 processes "
-          f"on idle cores: 2 / ({1e3 * ref['cpu']:.2f} + 2 x {1e3 * proc['overhead']:.3f} ms) = {idle:.0f} points/s")
+    print(f"serial: {1e3 * ref['cpu']:.2f} ms of CPU a point (it grows less with the load than the wall time); "
+          f"2 processes on idle cores: 2 / ({1e3 * ref['cpu']:.2f} + 2 x {1e3 * proc['overhead']:.3f} ms) = "
+          f"{idle:.0f} points/s")
     print(f"2 processes: {proc['rate']:.0f} points/s (target >= {TARGET_POINTS_PER_S:.0f}: "
           f"{'met' if proc['rate'] >= TARGET_POINTS_PER_S else 'NOT met'}), {1e3 * proc['overhead']:.3f} ms "
           f"scheduler overhead a point; LocalCluster (2): the scheduler's share {100 * dask['share']:.1f} % of "
