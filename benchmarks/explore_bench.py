@@ -27,7 +27,9 @@ A point's CPU time is then taken apart on ``--parts`` of the study's points in t
 part the least of 5 timings of each point (the load only ever adds to a timing): the point's
 design (beside its whole table validated, the reference way, timed alike), its oscillator, the
 steady state's kernel (the compiled integrator's calls) and the rest of the steady state (Newton,
-the shooting map's set-up, the result), and the record; with the right-hand sides a point takes.
+the shooting map's set-up, the result), and the record (the whole point less the design, the
+oscillator and the steady state, each total the least of its timings); with the right-hand sides
+a point takes.
 
 Targets: >= 500 points per second on 2 processes; on the LocalCluster the scheduler's share < 10 %
 of the compute; and the results identical across schedulers. On a shared machine the wall rates
@@ -75,10 +77,11 @@ def whole_table_design(base, changes):
 
 
 def point_parts(study, n_points, repeat):
-    """A point's CPU time (ms) in its parts, each the least of ``repeat`` timings of the point (the
+    """A point's CPU time (ms) and its parts, each the least of ``repeat`` timings of the point (the
     machine's load only ever adds), averaged over the study's first ``n_points`` points: the
     design (and the whole-table validation it replaces), the oscillator, the steady state's
-    kernel (the compiled integrator) and the rest of it, the record; and the right-hand sides."""
+    kernel (the compiled integrator) and the rest of it; the record, the point less the three
+    before it (each total the least of its timings); and the right-hand sides."""
     import numpy as np
 
     from flapmech.dynamics.model import Oscillator
@@ -100,7 +103,7 @@ def point_parts(study, n_points, repeat):
     X = study.points()[:n_points]
     keys, compute = list(study.keys), study.compute.normalized()
     f = compute["frequency_hz"]
-    best = np.full((len(X), 6), np.inf)
+    best = np.full((len(X), 7), np.inf)
     rhs = []
     clock = time.process_time
     simulate.integrate = timed_integrate
@@ -123,16 +126,17 @@ def point_parts(study, n_points, repeat):
                 k = kernel[0]
                 evaluate_point(study.base, keys, row, compute)
                 t5 = clock()
-                parts = [took[whole_table_design], took[apply_changes], t3 - t2, k, t4 - t3 - k, t5 - t4]
+                parts = [took[whole_table_design], took[apply_changes], t3 - t2, k, t4 - t3 - k,
+                         took[apply_changes] + t4 - t2, t5 - t4]
                 best[i] = np.minimum(best[i], parts)
                 if r == 0:
                     rhs.append(ss.rhs_evaluations)
     finally:
         simulate.integrate = integrate
     ms = 1e3 * best.mean(axis=0)
-    whole, design, osc, kern, rest, point = ms
+    whole, design, osc, kern, rest, solved, point = ms
     return dict(whole_table=whole, design=design, oscillator=osc, kernel=kern, steady_rest=rest, point=point,
-                record=point - design - osc - kern - rest, rhs=float(np.median(rhs)))
+                record=point - solved, rhs=float(np.median(rhs)))
 
 
 def timed_run(study, scheduler, workers=None):
@@ -203,11 +207,11 @@ def main(argv=None):
     proc, dask = results["processes (2)"], results["LocalCluster (2)"]
     if args.parts:
         pt = point_parts(study, min(args.parts, study.n_points), 5)
-        print(f"a point's CPU, its parts (least of 5 timings of each of {min(args.parts, study.n_points)} points): "
-              f"{pt['point']:.2f} ms = design {pt['design']:.3f} (its whole table validated: {pt['whole_table']:.3f}, "
-              f"{pt['whole_table'] / pt['design']:.1f}x) + oscillator {pt['oscillator']:.3f} + steady state's kernel "
-              f"{pt['kernel']:.2f} ({pt['rhs']:.0f} right-hand sides, median) + the rest of the steady state "
-              f"{pt['steady_rest']:.2f} + record {pt['record']:.3f}; 500 points/s on 2 processes needs "
+        print(f"a point's CPU (least of 5 timings of each of {min(args.parts, study.n_points)} points): "
+              f"{pt['point']:.2f} ms; design {pt['design']:.3f} (its whole table validated: {pt['whole_table']:.3f}, "
+              f"{pt['whole_table'] / pt['design']:.1f}x), oscillator {pt['oscillator']:.3f}, steady state's kernel "
+              f"{pt['kernel']:.2f} ({pt['rhs']:.0f} right-hand sides, median), the rest of the steady state "
+              f"{pt['steady_rest']:.2f}, record {pt['record']:.3f}; 500 points/s on 2 processes needs "
               f"<= {1e3 * 2 / TARGET_POINTS_PER_S - 2e3 * proc['overhead']:.2f} ms a point")
     idle = 2 / (ref["cpu"] + 2 * proc["overhead"])
     print(f"serial: {1e3 * ref['cpu']:.2f} ms of CPU a point (it grows less with the load than the wall time); "
