@@ -243,7 +243,7 @@ def test_the_warm_up_runs_once_on_every_worker_and_times_an_empty_task(where):
         backend.close()
 
 
-def test_the_serial_warm_up_leaves_this_process_s_collector_alone():
+def test_the_serial_warm_up_leaves_this_process_unfrozen():
     before = gc.get_freeze_count()
     SerialBackend().warm_up(os.getpid)
     assert gc.get_freeze_count() == before
@@ -259,7 +259,7 @@ def _whole_table(base, changes):
 
 
 @pytest.mark.parametrize("which", ["hand", "default"])
-def test_a_point_s_design_is_its_whole_table_validated(which, hand_design):
+def test_a_points_design_is_its_whole_table_validated(which, hand_design):
     """Numbers replaced in the sections they change give the design (and the refusal, word for word)
     that the whole table validated gives: in range, out of range, not finite, a fraction for an
     integer, several sections at once."""
