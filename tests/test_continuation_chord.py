@@ -20,10 +20,59 @@ from helpers import hardening_wing as _hardening
 
 FULL = Continuation(reuse_jacobian=False, predictor_points=3)
 REFERENCE = Path(__file__).parent / "data" / "default-response-7-12hz.csv"
+#: the peak's independent computation: steady states far tighter than the response's, the amplitude
+#: sampled as densely (512 a half period), every 0.25 mHz over the peak
+TIGHT = Shooting(rtol=1e-10, tol=1e-10, samples=1024)
+TIGHT_HZ = np.linspace(9.195, 9.1965, 7)
 
 
 def _at(fr, g):
     return np.flatnonzero(fr.requested & (np.abs(fr.frequency_hz - g) <= 1e-9 * g))
+
+
+def _stored_peak():
+    """The reference's peak line (how it was made: :func:`_tight_peak`)."""
+    line = REFERENCE.read_text().splitlines()[2].lstrip("# ").split(" from ")[0]
+    return {k: float(v) for k, v in (item.split("=") for item in line.split())}
+
+
+def _tight_peak(design):
+    """The parabola through the tight steady states' amplitudes: (f0 Hz, A0 deg, A'' deg/Hz^2, the
+    largest residual of the fit in deg)."""
+    amp = []
+    for g in TIGHT_HZ:
+        ss = steady_state(design, g, method=TIGHT)
+        assert ss.converged and ss.stable, g
+        amp.append(ss.flap_amplitude_deg)
+    x = TIGHT_HZ - TIGHT_HZ.mean()
+    c = np.polyfit(x, amp, 2)
+    x0 = -c[1] / (2 * c[0])
+    return TIGHT_HZ.mean() + x0, float(np.polyval(c, x0)), 2 * c[0], float(np.max(np.abs(np.polyval(c, x) - amp)))
+
+
+def _assert_the_tight_peak(fr, method):
+    """The response's peak where the tight steady states put it, to what the response's tolerance
+    allows. Every amplitude its search compares is its orbit's to eps = the corrector's tolerance in
+    rad (an iterate within ~tol of the orbit; the integration's rtol 1e-7 adds less, ~8e-6 deg):
+    the best it evaluated is within eps of the peak amplitude A0, and on A0 + A''/2 (f - f0)^2 the
+    frequencies whose amplitude is within 2 eps of A0 lie within sqrt(4 eps / |A''|) of f0 (3.5 mHz
+    here), plus the search's own tolerance (half of peak_rtol, relative)."""
+    ref = _stored_peak()
+    eps = math.degrees(method.tol)
+    f0, a0 = ref["peak_frequency_hz"], ref["peak_amplitude_deg"]
+    df = math.sqrt(4 * eps / abs(ref["curvature_deg_per_hz2"])) + 0.5 * method.peak_rtol * f0
+    assert abs(fr.peak_frequency_hz - f0) <= df
+    assert abs(fr.peak_amplitude_deg - a0) <= eps
+
+
+def test_the_stored_peak_is_that_of_tight_steady_states(design):
+    f0, a0, curvature, misfit = _tight_peak(design)
+    assert TIGHT_HZ[0] < f0 < TIGHT_HZ[-1] and curvature < 0  # a maximum inside the sampled span
+    assert misfit < 1e-8  # a parabola there, to far below the response's amplitude error
+    ref = _stored_peak()
+    assert f0 == pytest.approx(ref["peak_frequency_hz"], abs=1e-6)
+    assert a0 == pytest.approx(ref["peak_amplitude_deg"], abs=1e-8)
+    assert curvature == pytest.approx(ref["curvature_deg_per_hz2"], rel=1e-3)
 
 
 @pytest.fixture(scope="module")
@@ -52,8 +101,8 @@ def test_chord_sweep_equals_the_full_newton_sweep_on_the_default_design(default_
             assert chord.floquet_max_abs[i] == pytest.approx(full.floquet_max_abs[j], abs=1e-2), g
         else:
             assert abs(full.floquet_max_abs[j] - 1.0) > 0.2 and abs(chord.floquet_max_abs[i] - 1.0) > 0.2
-    assert chord.peak_frequency_hz == pytest.approx(full.peak_frequency_hz, rel=1e-6)
-    assert chord.peak_amplitude_deg == pytest.approx(full.peak_amplitude_deg, rel=1e-9)
+    _assert_the_tight_peak(chord, Continuation())
+    _assert_the_tight_peak(full, FULL)
     assert chord.fold_frequencies_hz.size == full.fold_frequencies_hz.size
 
 
@@ -66,10 +115,9 @@ def test_chord_sweep_does_less_work(default_pair):
 def test_the_sweep_gives_the_reference_response_at_every_requested_frequency(default_pair):
     """The stored response (tests/data): the same orbit at every requested frequency, to a few
     times the shooting tolerance (amplified near the kinks at 8.5 Hz, as between the two sweeps),
-    the same stability label and symmetry, the same peak."""
+    the same stability label and symmetry; the peak that of tight steady states."""
     f, chord, _ = default_pair
     lines = REFERENCE.read_text().splitlines()
-    peak = {k: float(v) for k, v in (item.split("=") for item in lines[2].lstrip("# ").split())}
     names = lines[3].split(",")
     ref = [dict(zip(names, map(float, line.split(",")))) for line in lines[4:] if line]
     assert len(ref) == f.size
@@ -82,8 +130,7 @@ def test_the_sweep_gives_the_reference_response_at_every_requested_frequency(def
         assert bool(chord.symmetric_orbit[i]) == bool(row["symmetric_orbit"]), g
         for name in ("flap_amplitude_deg", "mean_lift_N", "mean_input_power_W"):
             assert getattr(chord, name)[i] == pytest.approx(row[name], rel=5e-5), (name, g)
-    assert chord.peak_frequency_hz == pytest.approx(peak["peak_frequency_hz"], rel=1e-6)
-    assert chord.peak_amplitude_deg == pytest.approx(peak["peak_amplitude_deg"], rel=1e-9)
+    _assert_the_tight_peak(chord, Continuation())
 
 
 def test_the_orbits_that_break_the_symmetry_are_the_cold_solves_orbits(design, default_pair):
@@ -101,7 +148,7 @@ def test_the_orbits_that_break_the_symmetry_are_the_cold_solves_orbits(design, d
         assert chord.flap_amplitude_deg[k] == pytest.approx(cold.flap_amplitude_deg, rel=1e-6)
 
 
-def test_the_sweep_does_at_most_2_9_times_its_floor_in_counted_work(design, default_pair):
+def test_the_sweep_does_at_most_2_7_times_its_floor_in_counted_work(design, default_pair):
     """The floor: one integration of each requested point's own orbit from its section state (half
     a period; a whole one where it breaks the symmetry) at the sweep's rtol, nothing else."""
     _, chord, _ = default_pair
@@ -111,7 +158,7 @@ def test_the_sweep_does_at_most_2_9_times_its_floor_in_counted_work(design, defa
     for g, t0, x, sym in zip(chord.frequency_hz[m], chord.section_time_s[m], chord.section_state[m],
                              chord.symmetric_orbit[m]):
         floor += run(osc.at_frequency(g), x, t0, t0 + (0.5 if sym else 1.0) / g, rtol=1e-7, atol=1e-10).n_fev
-    assert chord.rhs_evaluations <= 2.9 * floor
+    assert chord.rhs_evaluations <= 2.7 * floor
 
 
 @pytest.fixture(scope="module")

@@ -136,9 +136,9 @@ def frequency_response(design: Design, frequencies_hz, *, method: Continuation =
     pts = tracer.points + tracer.down_points
     if not pts:
         return FrequencyResponse.empty("no steady state found in the range", design.name, osc.model_dict())
-    # full Newton in the peak search: the amplitude must be smooth in lambda to ~1e-10
-    pk_f, pk_a = response_peak(tracer.points, tracer.folds, tracer.f_ref,
-                               lambda lam, g: tracer.natural(lam, g.phase, g.u[:4]), method.peak_rtol)
+    # full Newton, each start through evaluated states: their alike errors keep the amplitude smooth
+    pk_f, pk_a = response_peak(tracer.points, tracer.folds, tracer.f_ref, lambda lam, near: tracer.natural(
+        lam, near[-1].phase, tracer.predict(near, lam, refined=False)), method.peak_rtol)
     # where no period-1 orbit was found: the orbit (or the aperiodic motion) the wing settles on
     settled = {f: settle(design, f, osc, method.rtol) for f in sorted(set(tracer.failed))}
     failed = [f for f, m in settled.items() if m is None]
@@ -318,13 +318,13 @@ class _Tracer:
             return ResponsePoint(phase, u, info, float("nan"), float("nan"), 1, requested, symmetric=False)
         return self.natural(lam, phase, self.curve(phase).D * ss.section_state, requested)
 
-    def predict(self, hist, lam):
+    def predict(self, hist, lam, refined=True):
         """Polynomial extrapolation (degree up to ``predictor_points`` - 1) of z to lam from the last
-        points of one phase."""
+        points of one phase; ``refined``: through their Newton-refined states on a chord sweep."""
         same = [h for h in hist[-max(self.m.predictor_points, 1):] if h.phase == hist[-1].phase]
         # the states refined by Newton's next step where known: a converged chord iterate is only
         # within ~tol of the curve, and the extrapolation amplifies that
-        zs = [h.z_best if (h.z_best is not None and self.m.reuse_jacobian) else h.u[:4] for h in same]
+        zs = [h.z_best if (refined and h.z_best is not None and self.m.reuse_jacobian) else h.u[:4] for h in same]
         if len(same) == 1:
             return zs[0].copy()
         x = [h.lam for h in same]

@@ -6,7 +6,8 @@ solving the periodic orbit at each abscissa, warm-started as it sees fit. :func:
 runs it on steady states (``solvers/shooting.py``) started from the nearest frequency already
 solved, round an operating point (the design optimizer's peak); the frequency response
 (``solvers/continuation.py``) runs it on its own natural-continuation solves between the
-neighbours of its largest sampled amplitude.
+neighbours of its largest sampled amplitude, each started from a quadratic in frequency through
+the three points solved nearest it.
 """
 
 from __future__ import annotations
@@ -46,9 +47,10 @@ def response_peak(points, fold_frequencies_hz, f_ref: float, solve, rtol: float)
     f / ``f_ref``, ``info`` with ``frequency_hz``, ``amplitude_deg`` and the Floquet modulus
     ``mu``); ``fold_frequencies_hz``: its folds (Hz). :func:`bounded_peak` searches lambda between
     the neighbours (along the curve) of the largest stable sampled amplitude -- only on the peak's
-    side of a fold beside it, up to the turning point -- to ``rtol`` in frequency, each solve
-    ``solve(lam, point)`` warm-started from the last point it returned. Returns (Hz, deg); NaN
-    without a stable point.
+    side of a fold beside it, up to the turning point -- to ``rtol`` in frequency. Each solve
+    ``solve(lam, near)`` is given the (up to) three stable points solved nearest lam, the nearest
+    last, to start from the polynomial through them: the sampled neighbours first, then the
+    search's own points. Returns (Hz, deg); NaN without a stable point.
     """
     stable = [q.info["mu"] < 1.0 and q.symmetric for q in points]
     amp = np.array([q.info["amplitude_deg"] if s else -np.inf for q, s in zip(points, stable)])
@@ -67,13 +69,16 @@ def response_peak(points, fold_frequencies_hz, f_ref: float, solve, rtol: float)
         lo = min([f_k] + [lf / f_ref for lf in fold_frequencies_hz if f_k * 0.95 < lf / f_ref < f_k])
     if not lo < hi:
         return best
-    state = {"guess": pk}
+    # a neighbour past a fold lies on the unstable branch, and one of another section phase in
+    # other coordinates: neither may enter the polynomial
+    solved = [points[j] for j in (k - 1, k, k + 1) if stable[j] and points[j].phase == pk.phase]
 
     def amplitude(lam):
-        q = solve(lam, state["guess"])
+        near = sorted(solved, key=lambda q: abs(q.lam - lam))[:3][::-1]
+        q = solve(lam, near)
         if q is None or q.info["mu"] >= 1.0:
             return 0.0
-        state["guess"] = q
+        solved.append(q)
         return q.info["amplitude_deg"]
 
     lam_pk, a = bounded_peak(amplitude, lo, hi, xatol=rtol * f_k * 0.5, maxiter=40)
