@@ -309,11 +309,18 @@ def test_svg_and_pdf_show_the_same_sheets(written, pkg):
         (round(s.width_mm), round(s.height_mm)) for s in pkg.sheets]
 
 
-def test_the_package_is_the_same_byte_for_byte_when_built_again(written, pkg, tmp_path):
+def test_the_package_is_the_same_byte_for_byte_when_built_again(written, capsys, monkeypatch, tmp_path):
+    """``flapmech build`` solves the default vehicle's operating point and builds it again: every file
+    is the module's package byte for byte, and its table fits an 80-column terminal."""
     out, files = written
-    again = write_package(pkg, tmp_path / "again")
-    assert [f.name for f in again] == [f.name for f in files]
-    for a, b in zip(files, again):
+    monkeypatch.setenv("COLUMNS", "80")
+    rc, text, err = run_cli(capsys, ["build", "--out", str(tmp_path / "again")])
+    assert rc == 0, err
+    assert "…" not in text and not [line for line in text.splitlines() if len(line) > 80], text
+    again = json.loads((tmp_path / "again" / "build.json").read_text())["files"]
+    assert [f.split("/")[-1] for f in again] == [f.name for f in files]
+    for a in files:
+        b = tmp_path / "again" / a.name
         if a.name == "build.json":  # it lists the files written, in their folder
             assert a.read_text().replace(str(out), "") == b.read_text().replace(str(tmp_path / "again"), "")
         else:
@@ -321,11 +328,14 @@ def test_the_package_is_the_same_byte_for_byte_when_built_again(written, pkg, tm
 
 
 def test_a_failed_write_leaves_the_package_as_it_was(written, pkg, tmp_path, monkeypatch):
+    import shutil
+
     import flapmech.build.package as package
 
     good = tmp_path / "good"
-    files = write_package(pkg, good)
-    before = {f.name: f.read_bytes() for f in files}
+    shutil.copytree(written[0], good)  # a package written before
+    before = {f.name: f.read_bytes() for f in good.iterdir()}
+    assert set(before) == {f.name for f in written[1]}
 
     def broken(*args, **kwargs):
         raise OSError("disk full")

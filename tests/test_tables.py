@@ -11,11 +11,11 @@ from helpers import run_cli
     ["mission", "show"],
     ["design", "show"],
     ["motor"],
-    ["build", "--out", "{tmp}/parts"],
 ], ids=" ".join)
-def test_table_fits_80_columns_without_truncation(argv, capsys, monkeypatch, tmp_path):
+def test_table_fits_80_columns_without_truncation(argv, capsys, monkeypatch):
+    """(``flapmech build``'s table: tests/test_build.py, which builds the default package by the command.)"""
     monkeypatch.setenv("COLUMNS", "80")
-    rc, out, err = run_cli(capsys, [a.format(tmp=tmp_path) for a in argv])
+    rc, out, err = run_cli(capsys, argv)
     assert rc == 0, err
     assert "…" not in out, out
     wide = [line for line in out.splitlines() if len(line) > 80]
