@@ -190,13 +190,15 @@ def test_an_unwritable_folder_is_refused_before_any_work(capsys):
 
 
 def test_reproduce_leaves_nothing_when_it_fails(tmp_path, monkeypatch, capsys):
-    """A report that fails half-way leaves the output folder as it was (here: absent)."""
+    """A report that fails half-way leaves the output folder as it was (here: absent): the second
+    step fails, after the first has drawn its figure and the co-design and build page have started."""
     import flapmech.report.reproduce as rep
 
     def boom(run):
+        assert any(run.figdir.iterdir())  # the mass budget's figure, written by the first step
         raise InputError("stop here", key="test")
 
-    monkeypatch.setattr(rep, "step_momentum", boom)
+    monkeypatch.setattr(rep, "step_aerodynamics", boom)
     out = tmp_path / "report"
     assert main(["reproduce", "--out", str(out), "--quiet"]) == 2
     assert "stop here" in capsys.readouterr().err
