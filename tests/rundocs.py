@@ -7,7 +7,8 @@ A document is run top to bottom in one fresh working directory (with ``examples/
 so a later block sees the files an earlier one wrote:
 
 * ````` ```console ````` blocks: lines ``$ command`` run in bash (``flapmech`` from this checkout's
-  environment, 80 columns, no colour); the lines after a command, up to the next ``$``, are what
+  environment, 80 columns, no colour; each ``flapmech`` a process forked from one that has imported
+  the command line, tests/docserver.py); the lines after a command, up to the next ``$``, are what
   it must print (stdout and stderr together). A command must exit 0 unless the output shown ends
   with a ``flapmech: ...`` line (an error or a solver that did not converge, shown on purpose).
 * ````` ```pycon ````` blocks: ``>>>`` examples run by doctest, one namespace per document.
@@ -27,6 +28,7 @@ the file, then elide the digits that are not stable. ``tests/test_docs.py`` runs
 
 from __future__ import annotations
 
+import contextlib
 import difflib
 import doctest
 import os
@@ -43,6 +45,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCUMENTS = ("README.md", "docs/tutorial.md", "docs/calibration.md")
 RUN_KINDS = ("console", "pycon")
 UNRUN_KINDS = ("sh", "bash", "shell", "python", "py")
+_CALLS_FLAPMECH = re.compile(r"(?:^|[\s;&|(])flapmech(?:\s|$)", re.M)
 _DIRECTIVE = re.compile(r"<!--\s*(file|edit|not run|figure):\s*(.*?)\s*-->")
 
 
@@ -161,6 +164,40 @@ def _edit_toml(path: Path, snippet: str) -> None:
     path.write_text("\n".join(lines))
 
 
+@contextlib.contextmanager
+def _command_server(env: dict, wanted: bool = True):
+    """``flapmech`` on ``env``'s PATH served by a process that has imported the command line once
+    (tests/docserver.py); each command still runs in a process of its own, in its directory and on
+    its pipes. Not ``wanted`` (no command calls flapmech) or ``FLAPMECH_DOCS_FRESH=1``: the console
+    script, every command a new interpreter."""
+    if not wanted or env.get("FLAPMECH_DOCS_FRESH") == "1":
+        yield
+        return
+    import docserver
+
+    tmp = Path(tempfile.mkdtemp(prefix="flapmech-docs-bin-"))
+    sock = tmp / "server.sock"
+    server = subprocess.Popen([sys.executable, str(Path(__file__).with_name("docserver.py")), str(sock)],
+                              env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
+                              stderr=open(tmp / "server.log", "w"))
+    try:
+        deadline = time.monotonic() + 300
+        while not sock.exists():
+            if server.poll() is not None or time.monotonic() > deadline:
+                raise RuntimeError("the documents' command server did not start:\n"
+                                   + (tmp / "server.log").read_text()[-2000:])
+            time.sleep(0.05)
+        client = tmp / "flapmech"
+        client.write_text(docserver.CLIENT.format(python=sys.executable, server=str(sock)))
+        client.chmod(0o755)
+        env["PATH"] = f"{tmp}{os.pathsep}{env['PATH']}"
+        yield
+    finally:
+        server.terminate()
+        server.wait(timeout=60)
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
 def run_document(doc: Path, update: bool = False, workdir: Path | None = None) -> Result:
     """Run ``doc`` in a fresh working directory; the problems found and, with ``update``, the new text."""
     text = doc.read_text(encoding="utf-8")
@@ -172,67 +209,68 @@ def run_document(doc: Path, update: bool = False, workdir: Path | None = None) -
     globs: dict = {"__name__": "__doc__"}
     env = _env()
     where = lambda b: f"{doc.name}:{b.line}"  # noqa: E731
-    for b in parse(text):
-        kind, directive = b.kind, b.directive
-        if directive and directive[0] == "not run":
-            continue
-        if directive and directive[0] == "file":
-            target = work / directive[1]
-            actual = target.read_text() if target.is_file() else f"<{directive[1]} does not exist>"
-            if not matches(b.text, actual):
-                res.problems.append(f"{where(b)}: {directive[1]} is not what the document shows:\n"
-                                    + _diff(b.text, actual))
-            continue
-        if directive and directive[0] == "edit":
-            target = work / directive[1]
-            if not target.is_file():
-                res.problems.append(f"{where(b)}: edit of {directive[1]}, which no earlier command wrote")
-            else:
-                _edit_toml(target, b.text)
-            continue
-        if kind in UNRUN_KINDS:
-            res.problems.append(f"{where(b)}: a ```{kind} block is not run; write it as console/pycon or mark it "
-                                "<!-- not run: why -->")
-            continue
-        if kind == "console":
-            new_body, changed = [], False
-            for cmd, expected in _commands(b.text):
-                res.commands += 1
-                t0 = time.perf_counter()
-                proc = subprocess.run(["bash", "-c", cmd], cwd=work, env=env, capture_output=True, text=True,
-                                      timeout=600)
-                res.seconds[cmd.split("#")[0].strip()] = time.perf_counter() - t0
-                actual = _clean(proc.stdout + proc.stderr)
-                shown_failure = (expected.strip().split("\n")[-1].startswith("flapmech: ")
-                                 if expected.strip() else False)
-                ok = matches(expected, actual) if expected.strip() else True
-                if proc.returncode != 0 and not shown_failure:
-                    res.problems.append(f"{where(b)}: `{cmd}` exited {proc.returncode}:\n{actual[-2000:]}")
-                elif not ok:
-                    res.problems.append(f"{where(b)}: `{cmd}` printed something else:\n" + _diff(expected, actual))
-                new_body.append(f"$ {cmd}")
-                if ok:
-                    new_body += [expected] if expected.strip() else []
+    with _command_server(env, any(b.kind == "console" and _CALLS_FLAPMECH.search(b.text) for b in parse(text))):
+        for b in parse(text):
+            kind, directive = b.kind, b.directive
+            if directive and directive[0] == "not run":
+                continue
+            if directive and directive[0] == "file":
+                target = work / directive[1]
+                actual = target.read_text() if target.is_file() else f"<{directive[1]} does not exist>"
+                if not matches(b.text, actual):
+                    res.problems.append(f"{where(b)}: {directive[1]} is not what the document shows:\n"
+                                        + _diff(b.text, actual))
+                continue
+            if directive and directive[0] == "edit":
+                target = work / directive[1]
+                if not target.is_file():
+                    res.problems.append(f"{where(b)}: edit of {directive[1]}, which no earlier command wrote")
                 else:
-                    changed = True
-                    new_body.append(actual.rstrip("\n"))
-            if update and changed:
-                res.replacements.append((b.start, b.end, "\n".join(new_body) + "\n"))
-        elif kind == "pycon":
-            res.examples += 1
-            test = doctest.DocTestParser().get_doctest(b.text, globs, f"{doc.name}:{b.line}", str(doc), b.line - 1)
-            report: list[str] = []
-            runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
-            old, t0 = Path.cwd(), time.perf_counter()
-            os.chdir(work)
-            try:
-                runner.run(test, out=report.append, clear_globs=False)
-            finally:
-                os.chdir(old)
-            res.seconds[f"pycon block at line {b.line}"] = time.perf_counter() - t0
-            globs.update(test.globs)  # DocTest runs on a copy: the next block sees these names
-            if runner.failures:
-                res.problems.append(f"{where(b)}: a Python example failed:\n" + "".join(report)[-3000:])
+                    _edit_toml(target, b.text)
+                continue
+            if kind in UNRUN_KINDS:
+                res.problems.append(f"{where(b)}: a ```{kind} block is not run; write it as console/pycon or mark it "
+                                    "<!-- not run: why -->")
+                continue
+            if kind == "console":
+                new_body, changed = [], False
+                for cmd, expected in _commands(b.text):
+                    res.commands += 1
+                    t0 = time.perf_counter()
+                    proc = subprocess.run(["bash", "-c", cmd], cwd=work, env=env, capture_output=True, text=True,
+                                          timeout=600)
+                    res.seconds[cmd.split("#")[0].strip()] = time.perf_counter() - t0
+                    actual = _clean(proc.stdout + proc.stderr)
+                    shown_failure = (expected.strip().split("\n")[-1].startswith("flapmech: ")
+                                     if expected.strip() else False)
+                    ok = matches(expected, actual) if expected.strip() else True
+                    if proc.returncode != 0 and not shown_failure:
+                        res.problems.append(f"{where(b)}: `{cmd}` exited {proc.returncode}:\n{actual[-2000:]}")
+                    elif not ok:
+                        res.problems.append(f"{where(b)}: `{cmd}` printed something else:\n" + _diff(expected, actual))
+                    new_body.append(f"$ {cmd}")
+                    if ok:
+                        new_body += [expected] if expected.strip() else []
+                    else:
+                        changed = True
+                        new_body.append(actual.rstrip("\n"))
+                if update and changed:
+                    res.replacements.append((b.start, b.end, "\n".join(new_body) + "\n"))
+            elif kind == "pycon":
+                res.examples += 1
+                test = doctest.DocTestParser().get_doctest(b.text, globs, f"{doc.name}:{b.line}", str(doc), b.line - 1)
+                report: list[str] = []
+                runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+                old, t0 = Path.cwd(), time.perf_counter()
+                os.chdir(work)
+                try:
+                    runner.run(test, out=report.append, clear_globs=False)
+                finally:
+                    os.chdir(old)
+                res.seconds[f"pycon block at line {b.line}"] = time.perf_counter() - t0
+                globs.update(test.globs)  # DocTest runs on a copy: the next block sees these names
+                if runner.failures:
+                    res.problems.append(f"{where(b)}: a Python example failed:\n" + "".join(report)[-3000:])
     for m in re.finditer(r"<!--\s*figure:\s*(\S+)\s*->\s*(\S+)\s*-->", text):
         src, dst = work / m.group(1), ROOT / m.group(2)
         if not src.is_file() or src.stat().st_size < 5000:

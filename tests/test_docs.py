@@ -61,3 +61,11 @@ def test_python_blocks_share_one_namespace(tmp_path):
     doc = _doc(tmp_path, "```pycon\n>>> x = 2\n```\ntext\n```pycon\n>>> print(x + 1)\n3\n```\n")
     res = rundocs.run_document(doc, workdir=tmp_path / "w")
     assert not res.problems and res.examples == 2
+
+
+def test_flapmech_commands_run_in_their_folder_with_their_output_and_status(tmp_path):
+    doc = _doc(tmp_path, "```console\n$ flapmech --version\nflapmech ...\n$ flapmech design export --out d.toml\n"
+                         "$ ls d.toml\nd.toml\n$ flapmech design validate missing.toml\n```\n")
+    problems = rundocs.run_document(doc, workdir=tmp_path / "w").problems
+    assert len(problems) == 1, problems
+    assert "exited 2" in problems[0] and "missing.toml: file not found" in problems[0]
