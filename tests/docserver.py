@@ -23,19 +23,26 @@ import sys
 #: The ``flapmech`` on the commands' PATH ({python} and {server} are filled in): no site packages,
 #: no imports beyond the standard library's, so it starts in a few milliseconds.
 CLIENT = r'''#!{python} -S
-import json, os, socket, struct, sys
+import json, os, signal, socket, struct, sys
 s = socket.socket(socket.AF_UNIX, socket.SOCK_STREAM)
 s.connect({server!r})
 msg = json.dumps(dict(argv=sys.argv[1:], cwd=os.getcwd(), env=dict(os.environ))).encode()
 socket.send_fds(s, [struct.pack("!I", len(msg)) + msg], [0, 1, 2])
-status = b""
-while len(status) < 4:
-    chunk = s.recv(4 - len(status))
-    if not chunk:
-        sys.stderr.write("flapmech: the documents' command server went away\n")
-        sys.exit(70)
-    status += chunk
-sys.exit(struct.unpack("!i", status)[0])
+
+def word():
+    data = b""
+    while len(data) < 4:
+        chunk = s.recv(4 - len(data))
+        if not chunk:
+            sys.stderr.write("flapmech: the documents' command server went away\n")
+            sys.exit(70)
+        data += chunk
+    return struct.unpack("!i", data)[0]
+
+pid = word()  # the command's process: a signal to this one is passed on to it
+for sig in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP, signal.SIGQUIT):
+    signal.signal(sig, lambda n, frame: os.kill(pid, n))
+sys.exit(word())
 '''
 
 
@@ -80,6 +87,21 @@ def _run_command(request: dict, fds: list[int]) -> None:
         os._exit(int(status) & 0xFF)
 
 
+def _wait(pid: int, conn) -> int:
+    """The command's exit code (-N: killed by signal N); a client that is gone (killed, even by
+    SIGKILL) takes its command with it, as the end of a process would."""
+    import select
+    import signal
+
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            return os.waitstatus_to_exitcode(status)
+        if select.select([conn], [], [], 0.05)[0] and not conn.recv(1):
+            os.kill(pid, signal.SIGKILL)
+            return os.waitstatus_to_exitcode(os.waitpid(pid, 0)[1])
+
+
 def serve(path: str) -> None:
     import flapmech  # noqa: F401  first: it pins the CPU-dispatching libraries before numpy loads
     import flapmech.cli
@@ -102,16 +124,30 @@ def serve(path: str) -> None:
             head, fds, _, _ = socket.recv_fds(conn, 4, 3)
             head = head + _recv_exactly(conn, 4 - len(head))
             request = json.loads(_recv_exactly(conn, struct.unpack("!I", head)[0]))
-            pid = os.fork()
-            if pid == 0:
+            # a process that waits for the command and reports its status: the server goes back
+            # to accepting at once, so a command left running (its client killed) blocks no other
+            if os.fork() == 0:
                 server.close()
-                conn.close()
-                _run_command(request, fds)
+                pid = os.fork()
+                if pid == 0:
+                    conn.close()
+                    _run_command(request, fds)
+                for fd in fds:
+                    os.close(fd)
+                try:
+                    conn.sendall(struct.pack("!i", pid))
+                    code = _wait(pid, conn)
+                    conn.sendall(struct.pack("!i", code if code >= 0 else 128 - code))
+                finally:
+                    os._exit(0)
             for fd in fds:
                 os.close(fd)
-            _, wait_status = os.waitpid(pid, 0)
-            code = os.waitstatus_to_exitcode(wait_status)
-            conn.sendall(struct.pack("!i", code if code >= 0 else 128 - code))
+        while True:  # reap the waiters that are done
+            try:
+                if os.waitpid(-1, os.WNOHANG)[0] == 0:
+                    break
+            except ChildProcessError:
+                break
 
 
 if __name__ == "__main__":

@@ -2,6 +2,7 @@
 
     python tests/rundocs.py README.md docs/tutorial.md            # check (what tests/test_docs.py does)
     python tests/rundocs.py --update docs/tutorial.md             # rewrite the shown outputs from a run
+    FLAPMECH_DOCS_FRESH=1 python tests/rundocs.py README.md      # each flapmech a new interpreter
 
 A document is run top to bottom in one fresh working directory (with ``examples/`` linked into it),
 so a later block sees the files an earlier one wrote:
@@ -177,9 +178,9 @@ def _command_server(env: dict, wanted: bool = True):
 
     tmp = Path(tempfile.mkdtemp(prefix="flapmech-docs-bin-"))
     sock = tmp / "server.sock"
-    server = subprocess.Popen([sys.executable, str(Path(__file__).with_name("docserver.py")), str(sock)],
-                              env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL,
-                              stderr=open(tmp / "server.log", "w"))
+    with open(tmp / "server.log", "w") as log:
+        server = subprocess.Popen([sys.executable, str(Path(__file__).with_name("docserver.py")), str(sock)],
+                                  env=env, stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=log)
     try:
         deadline = time.monotonic() + 300
         while not sock.exists():
