@@ -136,3 +136,50 @@ def test_bad_rules_are_refused():
 
 def test_stress_is_linear_in_torque():
     assert np.allclose(torsion_stress(np.array([1.0, 2.0]), 1e-3, 8.0) / torsion_stress(1.0, 1e-3, 8.0), [1, 2])
+
+
+def _lightest_torsion_by_the_formulas(duty: SpringDuty, rules: SpringRules):
+    """Every wire size and spring index of the catalogue's wires, each part computed from the
+    formulas one at a time (Eqs. 10-44, 10-47, 10-51): the lightest with both margins >= the
+    safety factor, as (material key, d, D, N_b, N_a, mass, stress), and how many parts fit."""
+    best, count = None, 0
+    for mat in catalogue().values():
+        if mat.form != "wire" or mat.key == "steel_pin":
+            continue
+        for d in mat.sizes_m:
+            for C in np.linspace(rules.spring_index[0], rules.spring_index[1], 33):
+                D = C * d
+                n_a = d ** 4 * mat.youngs_modulus_Pa / (10.8 * D * (2.0 * math.pi * duty.stiffness_Nm_per_rad))
+                n_b = n_a - 2.0 * rules.leg_length_m / (3.0 * math.pi * D)
+                if not rules.body_turns[0] <= n_b <= rules.body_turns[1]:
+                    continue
+                count += 1
+                hi, lo = (float(torsion_stress(t, d, C)) for t in (duty.max_torque_Nm, duty.min_torque_Nm))
+                s_max = max(abs(hi), abs(lo))
+                static = mat.allowable_stress(d) / s_max
+                fatigue = goodman_margin(0.5 * abs(hi - lo), 0.5 * abs(hi + lo), mat.endurance_limit(d),
+                                         mat.tensile_strength(d))
+                mass = mat.density_kg_m3 * math.pi * d * d / 4.0 * (math.pi * D * n_b + 2.0 * rules.leg_length_m)
+                if min(static, fatigue) >= rules.safety_factor and (best is None or mass < best[5]):
+                    best = (mat.key, d, D, n_b, n_a, mass, s_max)
+    return best, count
+
+
+@pytest.mark.parametrize("stiffness, torque, rules", [
+    (2e-3, 2e-3, SpringRules(kind="torsion")),
+    (4e-4, 6e-4, SpringRules(kind="torsion", leg_length_m=3e-3, spring_index=(5.0, 10.0))),
+    (1.5e-2, 8e-3, SpringRules(kind="torsion", safety_factor=2.0, body_turns=(3.0, 20.0))),
+])
+def test_the_torsion_search_is_the_formulas_part_by_part(stiffness, torque, rules):
+    """The search's per-size table (what every duty shares, computed once) gives the part the
+    formulas give one part at a time: the same wire, coil, turns and mass, and as many parts."""
+    duty = SpringDuty("flapping", stiffness, 0.0, torque, -0.6 * torque, 0.9, 9.0, 2)
+    for _ in range(2):  # the second call reads the table the first one made
+        s = design_spring(duty, rules)
+        best, count = _lightest_torsion_by_the_formulas(duty, rules)
+        assert best is not None and s.feasible and s.candidates == count
+        assert s.material.key == best[0]
+        got = (s.wire_diameter_m, s.mean_coil_diameter_m, s.body_turns, s.active_turns, s.mass_kg)
+        assert got == pytest.approx(best[1:6], rel=1e-12)
+        assert s.max_stress_Pa == pytest.approx(best[6], rel=1e-12)
+        assert s.realized_stiffness_Nm_per_rad == pytest.approx(stiffness, rel=1e-9)

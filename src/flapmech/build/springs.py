@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from functools import lru_cache, partial
 from typing import Any
 
 import numpy as np
@@ -293,32 +294,79 @@ def _stresses(duty: SpringDuty, stress_per_Nm: float):
     return max(abs(hi), abs(lo)), 0.5 * abs(hi - lo), 0.5 * abs(hi + lo)
 
 
+def _strengths(mat: Material, size_m: float) -> tuple:
+    """(allowable stress, endurance limit, S_ut) in Pa of ``mat`` at ``size_m``."""
+    return mat.allowable_stress(size_m), mat.endurance_limit(size_m), mat.tensile_strength(size_m)
+
+
 def _margins(duty, mat: Material, size_m: float, stress_per_Nm: float):
+    return _margins_at(duty, _strengths(mat, size_m), stress_per_Nm)
+
+
+def _margins_at(duty, strengths: tuple, stress_per_Nm: float):
+    """(max |stress|, static margin, fatigue margin) of a part with ``strengths`` (:func:`_strengths`)."""
+    allowable, endurance, s_ut = strengths
     s_max, s_a, s_m = _stresses(duty, stress_per_Nm)
-    s_ut = mat.tensile_strength(size_m)
-    static = mat.allowable_stress(size_m) / s_max if s_max > 0 else math.inf
-    return s_max, static, goodman_margin(s_a, s_m, mat.endurance_limit(size_m), s_ut)
+    static = allowable / s_max if s_max > 0 else math.inf
+    return s_max, static, goodman_margin(s_a, s_m, endurance, s_ut)
+
+
+@lru_cache(maxsize=64)
+def _torsion_grid(mat: Material, spring_index: tuple) -> tuple:
+    """What every duty's torsion candidates of ``mat`` share, per wire size d (the catalogue's and
+    the rules' numbers, computed once per process with the search's own expressions): d, its
+    strengths, and over the 33 spring indices C the mean diameters D = C d, d^4 E, 10.8 D, 3 pi D,
+    pi D, the stress per N m and rho pi d^2 / 4."""
+    rows = []
+    for d in mat.sizes_m:
+        index = np.linspace(spring_index[0], spring_index[1], 33)
+        D = np.array([C * d for C in index])
+        rows.append((d, _strengths(mat, d), D, d ** 4 * mat.youngs_modulus_Pa,
+                     np.array([_ARBOR_FACTOR * x for x in D]), np.array([3.0 * math.pi * x for x in D]),
+                     np.array([math.pi * x for x in D]), np.array([float(torsion_stress(1.0, d, C)) for C in index]),
+                     mat.density_kg_m3 * math.pi * d * d / 4.0))
+    return tuple(rows)
 
 
 def _torsion_candidates(duty: SpringDuty, rules: SpringRules, mat: Material):
+    """The torsion springs of ``mat`` within the rules, each as (mass, worst margin, the part's
+    fields on demand): the search weighs hundreds and keeps one.
+
+    Elementwise over the spring indices, each number is the same IEEE operations in the same order
+    as one part at a time: N_a = d^4 E / (10.8 D 2 pi k) (Eq. 10-51), N_b = N_a - 2 l / (3 pi D)
+    (Eq. 10-47), the stresses of :func:`_stresses` and the margins of :func:`_margins_at`."""
     k_turn = 2.0 * math.pi * duty.stiffness_Nm_per_rad
     legs = 2.0 * rules.leg_length_m
-    for d in mat.sizes_m:
-        for C in np.linspace(rules.spring_index[0], rules.spring_index[1], 33):
-            D = C * d
-            n_a = d ** 4 * mat.youngs_modulus_Pa / (_ARBOR_FACTOR * D * k_turn)
-            n_b = n_a - legs / (3.0 * math.pi * D)
-            if not rules.body_turns[0] <= n_b <= rules.body_turns[1]:
-                continue
-            per_Nm = float(torsion_stress(1.0, d, C))
-            s_max, static, fatigue = _margins(duty, mat, d, per_Nm)
-            mass = mat.density_kg_m3 * math.pi * d * d / 4.0 * (math.pi * D * n_b + legs)
-            yield dict(kind="torsion", material=mat, max_stress_Pa=s_max, stress_margin=static,
-                       fatigue_margin=fatigue, mass_kg=mass, wire_diameter_m=d, mean_coil_diameter_m=D,
-                       active_turns=n_a, body_turns=n_b, leg_length_m=rules.leg_length_m,
-                       loaded_coil_diameter_m=loaded_coil_diameter(D, n_b, duty.max_deflection_rad),
-                       realized_stiffness_Nm_per_rad=torsion_rate(d, D, n_a, mat.youngs_modulus_Pa),
-                       size=d)
+    lo, hi = rules.body_turns
+    for d, strengths, D, d4E, arbor_D, three_pi_D, pi_D, per_Nm, mass_per_length in _torsion_grid(
+            mat, tuple(rules.spring_index)):
+        n_a = d4E / (arbor_D * k_turn)
+        n_b = n_a - legs / three_pi_D
+        idx = np.flatnonzero((n_b >= lo) & (n_b <= hi))
+        if idx.size == 0:
+            continue
+        allowable, endurance, s_ut = strengths
+        t_hi, t_lo = duty.max_torque_Nm * per_Nm[idx], duty.min_torque_Nm * per_Nm[idx]
+        s_max = np.maximum(np.abs(t_hi), np.abs(t_lo))
+        s_a, s_m = 0.5 * np.abs(t_hi - t_lo), 0.5 * np.abs(t_hi + t_lo)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            static = np.where(s_max > 0, allowable / s_max, math.inf)
+            demand = s_a / endurance + np.maximum(s_m, 0.0) / s_ut
+            fatigue = np.where(demand == 0.0, math.inf, 1.0 / demand)
+        mass = mass_per_length * (pi_D[idx] * n_b[idx] + legs)
+        for j, i in enumerate(idx):
+            st, fa = float(static[j]), float(fatigue[j])
+            yield mass[j], min(st, fa), partial(_torsion_part, duty, rules, mat, d, D[i], n_a[i], n_b[i],
+                                                float(s_max[j]), st, fa, mass[j])
+
+
+def _torsion_part(duty, rules, mat, d, D, n_a, n_b, s_max, static, fatigue, mass) -> dict:
+    """The fields of one torsion spring of :func:`_torsion_candidates` (and its size, d)."""
+    return dict(kind="torsion", material=mat, max_stress_Pa=s_max, stress_margin=static, fatigue_margin=fatigue,
+                mass_kg=mass, wire_diameter_m=d, mean_coil_diameter_m=D, active_turns=n_a, body_turns=n_b,
+                leg_length_m=rules.leg_length_m,
+                loaded_coil_diameter_m=loaded_coil_diameter(D, n_b, duty.max_deflection_rad),
+                realized_stiffness_Nm_per_rad=torsion_rate(d, D, n_a, mat.youngs_modulus_Pa), size=d)
 
 
 def _flexure_candidates(duty: SpringDuty, rules: SpringRules, mat: Material):
@@ -373,27 +421,29 @@ def design_spring(duty: SpringDuty, rules: SpringRules | None = None, materials=
                          key=f"{duty.name}.stiffness_Nm_per_rad")
     if materials is None:
         materials = [m for k, m in catalogue().items() if k not in ("carbon_fibre_plate", "steel_pin")]
-    cands = []
+    cands = []  # (mass, worst margin, the part's fields), in the catalogue's order
     for mat in materials:
         if mat.form == "wire" and rules.kind in ("auto", "torsion"):
             cands += list(_torsion_candidates(duty, rules, mat))
         if mat.form == "strip" and rules.kind in ("auto", "flexure"):
-            cands += list(_flexure_candidates(duty, rules, mat))
+            cands += [(c["mass_kg"], min(c["stress_margin"], c["fatigue_margin"]), (lambda c=c: c))
+                      for c in _flexure_candidates(duty, rules, mat)]
 
     def worst(c):
         return min(c["stress_margin"], c["fatigue_margin"])
 
-    good = [c for c in cands if worst(c) >= rules.safety_factor]
-    made = [c for c in cands if worst(c) >= 1.0]
+    # min / max keep the first of equal keys: the catalogue's order decides a tie
+    good = [c for c in cands if c[1] >= rules.safety_factor]
+    made = [c for c in cands if c[1] >= 1.0]
     if good:
-        best, feasible = min(good, key=lambda c: c["mass_kg"]), True
+        best, feasible = min(good, key=lambda c: c[0])[2](), True
         msg = (f"lightest of {len(good)} parts with both margins >= {rules.safety_factor:g}")
     elif made:
-        best, feasible = min(made, key=lambda c: c["mass_kg"]), True
+        best, feasible = min(made, key=lambda c: c[0])[2](), True
         msg = (f"no part reaches the safety factor {rules.safety_factor:g}; this one has margin "
-               f"{worst(min(made, key=lambda c: c['mass_kg'])):.2f}")
+               f"{worst(best):.2f}")
     elif cands:
-        best, feasible = max(cands, key=worst), False
+        best, feasible = max(cands, key=lambda c: c[1])[2](), False
         msg = (f"cannot be made: the best of {len(cands)} catalogue parts ({_describe(best)}) reaches a margin "
                f"of only {worst(best):.2f}; it would take a material with {1 / worst(best):.2f} x the allowable "
                f"stress, or {worst(best):.2f} x the torque (it must store {1e3 * duty.stored_energy_J:.3g} mJ)")
