@@ -413,6 +413,18 @@ def test_the_mass_budget_weighs_each_part_once(pkg, steady):
     assert mount.mass_kg == pytest.approx(by_name["motor_mount"].area_mm2() * 1e-9 * 1550.0, rel=1e-12)
 
 
+def test_a_package_not_laid_out_on_sheets_weighs_and_sizes_the_same(pkg, steady):
+    """What a search weighs (``sheets=False``): the same springs, links, parts, loads and mass budget
+    as the drawn package, to the last digit, without its sheets."""
+    lean = build_vehicle(steady=steady, sheets=False)
+    assert pkg.sheets and lean.sheets == () and lean.issue == ""
+    assert lean.springs == pkg.springs and lean.links == pkg.links and lean.parts == pkg.parts
+    assert [(i.part, i.quantity, i.mass_kg) for i in lean.budget.items] == \
+        [(i.part, i.quantity, i.mass_kg) for i in pkg.budget.items]
+    assert lean.total_mass_kg == pkg.total_mass_kg and lean.feasible == pkg.feasible
+    assert lean.loads.max_crank_torque_Nm == pkg.loads.max_crank_torque_Nm
+
+
 def test_a_design_builds_without_a_flywheel(pkg):
     assert not any(p.name == "flywheel" for p in pkg.parts)
     assert not any(i.part.startswith("flywheel") for i in pkg.budget.items)

@@ -205,6 +205,17 @@ def test_a_candidate_revisited_is_not_solved_again(monkeypatch):
     assert a == b
 
 
+def test_a_candidate_weighed_without_drawing_sheets_is_judged_the_same():
+    """The search builds its candidates without laying their parts out on sheets (``sheets``):
+    every requirement, the weight and the objective are those of the drawn package, to the last digit."""
+    p = CoupledProblem.create(coupled_mission())
+    v = p.start_values()
+    lean, drawn = analyse(p, v), analyse(p, v, sheets=True)
+    assert lean.ok and drawn.ok and lean.package.sheets == () and drawn.package.sheets
+    assert lean.requirements == drawn.requirements and lean.objective == drawn.objective
+    assert lean.weight_N == drawn.weight_N and lean.package.springs == drawn.package.springs
+
+
 def test_the_ramp_start_up_is_solved_again_from_the_ramp(monkeypatch):
     """The search under ``startup = "ramp"`` solves from the resonant point: nothing to reuse."""
     m = coupled_mission(codesign=dict(startup="ramp", ramp_s=0.6, starts=1, max_evaluations=16))

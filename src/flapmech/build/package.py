@@ -347,7 +347,7 @@ def _links(linkage, loads: LinkageLoads, rules: BuildRules, sheet_parts: list[Pa
 
 
 def build_vehicle(design=None, *, vehicle=None, mission=None, linkage=None, motor=None, steady=None,
-                  rules: BuildRules | None = None) -> BuildPackage:
+                  rules: BuildRules | None = None, sheets: bool = True) -> BuildPackage:
     """Springs, loads, fittings, drawings and mass budget of a vehicle with two of ``design``'s wings.
 
     Parameters
@@ -369,6 +369,10 @@ def build_vehicle(design=None, *, vehicle=None, mission=None, linkage=None, moto
     steady : DriveTrainSteadyState, optional
         A solved coupled steady state of this design (skips the solve; its design and linkage are used).
     rules : BuildRules, optional
+    sheets : bool
+        Lay the parts out on drawing sheets and hash the inputs into their issue (default). False
+        for a search that weighs candidates it does not draw: ``sheets`` is empty and ``issue``
+        blank; loads, springs, links, parts and mass budget are the same.
 
     Returns
     -------
@@ -462,11 +466,11 @@ def build_vehicle(design=None, *, vehicle=None, mission=None, linkage=None, moto
     if vehicle is not None:
         budget = _vehicle_lines(budget, vehicle, steady)
     name = design.name if vehicle is None else vehicle.name
-    issue = inputs_issue(name, repr(design), repr(mission), repr(rules), repr(drawn),
-                         repr(None if vehicle is None else vehicle.to_dict()))
+    issue = "" if not sheets else inputs_issue(name, repr(design), repr(mission), repr(rules), repr(drawn),
+                                               repr(None if vehicle is None else vehicle.to_dict()))
+    laid_out = tuple(compose(drawn, vehicle=name, issue=issue, tolerances=rules.tolerances)) if sheets else ()
     return BuildPackage(design=design, mission=mission, steady=steady, linkage=linkage, loads=loads, springs=springs,
-                        links=links, parts=tuple(drawn),
-                        sheets=tuple(compose(drawn, vehicle=name, issue=issue, tolerances=rules.tolerances)),
+                        links=links, parts=tuple(drawn), sheets=laid_out,
                         budget=budget, mission_budget=mission_budget(mission.vehicle, design.wing), rules=rules,
                         vehicle=vehicle, issue=issue, fitting_problems=tuple(fitting_problems))
 

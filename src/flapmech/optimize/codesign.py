@@ -73,8 +73,10 @@ def start_points(p: CoupledProblem, n: int, seed: int) -> list[dict]:
     return out
 
 
-def run_start(mission: Mission, start: Design | None, index: int, values: dict, linkage=None) -> StartOutcome:
-    """COBYLA from ``values`` (a module-level function: the schedulers run it in other processes)."""
+def run_start(mission: Mission, start: Design | None, index: int, values: dict, linkage=None,
+              sheets: bool = False) -> StartOutcome:
+    """COBYLA from ``values`` (a module-level function: the schedulers run it in other processes);
+    ``sheets``: every candidate's parts laid out on drawing sheets too (:func:`coupled.analyse`)."""
     from scipy.optimize import minimize
 
     p = CoupledProblem.create(mission, start, linkage)
@@ -85,7 +87,7 @@ def run_start(mission: Mission, start: Design | None, index: int, values: dict, 
         u = np.clip(np.asarray(u, float), 0.0, 1.0)
         key = u.tobytes()
         if key not in cache:
-            a = analyse(p, p.values(u))
+            a = analyse(p, p.values(u), sheets=sheets)
             cache[key] = a
             if _better(a, best[0] if best else None):
                 best[:] = [a]
@@ -266,8 +268,11 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
     progress : callable(message, fraction), optional
     reuse : bool
         Take the final check from the mission's start-up from the search's own analysis of the best
-        candidate where the search solved it from that start-up (``startup = "rest"``); False solves
-        it again (the same numbers, one candidate's work more).
+        candidate where the search solved it from that start-up (``startup = "rest"``), and build
+        the candidates without laying their parts out on drawing sheets (which no requirement
+        reads). False does both: each candidate's parts on sheets as ``flapmech build`` draws them,
+        the best solved again (the same numbers, one candidate's work more and every candidate's
+        sheets).
     """
     return submit_codesign(mission, start=start, scheduler=scheduler, progress=progress, reuse=reuse).result()
 
@@ -284,7 +289,7 @@ def submit_codesign(mission: Mission | None = None, *, start: Design | None = No
     points = start_points(p, mission.codesign.starts or mission.search.starts, mission.search.seed)
     if progress:
         progress(f"{len(points)} starts of at most {mission.codesign.max_evaluations} coupled operating points", 0.05)
-    calls = [(mission, start, i, v, p.linkage) for i, v in enumerate(points)]
+    calls = [(mission, start, i, v, p.linkage, not reuse) for i, v in enumerate(points)]
     pool = (_forked_pool(min(mission.search.workers, len(calls))) if scheduler is None
             else open_backend(as_scheduler(scheduler)))
     if pool is None:  # one worker: here, one start after another
@@ -346,7 +351,7 @@ def _finish(p: CoupledProblem, outcomes: list, t0: float, reuse: bool, progress)
         progress("checking the best start from the mission's start-up", 0.9)
     result = None
     for o in order:  # the best start that still meets every requirement at full resolution
-        a = final_analysis(p, o.values, searched=o.analysis if reuse else None)
+        a = final_analysis(p, o.values, searched=o.analysis if reuse else None, sheets=not reuse)
         result = result or a
         if a.ok and violation(a) == 0.0 and (a.flight is None or a.flight.feasible):
             result = a
@@ -362,14 +367,16 @@ def _finish(p: CoupledProblem, outcomes: list, t0: float, reuse: bool, progress)
                           evaluations=sum(o.evaluations for o in outcomes), elapsed_s=time.perf_counter() - t0)
 
 
-def final_analysis(p: CoupledProblem, values: dict, searched: CoupledAnalysis | None = None) -> CoupledAnalysis:
+def final_analysis(p: CoupledProblem, values: dict, searched: CoupledAnalysis | None = None,
+                   sheets: bool = False) -> CoupledAnalysis:
     """``values`` from the mission's own start-up (the ramp itself for ``startup = "ramp"``), its
     wing part driven at the operating point's crank speed (what the wing commands read). On the
     battery the hovering flight from full charge to cutoff is flown too
     (:func:`flapmech.solvers.drivetrain.hover_flight`, holding lift_margin x the built weight).
 
     ``searched``: the search's analysis of ``values``; for ``startup = "rest"`` the search solved
-    from that start-up already, and the check is a copy of it (the same solve, not repeated)."""
+    from that start-up already, and the check is a copy of it (the same solve, not repeated).
+    ``sheets``: as :func:`coupled.analyse`'s, for a check solved again."""
     from dataclasses import replace
 
     from flapmech.solvers.drivetrain import hover_flight
@@ -381,7 +388,8 @@ def final_analysis(p: CoupledProblem, values: dict, searched: CoupledAnalysis | 
     if searched is not None and rest and nominal and searched.values == values:
         a = replace(searched)
     else:
-        a = analyse(replace(p, yield_corner=None, yield_corner_u=None), values, start="rest" if rest else "ramp")
+        a = analyse(replace(p, yield_corner=None, yield_corner_u=None), values, start="rest" if rest else "ramp",
+                    sheets=sheets)
     if a.ok:
         a.vehicle = p.vehicle(values, frequency_hz=a.steady.mean_crank_speed_hz)
         if p.on_battery and violation(a) == 0.0:

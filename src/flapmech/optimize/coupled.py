@@ -289,8 +289,13 @@ def solve_vehicle(vehicle, start):
 
 
 def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, start: str | None = None,
-            warm=None) -> CoupledAnalysis:
-    """Solve, build and weigh one candidate, and evaluate its requirements and objective."""
+            warm=None, sheets: bool = False) -> CoupledAnalysis:
+    """Solve, build and weigh one candidate, and evaluate its requirements and objective.
+
+    ``sheets``: lay the candidate's parts out on drawing sheets as ``flapmech build`` does; no
+    requirement reads them (the package's ``sheets`` are empty without), so the search leaves them
+    out.
+    """
     from flapmech.build.package import build_vehicle
 
     m = p.mission
@@ -309,7 +314,7 @@ def analyse(p: CoupledProblem, values: dict, *, n_strips: int | None = None, sta
         why = "the crank stalls" if st is None else f"no periodic operating point ({st.message})"
         return CoupledAnalysis(values, veh, False, why, steady=st, requirements=dict(linkage=margin), names=names)
     try:
-        pkg = build_vehicle(steady=st, mission=m, rules=build_rules(m))
+        pkg = build_vehicle(steady=st, mission=m, rules=build_rules(m), sheets=sheets)
     except (InputError, ConvergenceError) as err:
         return CoupledAnalysis(values, veh, False, f"cannot be built ({err})", steady=st,
                                requirements=dict(linkage=margin), names=names)
@@ -409,7 +414,7 @@ def requirement_values(p: CoupledProblem, a: CoupledAnalysis) -> dict:
     """
     m = p.mission
     req, cd, st = m.requirements, m.codesign, a.steady
-    motor = a.vehicle.motor_gearbox()
+    motor = st.motor  # the vehicle's motor as solved (on the battery at the cell's voltage): its current limit
     psi_star = a.values["lock_angle_rad"]
     tol = max(math.degrees(req.rotation_tolerance_rad), 1e-3)
     rot = math.inf
