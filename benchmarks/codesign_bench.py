@@ -6,9 +6,12 @@
 Each run is what ``flapmech optimize --drive coupled`` does: the multi-start COBYLA search (every
 candidate solved from rest, built and weighed), the best start checked from the mission's
 start-up. Every repeat runs it twice: the baseline (the starts one after another in this process,
-the best start solved again from the start-up: ``codesign(scheduler=Serial(), reuse=False)``) and
+every candidate's parts laid out on drawing sheets as ``flapmech build`` lays them out, the best
+start solved again from the start-up:
+``codesign(scheduler=Serial(), reuse=False)``) and
 the search as ``flapmech optimize`` runs it (``--scheduler default``: the starts on the mission's
-``search.workers`` forked processes, the search's own solve of the best candidate reused); target:
+``search.workers`` forked processes, the candidates built without drawing sheets, the search's own
+solve of the best candidate reused); target:
 the second in at most half the baseline's wall time, with the same optimum, and the same ratio in
 counted work (the candidates the busiest worker solves). ``battery`` (the default mission's
 ``codesign.power_source``): every candidate on the mission's cell, at full charge, mid charge and
@@ -109,10 +112,12 @@ def main(argv=None) -> int:
           f"{load0:.1f} -> {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores; "
           f"{'deterministic' if same else 'RESULTS DIFFER'}")
     b = base_results[-1]
-    print(f"  baseline (serial, the best start solved again): wall median {base:.1f} s, cpu median "
-          f"{statistics.median(base_cpus):.1f} s; ratio {wall / base:.2f} (target <= {RATIO_TARGET}: "
-          f"{_met(wall <= RATIO_TARGET * base)})")
+    print(f"  baseline (serial, every candidate drawn on sheets, the best start solved again): wall median "
+          f"{base:.1f} s, cpu median {statistics.median(base_cpus):.1f} s; ratio {wall / base:.2f} (target <= "
+          f"{RATIO_TARGET}: {_met(wall <= RATIO_TARGET * base)})")
     counts = [st["evaluations"] for st in d["starts"]]
+    print(f"  cpu a candidate (the whole run's cpu over its candidates): {1e3 * statistics.median(cpus) / sum(counts):.0f} "
+          f"ms, baseline {1e3 * statistics.median(base_cpus) / (sum(counts) + 1):.0f} ms")
     longest = _longest_worker(counts, min(mission.search.workers, len(counts)))
     print(f"  counted work: starts of {', '.join(map(str, counts))} candidates; the baseline solves "
           f"{sum(counts) + 1} (the best one again), the busiest of {min(mission.search.workers, len(counts))} "
