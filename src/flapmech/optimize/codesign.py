@@ -6,7 +6,8 @@
 2. Each start: COBYLA on the scaled free variables (wing, springs, holder inertia, gear ratio,
    flywheel radius), every requirement of :data:`coupled.REQUIREMENTS` an inequality, at most
    ``codesign.max_evaluations`` candidates. A candidate COBYLA asks for again (its objective and
-   each constraint are separate calls) is looked up, not solved again. Starts run on the study
+   each constraint are separate calls) is looked up, not solved again; its parts are weighed, not
+   laid out on drawing sheets (no requirement reads them). Starts run on the study
    schedulers (``scheduler=Serial() | Processes(workers) | LocalCluster(workers) | Cluster(address)``;
    by default ``search.workers`` worker processes forked from this one, which inherit the compiled
    kernels); each start is deterministic and the outcomes are taken in start order, so the result

@@ -14,7 +14,8 @@ gear ratio, a flywheel disc and the double four-bar) and is judged where it real
    full charge and full throttle behind the motor driver (:func:`flapmech.vehicle.vehicle_at`),
    and the vehicle is also checked down to cutoff (:func:`cell_checks`);
 2. its loads and parts (:func:`flapmech.build.package.build_vehicle`): the springs chosen from the
-   catalogue, the links, plate and pins; the mass budget is the built one plus the flywheel;
+   catalogue, the links, plate and pins (weighed, not laid out on drawing sheets); the mass budget
+   is the built one plus the flywheel;
 3. the requirements, each a number >= 0 when it holds (:func:`requirement_values`).
 
 The double four-bar is synthesized once per start for the drive amplitude with no link shorter
