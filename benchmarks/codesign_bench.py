@@ -16,8 +16,8 @@ the second in at most half the baseline's wall time, with the same optimum, and 
 counted work (the candidates the busiest worker solves). ``battery`` (the default mission's
 ``codesign.power_source``): every candidate on the mission's cell, at full charge, mid charge and
 cutoff, and the optimum's hovering flight from full charge to cutoff; target 180 s. ``supply``:
-the paper's fixed 3.3 V, the search of ``flapmech reproduce`` (4 starts of 160 operating points);
-target 120 s. Prints the median wall and CPU time of both against the target with the load
+the paper's fixed 3.3 V, the search of ``flapmech reproduce`` (4 starts of 160 operating points,
+here on the mission's workers; the report runs one process a start); target 120 s. Prints the median wall and CPU time of both against the target with the load
 average, their ratio, both optima, and the requirements on the result. Results must not change
 between repeats, schedulers or the baseline (the search is deterministic). Numba loading is done
 before timing. Machines are shared: wall time counts other jobs too, CPU time (this process and

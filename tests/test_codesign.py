@@ -156,14 +156,18 @@ def test_a_mission_no_vehicle_can_lift_is_infeasible_with_the_lift_named():
 
 
 def test_the_starts_give_the_same_result_on_every_scheduler():
-    """Serial, spawned processes and the default (search.workers forked processes) agree to the last
-    digit, and so does the search that solves the best candidate again instead of reusing it."""
+    """Serial, spawned processes, the default (search.workers forked processes) and one worker (this
+    process) agree to the last digit, and so does the search that solves the best candidate again
+    instead of reusing it."""
     m = coupled_mission(codesign=dict(starts=2, max_evaluations=16))
-    runs = [codesign(m, scheduler=Serial(), reuse=False), codesign(m, scheduler=Processes(2)), codesign(m)]
+    from flapmech.optimize.codesign import submit_codesign
+
+    runs = [codesign(m, scheduler=Serial(), reuse=False), codesign(m, scheduler=Processes(2)), codesign(m),
+            submit_codesign(m, workers=1).result()]
     dicts = [r.to_dict() for r in runs]
     for d in dicts:
         d.pop("elapsed_s")
-    assert dicts[0] == dicts[1] == dicts[2]
+    assert dicts[0] == dicts[1] == dicts[2] == dicts[3]
     assert len(dicts[0]["starts"]) == 2 and m.search.workers == 2
 
 

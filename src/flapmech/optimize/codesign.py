@@ -279,11 +279,13 @@ def codesign(mission: Mission | None = None, *, start: Design | None = None, sch
 
 
 def submit_codesign(mission: Mission | None = None, *, start: Design | None = None,
-                    scheduler: Scheduler | None = None, progress=None, reuse: bool = True) -> "PendingCoDesign":
+                    scheduler: Scheduler | None = None, progress=None, reuse: bool = True,
+                    workers: int | None = None) -> "PendingCoDesign":
     """:func:`codesign` with its starts submitted and not waited for: the caller goes on with other
     work while they run on ``scheduler`` (on ``Serial()`` they run here, before this returns);
     :meth:`PendingCoDesign.result` waits for them and finishes the co-design. Arguments as
-    :func:`codesign`'s."""
+    :func:`codesign`'s; ``workers``: the forked processes of the default scheduler (default the
+    mission's ``search.workers``, at most one a start)."""
     t0 = time.perf_counter()
     mission = default_mission().replace(actuator=dict(drive="coupled")) if mission is None else mission
     p = CoupledProblem.create(mission, start)
@@ -291,7 +293,8 @@ def submit_codesign(mission: Mission | None = None, *, start: Design | None = No
     if progress:
         progress(f"{len(points)} starts of at most {mission.codesign.max_evaluations} coupled operating points", 0.05)
     calls = [(mission, start, i, v, p.linkage, not reuse) for i, v in enumerate(points)]
-    pool = (_forked_pool(min(mission.search.workers, len(calls))) if scheduler is None
+    n = mission.search.workers if workers is None else workers
+    pool = (_forked_pool(min(n, len(calls))) if scheduler is None
             else open_backend(as_scheduler(scheduler)))
     if pool is None:  # one worker: here, one start after another
         pool = Serial().open()

@@ -299,17 +299,20 @@ def paper_codesign_mission():
 
 def submit_default_codesign():
     """:func:`default_codesign`'s search submitted to its worker processes and not waited for
-    (``optimize.codesign.submit_codesign``): ``flapmech reproduce`` starts it first and writes the
-    other sections while it runs. Returns the ``PendingCoDesign``."""
+    (``optimize.codesign.submit_codesign``), one forked process a start: ``flapmech reproduce``
+    starts it first and writes the other sections while it runs. Returns the ``PendingCoDesign``."""
     from flapmech.optimize.codesign import submit_codesign
 
-    return submit_codesign(paper_codesign_mission())
+    m = paper_codesign_mission()
+    # the starts take 80-160 candidates each: on two workers the two longest can fall on one and
+    # end the report alone; one process a start shares the cores with the report's other work
+    return submit_codesign(m, workers=m.codesign.starts)
 
 
 @lru_cache(maxsize=1)
 def default_codesign():
-    """The co-design of :func:`paper_codesign_mission` (4 starts of at most 160 candidates on the
-    mission's ``search.workers`` processes), computed once per process: the co-designed vehicle of
+    """The co-design of :func:`paper_codesign_mission` (4 starts of at most 160 candidates, one
+    forked process a start), computed once per process: the co-designed vehicle of
     ``flapmech reproduce``, which runs every vehicle at the paper's voltage (the battery's co-design
     is ``flapmech optimize --drive coupled``, docs/codesign.md)."""
     return submit_default_codesign().result()

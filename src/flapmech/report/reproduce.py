@@ -18,8 +18,8 @@ through :meth:`flapmech.report.html.Page.num`, so page and JSON cannot disagree;
 The run is deterministic: no dates or timings in the files. On a machine with fork (Linux), the
 work that needs nothing from the other steps starts first in worker processes and runs while the
 steps write their sections: the co-design's starts (:func:`flapmech.report.codesign.submit_default_codesign`,
-on the mission's ``search.workers`` processes) and the build page (:func:`step_build`, in one
-process); the files are the same as when every step runs in this process.
+one process a start) and the build page (:func:`step_build`, in one process); the files are the
+same as when every step runs in this process.
 """
 
 from __future__ import annotations
