@@ -6,6 +6,30 @@ import pytest
 
 matplotlib.use("Agg")
 
+#: The kernels compiled for another CPU target (tests/test_portable.py), started in another process
+#: once the tests are collected: a minute of one core, spent beside the suite's own process.
+_ELSEWHERE_TEST = "test_kernels_tuned_for_another_avx2_cpu_give_the_same_bits"
+
+
+@pytest.hookimpl(trylast=True)  # after -k / -m have deselected
+def pytest_collection_modifyitems(config, items):
+    if hasattr(config, "workerinput") or config.option.collectonly:
+        return  # on pytest-xdist's workers the test starts its own, on the worker that runs it
+    if any(item.name == _ELSEWHERE_TEST for item in items):
+        from portable_probe import ELSEWHERE, start_elsewhere
+
+        config.stash[ELSEWHERE] = start_elsewhere()
+
+
+def pytest_unconfigure(config):
+    from portable_probe import ELSEWHERE
+
+    proc = config.stash.get(ELSEWHERE, None)
+    if proc is not None:  # still running if the test did not run (-x, an interrupt)
+        from portable_probe import stop
+
+        stop(proc)
+
 
 @pytest.fixture(scope="session")
 def design():

@@ -47,18 +47,18 @@ def test_import_pins_only_what_the_user_left_unset_and_only_before_numpy():
     assert json.loads(out.stdout.strip().splitlines()[-1]) == {"numpy": "Nehalem", "scipy": "Nehalem"}
 
 
-def test_kernels_tuned_for_another_avx2_cpu_give_the_same_bits(tmp_path):
+def test_kernels_tuned_for_another_avx2_cpu_give_the_same_bits(request, tmp_path):
     """The numbers the docs print come out of the compiled kernels, compiled for the pinned
     ``haswell`` target. Compiled instead for another AVX2 CPU (``skylake``: other scheduling and
     unrolling choices, the same 4-lane vectors and fused multiply-adds) they are bitwise the same,
-    so what is left to depend on the CPU is the instruction set, which the pin fixes."""
-    from portable_probe import probe
+    so what is left to depend on the CPU is the instruction set, which the pin fixes. The other
+    process is the one tests/conftest.py started when the tests were collected, or one started here."""
+    from portable_probe import ELSEWHERE, probe, start_elsewhere
 
     here = probe()
-    env = {**os.environ, "NUMBA_CPU_NAME": "skylake", "NUMBA_CPU_FEATURES": "",
-           "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
-    out = subprocess.run([sys.executable, str(HERE / "portable_probe.py")], capture_output=True, text=True,
-                         env=env, timeout=900, check=True)
-    there = json.loads(out.stdout.strip().splitlines()[-1])
+    proc = request.config.stash.get(ELSEWHERE, None) or start_elsewhere(str(tmp_path / "numba"))
+    out, err = proc.communicate(timeout=900)
+    assert proc.returncode == 0, f"the probe compiled for another CPU failed:\n{err[-3000:]}"
+    there = json.loads(out.strip().splitlines()[-1])
     differ = {k: (here[k], there[k]) for k in here if here[k] != there[k]}
     assert not differ, f"tuned for another AVX2 CPU the kernels give other bits: {differ}"
