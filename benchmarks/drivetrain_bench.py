@@ -27,10 +27,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
 from run import median_time  # noqa: E402  (the median timer of benchmarks/run.py)
 
-#: The unit of both targets: the cold wing steady state as it was solved when they were stated (the
+#: The unit of both targets: the cold wing steady state on the schedule they are stated against (the
 #: seed's iterate on the coarse map, the coarse stage ending at a residual of 0.1: 2313 right-hand
-#: sides at 9.2 Hz). The wing's own solve has got cheaper since (benchmarks/run.py, line (a)); a
-#: unit that shrank with it would make these targets harder without the drive train changing.
+#: sides at 9.2 Hz, where the default schedule takes 1935, benchmarks/run.py line (a)). A unit that
+#: followed the default schedule would move these targets without the drive train changing.
 UNIT_SHOOTING = dict(seed_rtol=1e-5, seed_capture=1e-3, fine_predicted=0.0)
 
 
