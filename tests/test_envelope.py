@@ -54,26 +54,34 @@ def _speeds_at(charge, d):
     return out
 
 
+def assert_folds_match_cold_scan(vehicle, charge, scan):
+    """Where the number of operating points the cold starts reach changes between two throttles of
+    ``scan``, ``charge``'s continuation has a fold, and nowhere else; every point the scan reaches
+    lies on a traced curve (to 1 %, linear between its points). Returns (changes, folds, counts)."""
+    counts = []
+    for d in scan:
+        points = _cold_points(vehicle, charge.state_of_charge, d)
+        counts.append(len(points))
+        speeds = _speeds_at(charge, d)
+        for f in points:
+            assert speeds and min(abs(s - f) / f for s in speeds) < 0.01, (d, f, speeds)
+    changes = [(scan[i], scan[i + 1]) for i in range(scan.size - 1) if counts[i] != counts[i + 1]]
+    folds = [f.throttle for f in charge.folds]
+    for f in folds:
+        assert any(a - FOLD_TOL <= f <= b + FOLD_TOL for a, b in changes), (f, changes, counts)
+    for a, b in changes:
+        assert any(a - FOLD_TOL <= f <= b + FOLD_TOL for f in folds), ((a, b), folds, counts)
+    return changes, folds, counts
+
+
 @pytest.mark.parametrize("k", range(len(SOCS)))
 def test_the_folds_match_a_brute_force_scan_of_cold_starts(flat, env, k):
     """Where the number of operating points the cold starts reach changes between two scan points,
     the continuation has a fold, and nowhere else; every point the scan reaches lies on a curve."""
     charge = env.states_of_charge[k]
     assert charge.converged, charge.message
-    counts = []
-    for d in SCAN:
-        points = _cold_points(flat, charge.state_of_charge, d)
-        counts.append(len(points))
-        speeds = _speeds_at(charge, d)
-        for f in points:  # on the traced curves to 1 % (linear between their points)
-            assert min(abs(s - f) / f for s in speeds) < 0.01, (d, f, speeds)
-    changes = [(SCAN[i], SCAN[i + 1]) for i in range(SCAN.size - 1) if counts[i] != counts[i + 1]]
-    folds = [f.throttle for f in charge.folds]
+    changes, folds, counts = assert_folds_match_cold_scan(flat, charge, SCAN)
     assert changes and folds, (counts, folds)
-    for f in folds:
-        assert any(a - FOLD_TOL <= f <= b + FOLD_TOL for a, b in changes), (f, changes, counts)
-    for a, b in changes:
-        assert any(a - FOLD_TOL <= f <= b + FOLD_TOL for f in folds), ((a, b), folds, counts)
 
 
 def test_the_fast_branch_ends_in_a_fold_where_the_lift_jumps(env):

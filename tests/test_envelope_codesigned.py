@@ -12,7 +12,7 @@ from flapmech.cli.vehicle_cmd import built_weight_N
 from flapmech.solvers.drivetrain import Rest, drivetrain_steady_state
 from flapmech.solvers.drivetrain.envelope import envelope
 from flapmech.vehicle import load_vehicle, vehicle_at
-from test_envelope import FOLD_TOL, _cold_points, _speeds_at
+from test_envelope import assert_folds_match_cold_scan
 
 VEHICLE = Path(__file__).parent / "data" / "codesigned-battery-vehicle.toml"
 SOCS = (1.0, 0.0)  # full charge, and the empty cell (the cutoff of this cell at these currents)
@@ -42,19 +42,7 @@ def test_the_folds_match_a_brute_force_scan_of_cold_starts(vehicle, env, k):
     point they reach lies on a traced curve."""
     charge = env.states_of_charge[k]
     assert charge.converged, charge.message
-    counts = []
-    for d in SCAN:
-        points = _cold_points(vehicle, charge.state_of_charge, d)
-        counts.append(len(points))
-        speeds = _speeds_at(charge, d)
-        for f in points:
-            assert speeds and min(abs(s - f) / f for s in speeds) < 0.01, (d, f, speeds)
-    changes = [(SCAN[i], SCAN[i + 1]) for i in range(SCAN.size - 1) if counts[i] != counts[i + 1]]
-    folds = [f.throttle for f in charge.folds]
-    for f in folds:
-        assert any(a - FOLD_TOL <= f <= b + FOLD_TOL for a, b in changes), (f, changes, counts)
-    for a, b in changes:
-        assert any(a - FOLD_TOL <= f <= b + FOLD_TOL for f in folds), ((a, b), folds, counts)
+    assert_folds_match_cold_scan(vehicle, charge, SCAN)
 
 
 @pytest.mark.parametrize("k", range(len(SOCS)))
