@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numba import njit
@@ -411,9 +412,13 @@ class Oscillator:
         return cls(design, p, st, mp)
 
     def at_frequency(self, frequency_hz: float) -> "Oscillator":
-        """The same oscillator driven at another frequency."""
+        """The same oscillator driven at another frequency (itself at its own: it is immutable, and
+        what it has prepared for the kernel carries over)."""
+        w = 2.0 * math.pi * float(frequency_hz)
+        if w == self.params[OMEGA]:
+            return self
         p = self.params.copy()
-        p[OMEGA] = 2.0 * math.pi * float(frequency_hz)
+        p[OMEGA] = w
         p.setflags(write=False)
         return Oscillator(self.design, p, self.strips, self.mass)
 
@@ -432,6 +437,12 @@ class Oscillator:
     @property
     def kernel_args(self):
         return self.params, self.strips.r_m, self.strips.chord_m, self.strips.width_m
+
+    @cached_property
+    def writable_kernel_args(self):
+        """:attr:`kernel_args` as writable copies, made once: the compiled integrator is typed for
+        writable arrays (numba makes a read-only one another type) and never writes them."""
+        return tuple(np.array(a) for a in self.kernel_args)
 
     def derivative(self, t: float, y, s: int = 0) -> np.ndarray:
         """dy/dt at one state (numpy in, numpy out)."""
@@ -466,7 +477,14 @@ class Oscillator:
         return np.sort(np.sqrt(np.abs(ev.real))) / (2 * math.pi)
 
     def model_dict(self) -> dict:
-        """The resolved model, SI, for every ``--json`` output (the ``"model"`` contract)."""
+        """The resolved model, SI, for every ``--json`` output (the ``"model"`` contract); a new dict
+        each call."""
+        m = self._model
+        return {**m, "aero_terms": list(m["aero_terms"])}
+
+    @cached_property
+    def _model(self) -> dict:
+        # every steady state carries the model; it does not depend on the drive frequency
         d, w, sp = self.design, self.design.wing, self.design.springs
         return dict(
             air_density_kg_m3=d.environment.air_density_kg_m3,

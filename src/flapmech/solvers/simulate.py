@@ -9,6 +9,7 @@ import numpy as np
 
 from flapmech.design import Design
 from flapmech.dynamics.model import AERO_ON, N_STATE, OMEGA, PSI_STAR, Oscillator, outputs_along
+from flapmech.dynamics.springs import lock_state
 from flapmech.dynamics.wing_system import KINKS
 from flapmech.errors import InputError, check_range
 from flapmech.hybrid.integrator import STATUS_OK, STATUS_TEXT, integrate
@@ -18,6 +19,8 @@ from flapmech.results import Result, draw_panels
 _NO_ARRAY = np.zeros(0)
 _KINKS = np.array(KINKS, dtype=np.int64)
 _NO_KINKS = np.zeros(0, dtype=np.int64)
+_EYE4 = np.eye(4)
+_EYE4.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -55,12 +58,10 @@ def run(osc: Oscillator, y0, t0: float, t1: float, t_out=None, *, s0: int | None
     running integrals use the same rtol. A wing whose next bounce off the paper-law stop would
     rise less than ``capture * psi*`` is held at the stop instead of bouncing ever smaller bounces.
     """
-    from flapmech.dynamics.springs import lock_state
-
     y = np.zeros(N_STATE)
     y0 = np.asarray(y0, dtype=float)
     y[: y0.size] = y0
-    p, r, c, dr = osc.kernel_args
+    p, r, c, dr = osc.writable_kernel_args
     w = float(p[OMEGA])
     period = 2 * math.pi / w
     if s0 is None:
@@ -70,16 +71,18 @@ def run(osc: Oscillator, y0, t0: float, t1: float, t_out=None, *, s0: int | None
     t_out = np.array([t0, t1]) if t_out is None else np.ascontiguousarray(t_out, dtype=float)
     Y = np.full((t_out.size, N_STATE), np.nan)
     S = np.zeros((t_out.size, 1), dtype=np.int64)
-    ev_t = np.zeros(max_events)
-    ev_k = np.zeros(max_events, dtype=np.int64)
-    ev_s = np.zeros(max_events, dtype=np.int64)
-    scale = np.array([1.0, 1.0, w, w, 1.0, 1.0, 1.0, 1.0])
-    atol_v = atol * scale
-    # the running integrals are tiny in SI; give them an absolute floor relative to their size
-    atol_v[4:] = atol * 1e-6
-    Phi = np.eye(4)
+    # the kernel writes an event before it counts it, and only the counted ones are read
+    ev_t = np.empty(max_events)
+    ev_k = np.empty(max_events, dtype=np.int64)
+    ev_s = np.empty(max_events, dtype=np.int64)
+    # atol relative to the natural scales (1 rad, omega rad/s); the running integrals are tiny in SI:
+    # an absolute floor relative to their size
+    a_int = atol * 1e-6
+    atol_v = np.array([atol, atol, atol * w, atol * w, a_int, a_int, a_int, a_int])
+    # without the variational equations the kernel only reads the monodromy's shape
+    Phi = _EYE4.copy() if monodromy else np.empty((4, 4))
     s = np.array([int(s0)], dtype=np.int64)
-    P = (np.array(p), np.array(r), np.array(c), np.array(dr), _NO_ARRAY, _NO_ARRAY)
+    P = (p, r, c, dr, _NO_ARRAY, _NO_ARRAY)
     kinks = _KINKS if p[AERO_ON] != 0.0 else _NO_KINKS
     y_end, _, status, n_steps, n_rej, n_ev, _, n_fev = integrate(
         WING, P, y, s, float(t0), float(t1), float(rtol), atol_v, period / 200.0, float(h_max),
