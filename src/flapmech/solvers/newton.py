@@ -33,7 +33,9 @@ itself is at ``z``).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
+from functools import cached_property
 from typing import Any, Callable
 
 import numpy as np
@@ -113,8 +115,18 @@ class NewtonResult:
     evaluations: int
     jacobian_fresh: bool = True  # ``jacobian`` was computed in this iteration (not ``jacobian0``)
     variational_evaluations: int = 0  # evaluations that integrated the variational equations
-    z_next: np.ndarray | None = None  # z plus one more (chord) step: the best estimate of the zero
     history: tuple = ()  # max |F| of each iterate, in order
+    # the Jacobian the last step used (J_last, or its Broyden update), for z_next
+    step_jacobian: np.ndarray | None = field(default=None, repr=False)
+
+    @cached_property
+    def z_next(self) -> np.ndarray | None:
+        """z plus one more (chord) step on ``step_jacobian``, without an integration: the best estimate
+        of the zero (None unless converged); solved when first asked for (most callers never are)."""
+        if not self.converged or self.step_jacobian is None:
+            return None
+        dz = _solve(self.step_jacobian, self.evaluation.F)
+        return self.z + dz if np.isfinite(dz).all() else None
 
 
 def _solve(J, F):
@@ -155,11 +167,12 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
     z_prev = dz_prev = None
     lam = 1.0
     fine_prev = fine
+    bounded = method.radius < math.inf  # (no distance is farther than an infinite radius)
     for it in range(1, method.max_iter + 1):
         ev = evaluate(z, with_var, fine)
         n_eval += 1
         n_var += with_var
-        res = float(np.max(np.abs(ev.F))) if ev is not None else float("inf")
+        res = float(np.abs(ev.F).max()) if ev is not None else math.inf
         # a residual is compared only with one of the same integration accuracy
         worse = ev is None or (bool(hist) and res > hist[-1] and fine == fine_prev)
         if method.backtrack and z_prev is not None and worse and lam > 1.0 / 16.0:
@@ -216,16 +229,16 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
             J_last, fresh, res_J = ev.J, True, res
             J_step, F_eval = J_last, ev.F
         dz = _solve(J_step, ev.F)
-        if not np.all(np.isfinite(dz)):
+        if not np.isfinite(dz).all():
             msg = "the Newton step is not finite (singular Jacobian)"
             break
-        step = float(np.max(np.abs(dz)))
+        step = float(np.abs(dz).max())
         if step > method.max_step:  # keep Newton in the neighbourhood where the lock sequence holds
             dz *= method.max_step / step
         z_prev, dz_prev, lam = z, dz, 1.0
         newton_step = ev.J is not None  # the Jacobian of this iterate itself
         z = z + dz
-        if np.linalg.norm(z - z0) > method.radius:
+        if bounded and np.linalg.norm(z - z0) > method.radius:
             msg = "the iterate left the neighbourhood of the start"
             break
         coarse = not fine
@@ -253,9 +266,5 @@ def newton(evaluate: Callable[[np.ndarray, bool, bool], MapEvaluation | None], z
             "no convergence"
     if not converged and msg == "converged":
         msg = f"residual {hist[-1]:.2e} above tolerance {method.tol:.1e}"
-    z_next = None
-    if converged and J_step is not None:  # no integration: where the next step would go
-        dz = _solve(J_step, ev.F)
-        z_next = z + dz if np.all(np.isfinite(dz)) else None
     return NewtonResult(z, ev, J_last, converged, hist[-1] if hist else float("nan"), it, msg, n_eval, fresh, n_var,
-                        z_next, tuple(hist))
+                        tuple(hist), J_step)

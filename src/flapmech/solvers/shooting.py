@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from functools import lru_cache
 
 import numpy as np
 
@@ -212,6 +213,10 @@ def _scale(w):
     return np.array([1.0, 1.0, 1.0 / w, 1.0 / w])
 
 
+_EYE4 = np.eye(4)
+_EYE4.setflags(write=False)
+
+
 #: The flapping inertia the orbits of the default design behave as if they had, as a fraction of
 #: J(psi*), fitted to its converged orbits from 7.5 to 12 Hz (0.76-0.85; 0.99 with the air off):
 #: the normal force of the flip at stroke reversal (the (3/4) c psi_dot of Eq. 8) acts against
@@ -371,7 +376,7 @@ def steady_state(design: Design, frequency_hz: float | None = None, *, method: S
             out = sub
         elif not out.converged:
             out = replace(out, message=f"{out.message}; {sub.message}")
-    return replace(out, rhs_evaluations=n_fev)
+    return out if n_fev == out.rhs_evaluations else replace(out, rhs_evaluations=n_fev)
 
 
 def mirror_residual(ss: SteadyState) -> float:
@@ -435,6 +440,8 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     span = T / 2 if symmetric else n_per * T
     sign = -1.0 if symmetric else 1.0
     D = _scale(w)
+    D_rows, D_cols = D[:, None], D[None, :]
+    sign_eye = sign * _EYE4
     n_transient = 0
     if initial is None:
         t_g, y_g = harmonic_guess(osc, flip=True)
@@ -449,7 +456,7 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         t0, x = float(initial[0]), np.asarray(initial[1], float).copy()
         s0 = int(lock_state(x[1], osc.params[PSI_STAR]))
     n_span = int(method.samples) // 2 if symmetric else int(method.samples) * n_per
-    t_out = t0 + np.linspace(0.0, span, n_span + 1)  # sampled as it goes: the last one is the result
+    t_out = t0 + _grid(span, n_span + 1)  # sampled as it goes: the last one is the result
     held = s0 not in (-1, 0, 1)
     from_seed = initial is None and method.transient_cycles <= 0
     n_fev = [n_transient]
@@ -478,66 +485,82 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
         n_fev[0] += tr.n_fev
         if not tr.ok:
             return None
-        J = D[:, None] * (tr.monodromy - sign * np.eye(4)) / D[None, :] if with_var else None
+        J = D_rows * (tr.monodromy - sign_eye) / D_cols if with_var else None
         F = D * (tr.y_end[:4] - sign * x)
-        last_any[0] = float(np.max(np.abs(F)))
+        last_any[0] = float(np.abs(F).max())
         if fine:
             last_fine[0] = last_any[0]
         return MapEvaluation(F, J, (x, tr))
 
-    nm = newton(evaluate, D * x, Newton(tol=method.tol, max_iter=method.max_iter,
-                                        fine_predicted=method.fine_predicted * method.tol if from_seed else 0.0),
+    nm = newton(evaluate, D * x, _newton(method.tol, method.max_iter,
+                                         method.fine_predicted * method.tol if from_seed else 0.0),
                 fine_from_start=method.coarse_rtol <= method.rtol)
     if nm.evaluation is None:
         return replace(_failed(osc, f, nm.message), rhs_evaluations=n_fev[0])
     x_tr, tr = nm.evaluation.payload
-    Phi = None if nm.jacobian is None else D[None, :] * nm.jacobian / D[:, None] + sign * np.eye(4)
-    out = _finish(osc, f, t0, x_tr, tr, Phi, symmetric, n_per, nm.converged, nm.residual, nm.iterations, nm.message)
-    return replace(out, rhs_evaluations=n_fev[0], symmetric_orbit=symmetric)
+    Phi = None if nm.jacobian is None else D_cols * nm.jacobian / D_rows + sign_eye
+    return _finish(osc, f, t0, x_tr, tr, Phi, symmetric, n_per, nm.converged, nm.residual, nm.iterations, nm.message,
+                   n_fev[0])
 
 
-def _finish(osc, f, t0, x, tr, Phi, symmetric, periods, converged, res, it, msg):
+@lru_cache(maxsize=64)
+def _newton(tol, max_iter, fine_predicted) -> Newton:
+    """The Newton settings of a solve (immutable: the solves with the same ones share them)."""
+    return Newton(tol=tol, max_iter=max_iter, fine_predicted=fine_predicted)
+
+
+@lru_cache(maxsize=64)
+def _grid(span: float, n: int) -> np.ndarray:
+    """``np.linspace(0, span, n)``, read-only (the solves at one frequency share it)."""
+    g = np.linspace(0.0, span, n)
+    g.setflags(write=False)
+    return g
+
+
+def _finish(osc, f, t0, x, tr, Phi, symmetric, periods, converged, res, it, msg, n_fev):
     """The result from the converged iterate's own trajectory ``tr`` (started at x), monodromy ``Phi``
-    (of the half period if ``symmetric``, else of the ``periods`` drive periods)."""
+    (of the half period if ``symmetric``, else of the ``periods`` drive periods), after ``n_fev``
+    right-hand sides."""
     T = periods / f
     n_span = tr.t.size - 1
     Y = tr.y
     if symmetric:
         # the second half period is the first with the sign of the mechanical states flipped
-        Y2 = Y[1:].copy()
-        Y2[:, :4] *= -1
-        Y2[:, 4:] += Y[-1, 4:] - Y[0, 4:]
-        Y = np.vstack([Y, Y2])
-        t = t0 + np.linspace(0.0, T, 2 * n_span + 1)
+        half = Y
+        Y = np.empty((2 * n_span + 1, half.shape[1]))
+        Y[:n_span + 1] = half
+        np.multiply(half[1:, :4], -1, out=Y[n_span + 1:, :4])
+        np.add(half[1:, 4:], half[-1, 4:] - half[0, 4:], out=Y[n_span + 1:, 4:])
+        t = t0 + _grid(T, 2 * n_span + 1)
     else:
         t = tr.t
     means = (Y[-1, 4:] - Y[0, 4:]) / T
-    out = np.zeros((t.size, 6))
+    out = np.empty((t.size, 6))  # every row written
     outputs_along(t, np.ascontiguousarray(Y), *osc.kernel_args, out)
     mu = np.linalg.eigvals(Phi @ Phi if symmetric else Phi)
-    mu_max = float(np.max(np.abs(mu)))
+    mu_max = float(np.abs(mu).max())
     theta = Y[:, 0]
     amp = _peak(theta)
     # phase of theta's fundamental behind phi (phi = Phi_o sin(omega t))
     ph = np.exp(-2j * math.pi * f * t[:-1])
-    th1 = np.sum(theta[:-1] * ph)
-    phi1 = np.sum(out[:-1, 5] * ph)
+    th1 = (theta[:-1] * ph).sum()
+    phi1 = (out[:-1, 5] * ph).sum()
     lag = math.degrees(math.atan2((phi1 / th1).imag, (phi1 / th1).real)) if abs(th1) > 0 else float("nan")
     return SteadyState(
         frequency_hz=f, flap_amplitude_deg=math.degrees(amp), max_rotation_deg=math.degrees(_peak(Y[:, 1])),
         mean_lift_N=float(means[0]), mean_input_power_W=float(means[1]), mean_aero_power_W=float(means[2]),
-        mean_loss_power_W=float(means[3]), max_drive_torque_Nm=float(np.max(np.abs(out[:, 2]))),
+        mean_loss_power_W=float(means[3]), max_drive_torque_Nm=float(np.abs(out[:, 2]).max()),
         phase_lag_deg=lag, floquet_multipliers=mu, floquet_max_abs=mu_max, stable=bool(converged and mu_max < 1.0),
         converged=converged, residual=float(res), iterations=int(it), message=msg, t=t,
         theta_rad=theta, psi_rad=Y[:, 1], theta_dot_rad_s=Y[:, 2], psi_dot_rad_s=Y[:, 3], phi_rad=out[:, 5],
         lift_N=out[:, 0], input_power_W=out[:, 3], section_time_s=float(t0), section_state=np.asarray(x).copy(),
-        model=osc.model_dict(), periods=int(periods))
+        model=osc.model_dict(), periods=int(periods), rhs_evaluations=n_fev, symmetric_orbit=symmetric)
 
 
 def _peak(v: np.ndarray) -> float:
     """max |v| of a sampled periodic signal, refined by a parabola through the largest sample."""
     a = np.abs(v)
-    k = int(np.argmax(a))
+    k = int(a.argmax())
     if 0 < k < len(v) - 1:
         y0, y1, y2 = a[k - 1], a[k], a[k + 1]
         den = y0 - 2 * y1 + y2
