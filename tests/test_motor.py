@@ -415,6 +415,19 @@ def test_bad_toml_names_file_and_key(kp00, tmp_path, mutate, key):
     assert "\n" not in msg and str(path) in msg and key in msg
 
 
+def test_a_motor_file_read_again_is_an_equal_new_motor_and_a_changed_one_its_new_motor(kp00, tmp_path):
+    path = _write(tmp_path, _electrical_toml(kp00))
+    first, again = load_motor(path), load_motor(path)
+    assert first == again == kp00 and first is not again
+    assert load_motor("kp00") == kp00 and load_motor("kp00") is not load_motor("kp00")
+    _write(tmp_path, _electrical_toml(kp00, drop="gear_ratio", extra="gear_ratio = 30.0\n"))
+    changed = load_motor(path)
+    assert changed.gear_ratio == 30.0 and changed == dataclasses.replace(kp00, gear_ratio=30.0)
+    path.write_text("")
+    with pytest.raises(InputError, match="is empty"):
+        load_motor(path)
+
+
 def test_unknown_preset_and_missing_file(tmp_path):
     with pytest.raises(InputError, match="unknown motor preset 'kp99'.*kp00"):
         load_motor("kp99")

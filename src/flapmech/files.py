@@ -56,15 +56,20 @@ def read_text(path, what: str = "a text file") -> str:
 def read_toml(path, what: str = "a TOML file") -> tuple[dict, str]:
     """``(table, text)`` of the TOML file ``path``, or one InputError line (missing, folder, binary, malformed)."""
     text = read_text(path, what)
+    return toml_table(text, str(path), what), text
+
+
+def toml_table(text: str, source: str, what: str = "a TOML file") -> dict:
+    """The table of the TOML ``text`` read from ``source``, or one InputError line (empty, malformed)."""
     if not text.strip():
-        raise InputError(f"is empty; expected {what}", source=str(path))
+        raise InputError(f"is empty; expected {what}", source=source)
     try:
-        return tomllib.loads(text), text
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
-        raise InputError(f"malformed TOML ({err}); expected {what}", source=str(path)) from None
+        raise InputError(f"malformed TOML ({err}); expected {what}", source=source) from None
     except RecursionError:  # the parser recurses once per level of nested arrays or inline tables
         raise InputError(f"nests arrays or inline tables too deeply to read; expected {what}",
-                         source=str(path)) from None
+                         source=source) from None
 
 
 def _label(p: Path, key: str | None) -> str:

@@ -11,7 +11,9 @@ from __future__ import annotations
 
 import math
 import tomllib
+from copy import copy
 from dataclasses import fields
+from functools import lru_cache
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -126,14 +128,41 @@ KP00_FIT_INPUTS: dict[str, Any] = {
 # Motor files
 # --------------------------------------------------------------------------------------------
 
-def _presets_table() -> dict[str, Any]:
-    text = resources.files("flapmech.actuator").joinpath("data/motors.toml").read_text(encoding="utf-8")
+@lru_cache(maxsize=1)
+def _presets_file():
+    """``flapmech/actuator/data/motors.toml``, found once (it is read again at every use)."""
+    return resources.files("flapmech.actuator").joinpath("data/motors.toml")
+
+
+@lru_cache(maxsize=4)
+def _parsed_presets(text: str) -> dict[str, Any]:
+    """The presets' table of ``motors.toml``'s text, parsed once per content (read here, never handed out)."""
     return tomllib.loads(text)
+
+
+def _presets_text() -> str:
+    return _presets_file().read_text(encoding="utf-8")
+
+
+def _presets_table() -> dict[str, Any]:
+    """The presets' table of ``motors.toml``, a new dict."""
+    return tomllib.loads(_presets_text())
 
 
 def motor_presets() -> list[str]:
     """Names of the motor presets shipped in ``flapmech/actuator/data/motors.toml``."""
-    return sorted(_presets_table())
+    return sorted(_parsed_presets(_presets_text()))
+
+
+@lru_cache(maxsize=32)
+def _motor_of(text: str, source: str, preset: str | None, default_name: str) -> MotorGearbox:
+    """The motor of a file's ``text`` (its ``[preset]`` table of the presets' file, or the top level of a
+    motor file), read from ``source``: parsed and checked once per path and content (a vehicle asks
+    for its motor several times a solve). Immutable; :func:`load_motor` hands out copies."""
+    from flapmech.files import toml_table
+
+    table = _parsed_presets(text)[preset] if preset is not None else toml_table(text, source, "a motor TOML file")
+    return motor_from_table(table, source, default_name)
 
 
 def load_motor(name_or_path: str | Path) -> MotorGearbox:
@@ -143,22 +172,23 @@ def load_motor(name_or_path: str | Path) -> MotorGearbox:
     (:mod:`flapmech.actuator.motor.motor_file`; ``flapmech motor export`` writes one).
     ``battery_resistance_ohm``, ``current_limit_A``, ``name`` and a free-text ``notes`` are
     optional. Unknown keys, missing keys and bad values raise one ``InputError`` naming the
-    file and every such key.
+    file and every such key. The file is read at every call (a changed file gives its new motor);
+    each call returns a new object.
     """
     text_name = str(name_or_path)
-    presets = _presets_table()
+    presets_text = _presets_text()
+    presets = _parsed_presets(presets_text)
     looks_like_path = isinstance(name_or_path, Path) or text_name.endswith(".toml") or "/" in text_name
     if not looks_like_path and text_name.lower() in presets:
         key = text_name.lower()
-        return motor_from_table(presets[key], f"motors.toml[{key}]", key)
-    from flapmech.files import read_toml
+        return copy(_motor_of(presets_text, f"motors.toml[{key}]", key, key))
+    from flapmech.files import read_text
 
     path = Path(name_or_path)
     if not path.exists() and not looks_like_path:
         raise InputError(f"unknown motor preset {text_name!r}; presets: {', '.join(sorted(presets))}, "
                          "or give a path to a .toml file", key="motor")
-    table, _ = read_toml(path, "a motor TOML file")
-    return motor_from_table(table, str(path), path.stem)
+    return copy(_motor_of(read_text(path, "a motor TOML file"), str(path), None, path.stem))
 
 
 def preset_toml(motor: MotorGearbox, key: str) -> str:
