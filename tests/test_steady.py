@@ -72,6 +72,24 @@ def test_floquet_modulus_is_the_decay_rate_of_a_marched_perturbation(design):
     assert rate == pytest.approx(ss.floquet_max_abs, rel=0.02)
 
 
+def test_steady_states_of_one_oscillator_agree_and_own_their_model(design):
+    # one prepared oscillator solves many points (a study): each result is the one a fresh
+    # oscillator gives, and the model it carries is its own to change
+    osc = Oscillator.from_design(design, frequency_hz=9.2)
+    assert osc.at_frequency(9.2) is osc and osc.at_frequency(9.3).frequency_hz == pytest.approx(9.3)
+    a = steady_state(design, 9.2, oscillator=osc)
+    a.model["span_m"] = -1.0
+    a.model["aero_terms"].append("none")
+    steady_state(design, 10.0, oscillator=osc)
+    b = steady_state(design, 9.2, oscillator=osc)
+    c = steady_state(design, 9.2, oscillator=Oscillator.from_design(design))
+    assert b.model == c.model == Oscillator.from_design(design).model_dict()
+    assert b.model["span_m"] == design.wing.span_m and "none" not in b.model["aero_terms"]
+    for name in ("theta_rad", "lift_N", "floquet_multipliers", "section_state"):
+        assert np.array_equal(getattr(b, name), getattr(c, name))
+    assert (b.mean_lift_N, b.phase_lag_deg, b.rhs_evaluations) == (c.mean_lift_N, c.phase_lag_deg, c.rhs_evaluations)
+
+
 def test_variational_jacobian_is_the_derivative_of_the_rhs(design):
     rng = np.random.default_rng(3)
     for model in ("paper", "dickinson1999", "whitney2010"):
