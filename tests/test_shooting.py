@@ -95,6 +95,59 @@ def test_the_step_from_the_seed_on_the_cheap_map_lands_as_near_as_one_on_the_fin
     assert n_cheap < 0.3 * n_fine
 
 
+def _neighbour(span_m, K_f1):
+    """The default design with another wing span and flapping stiffness (the exploration benchmark's ranges)."""
+    from flapmech.explore.spec import apply_changes
+
+    return apply_changes(flapmech.default_design(), {"wing.span_m": span_m, "springs.K_f1_Nm_per_rad": K_f1})
+
+
+@pytest.mark.parametrize("span_m, K_f1", [(0.149, 0.0351), (0.149, 0.0404), (0.171, 0.0351), (0.171, 0.0404)])
+def test_the_flip_stiffens_the_flapping_as_the_airs_moment_on_the_wing(span_m, K_f1):
+    """The stiffness the flapping of a converged orbit behaves as if it had beyond K_f1 (from theta's
+    fundamental against phi's, with the inertia J(psi*) and the damping taken out) is the seed's
+    FLIP_STIFFNESS rho omega^2 sum r^2 c^2 dr within 10 % from a span of 149 to 171 mm (the fitted
+    stiffness grows 1.5x, J(psi*) omega^2 1.1x), and the seed's flapping state at the section is
+    within 0.07 of the orbit's (scaled; up to 0.14 with the stiffness scaled as the inertia)."""
+    from flapmech.dynamics.model import KF1, PHI0, RHO, flap_inertia_at_lock
+    from flapmech.solvers.shooting import FLIP_STIFFNESS
+
+    f = 9.2
+    design = _neighbour(span_m, K_f1)
+    osc = Oscillator.from_design(design).at_frequency(f)
+    ss = steady_state(design, f)
+    assert ss.converged and ss.stable and ss.max_rotation_deg == pytest.approx(60.0, abs=0.1)
+    w = 2 * np.pi * f
+    ph = np.exp(-1j * w * ss.t[:-1])
+    theta1, phi1 = np.sum(ss.theta_rad[:-1] * ph), np.sum(ss.phi_rad[:-1] * ph)
+    p = osc.params
+    assert abs(phi1) * 2 / ph.size == pytest.approx(p[PHI0], rel=1e-6)
+    k_orbit = p[KF1] * ((phi1 / theta1).real - 1.0) + flap_inertia_at_lock(p) * w * w
+    st = osc.strips
+    k_seed = FLIP_STIFFNESS * p[RHO] * w * w * np.sum(st.r_m ** 2 * st.chord_m ** 2 * st.width_m)
+    assert k_seed == pytest.approx(k_orbit, rel=0.1)
+    t0, y0 = harmonic_guess(osc, flip=True)
+    assert t0 == ss.section_time_s
+    err = _scaled(f) * (y0 - ss.section_state)
+    assert max(abs(err[0]), abs(err[2])) < 0.07, err
+
+
+@pytest.mark.parametrize("span_m, K_f1", [(0.149, 0.0351), (0.149, 0.0404), (0.171, 0.0404)])
+def test_cold_solves_at_the_neighbours_take_three_evaluations(span_m, K_f1):
+    """At these corners of the exploration benchmark's grid the step from the seed on the cheap map
+    lands within about 1e-3 of the orbit, and the coarse and the fine evaluation finish (four
+    evaluations each with the flip's stiffness scaled as the flapping inertia)."""
+    m = Shooting()
+    f = 9.2
+    design = _neighbour(span_m, K_f1)
+    ss = steady_state(design, f)
+    osc = Oscillator.from_design(design).at_frequency(f)
+    floor = run(osc, ss.section_state, ss.section_time_s, ss.section_time_s + 0.5 / f, rtol=m.rtol,
+                atol=m.rtol * 1e-3).n_fev
+    assert ss.converged and ss.stable and ss.symmetric_orbit
+    assert ss.iterations == 3 and ss.rhs_evaluations <= 2.0 * floor, (ss.iterations, ss.rhs_evaluations, floor)
+
+
 def test_an_orbit_that_breaks_the_mirror_symmetry_is_found_over_the_whole_period():
     # A peak-efficiency design met by the optimizer: at 14.283 Hz its stable orbit is not odd
     # under the half-period shift (the symmetric shooting has no fixed point nearby). A long

@@ -212,13 +212,15 @@ def _scale(w):
     return np.array([1.0, 1.0, 1.0 / w, 1.0 / w])
 
 
-#: The flapping inertia the orbits of the default design behave as if they had, as a fraction of
-#: J(psi*), fitted to its converged orbits from 7.5 to 12 Hz (0.76-0.85; 0.99 with the air off):
-#: the normal force of the flip at stroke reversal (the (3/4) c psi_dot of Eq. 8) acts against
-#: theta at theta = +-A, an extra stiffness growing as omega^2 (docs/benchmarks.md, "Wing steady
-#: state"). The upper end of the fit: the seed's error in phase costs more Newton steps below
-#: resonance than above it.
-FLIP_INERTIA_FRACTION = 0.85
+#: The flip's stiffening of the flapping at stroke reversal, k_flip = FLIP_STIFFNESS rho omega^2
+#: sum r^2 c^2 dr (N m/rad; dimensionless coefficient). The normal force of the flip (the (3/4) c
+#: psi_dot of Eq. 8 at radius r, against theta at theta = +-A) has the moment rho r^2 c^2 |theta_dot|
+#: psi_dot per strip, with psi_dot ~ psi* omega: the stiffness scales with the air's moment, not with
+#: the flapping inertia. Fitted to the converged orbits, it grows 1.54x from a span of 149 to 171 mm
+#: at 9.2 Hz (sum r^2 c^2 dr 1.51x; J(psi*), mostly the holder's, 1.10x). The coefficient is the
+#: default design's (0.15 J(psi*) omega^2 there, the upper end of the 0.15-0.24 fitted from 7.5 to
+#: 12 Hz: the seed's error in phase costs more Newton steps below resonance than above it).
+FLIP_STIFFNESS = 0.26512
 
 
 def harmonic_guess(osc: Oscillator, flip: bool = False):
@@ -230,36 +232,40 @@ def harmonic_guess(osc: Oscillator, flip: bool = False):
     Returns (t0, y0) at the stroke reversal theta = +A, where the wing is taken half-way through
     its rotation from -psi* to +psi*, turning over about a quarter period.
 
-    ``flip``: model the flip at stroke reversal (the seed of the periodic steady state): the
-    flapping inertia is ``FLIP_INERTIA_FRACTION`` J(psi*) where the air acts (the flip's normal
-    force stiffens the flapping), and the rotation turns sinusoidally over half a period,
+    ``flip``: model the flip at stroke reversal (the seed of the periodic steady state): where the
+    air acts, the flip's normal force adds the stiffness ``FLIP_STIFFNESS`` rho omega^2 sum r^2 c^2 dr
+    to K_f1, and the rotation turns sinusoidally over half a period,
     psi = -psi* cos(omega (t - t_r) + pi/3) from psi = -psi*/2 at the reversal t_r of that
     motion (rate (sqrt 3 / 2) psi* omega there). The state is given at the same t0 (the
     reversal of the guess without the flip), so that the section, and with it the sampling of
     the orbit, stays where it was. Without ``flip``, the one-harmonic guess above (the
     subharmonic search's march and the drive train's start-up begin there).
     """
-    t0, A, _ = _one_harmonic(osc, 1.0)
+    t0, A, _ = _one_harmonic(osc, 0.0)
     ps = osc.params[PSI_STAR]
     w = osc.params[OMEGA]
     if not (flip and osc.params[AERO_ON]):
         return t0, np.array([A, -0.5 * ps, 0.0, 4.0 * ps * w / math.pi])
-    t_r, A, lag = _one_harmonic(osc, FLIP_INERTIA_FRACTION)
+    from flapmech.dynamics.model import RHO
+
+    st = osc.strips
+    k_flip = FLIP_STIFFNESS * osc.params[RHO] * w * w * float(np.sum(st.r_m ** 2 * st.chord_m ** 2 * st.width_m))
+    t_r, A, lag = _one_harmonic(osc, k_flip)
     arg = min(max(w * (t0 - t_r) + math.pi / 3.0, 0.0), math.pi)  # the flip's progress at t0
     return t0, np.array([A * math.sin(w * t0 - lag), -ps * math.cos(arg), A * w * math.cos(w * t0 - lag),
                          ps * w * math.sin(arg)])
 
 
-def _one_harmonic(osc: Oscillator, inertia_fraction: float):
-    """One-harmonic balance of the flapping equation with the inertia ``inertia_fraction`` J(psi*):
-    (t at theta = +A, A in rad, lag in rad with theta = A sin(omega t - lag))."""
+def _one_harmonic(osc: Oscillator, flip_stiffness_Nm_per_rad: float):
+    """One-harmonic balance of the flapping equation with the stiffness K_f1 + ``flip_stiffness_Nm_per_rad``
+    against the inertia J(psi*): (t at theta = +A, A in rad, lag in rad with theta = A sin(omega t - lag))."""
     from flapmech.aerodynamics.coefficients import normal_force_coefficient
     from flapmech.dynamics.model import AERO, KF1, PHI0, RHO, flap_inertia_at_lock
 
     p = osc.params
     w = p[OMEGA]
     ps = p[PSI_STAR]
-    J = inertia_fraction * flap_inertia_at_lock(p)  # Eq. (18) at the lock
+    J = flap_inertia_at_lock(p)  # Eq. (18) at the lock
     K = max(p[KF1], 1e-12)
     a = math.pi / 2 - ps
     cd = normal_force_coefficient(a, int(p[AERO])) * math.sin(a) if p[AERO_ON] else 0.0
@@ -268,7 +274,7 @@ def _one_harmonic(osc: Oscillator, inertia_fraction: float):
     A = p[PHI0]
     for _ in range(30):
         c = p[RHO] * cd * I3 * 4.0 / (3.0 * math.pi) * A * w
-        H = K / complex(K - J * w * w, c * w)
+        H = K / complex(K + flip_stiffness_Nm_per_rad - J * w * w, c * w)
         A_new = min(abs(H) * p[PHI0], 0.95 * math.pi)
         if abs(A_new - A) <= 1e-6 * A_new:
             A = A_new
