@@ -213,13 +213,14 @@ def _scale(w):
 
 
 #: The flip's stiffening of the flapping at stroke reversal, k_flip = FLIP_STIFFNESS rho omega^2
-#: sum r^2 c^2 dr (N m/rad; dimensionless coefficient). The normal force of the flip (the (3/4) c
-#: psi_dot of Eq. 8 at radius r, against theta at theta = +-A) has the moment rho r^2 c^2 |theta_dot|
-#: psi_dot per strip, with psi_dot ~ psi* omega: the stiffness scales with the air's moment, not with
-#: the flapping inertia. Fitted to the converged orbits, it grows 1.54x from a span of 149 to 171 mm
-#: at 9.2 Hz (sum r^2 c^2 dr 1.51x; J(psi*), mostly the holder's, 1.10x). The coefficient is the
-#: default design's (0.15 J(psi*) omega^2 there, the upper end of the 0.15-0.24 fitted from 7.5 to
-#: 12 Hz: the seed's error in phase costs more Newton steps below resonance than above it).
+#: sum r^2 c^2 dr (N m/rad; the coefficient is dimensionless). The normal force of the flip (the
+#: (3/4) c psi_dot of Eq. 8 at radius r, against theta at theta = +-A) has the moment
+#: rho r^2 c^2 |theta_dot| psi_dot per strip, with psi_dot ~ psi* omega: the stiffness scales with
+#: the air's moment, not with the flapping inertia. Fitted to the converged orbits at 9.2 Hz, it
+#: grows 1.48-1.54x from a span of 149 to 171 mm (sum r^2 c^2 dr 1.51x; J(psi*), mostly the
+#: holder's, 1.10x). The coefficient is the default design's, 0.15 J(psi*) omega^2 there (the
+#: least of the 0.15-0.24 J(psi*) omega^2 fitted from 7.5 to 12 Hz: the seed's error in phase
+#: costs more Newton steps below resonance than above it).
 FLIP_STIFFNESS = 0.26512
 
 
