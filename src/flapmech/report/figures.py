@@ -8,6 +8,7 @@ no dates or random ids in the files, so two runs give the same bytes.
 
 from __future__ import annotations
 
+import contextlib
 import math
 from pathlib import Path
 
@@ -34,15 +35,49 @@ def save(fig, figdir: Path, name: str) -> Path:
     """Write ``figdir/name.png`` and ``.svg`` deterministically, close the figure, return the PNG."""
     import matplotlib
     import matplotlib.pyplot as plt
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.backends.backend_svg import FigureCanvasSVG
 
     fig = figure_of(fig)
     png = Path(figdir) / f"{name}.png"
     with matplotlib.rc_context({"svg.hashsalt": "flapmech", "svg.fonttype": "path"}):
-        fig.savefig(png, dpi=PNG_DPI, metadata={"Software": None})
-        fig.savefig(png.with_suffix(".svg"), metadata={"Date": None, "Creator": None})
+        with _laid_out(fig, FigureCanvasAgg, PNG_DPI):
+            fig.savefig(png, dpi=PNG_DPI, metadata={"Software": None})
+        with _laid_out(fig, FigureCanvasSVG, 72):  # the SVG backend draws at 72 dpi
+            fig.savefig(png.with_suffix(".svg"), metadata={"Date": None, "Creator": None})
     if plt.fignum_exists(getattr(fig, "number", -1)):
         plt.close(fig)
     return png
+
+
+@contextlib.contextmanager
+def _laid_out(fig, canvas_class, dpi: float):
+    """The figure's layout engine run once with the renderer ``canvas_class`` saves with at ``dpi``,
+    then switched off while the body saves: ``savefig`` would otherwise draw the whole figure once
+    more (without output) only to run the layout. The positions, and so the files, are the same."""
+    import matplotlib
+
+    engine = fig.get_layout_engine()
+    if engine is None:
+        yield
+        return
+    canvas, dpi0 = fig.canvas, fig.dpi
+    if not isinstance(canvas, canvas_class):
+        canvas_class(fig)  # a canvas attaches itself to the figure
+    try:
+        fig.dpi = dpi
+        if fig.axes:
+            with contextlib.suppress(ValueError):  # as Figure.draw: a layout that cannot be made is skipped
+                engine.execute(fig)
+    finally:
+        fig.dpi = dpi0
+        fig.set_canvas(canvas)
+    with matplotlib.rc_context({"figure.autolayout": False, "figure.constrained_layout.use": False}):
+        fig.set_layout_engine(None)
+    try:
+        yield
+    finally:
+        fig.set_layout_engine(engine)
 
 
 def momentum_figure(lift_N: float, air_density_kg_m3: float, design_point=None, n_wings: int = 2):
