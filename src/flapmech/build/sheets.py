@@ -312,7 +312,6 @@ def write_pdf(dxf_path, sheets: list[Sheet], path) -> Path:
     matplotlib's PDF backend: the model space drawn once, each page a window on it)."""
     import ezdxf
     import matplotlib
-    from ezdxf.addons.drawing.matplotlib import MatplotlibBackend
     from matplotlib.backends.backend_pdf import PdfPages
     from matplotlib.figure import Figure
 
@@ -320,7 +319,7 @@ def write_pdf(dxf_path, sheets: list[Sheet], path) -> Path:
     path = Path(path)
     fig = Figure()
     ax = fig.add_axes((0, 0, 1, 1))
-    _render(doc, MatplotlibBackend(ax))
+    _render(doc, _page_backend(ax))
     with matplotlib.rc_context({"pdf.fonttype": 42}), PdfPages(path, metadata={"CreationDate": None,
                                                                                 "Producer": "flapmech"}) as pdf:
         for s in sheets:
@@ -334,16 +333,25 @@ def write_pdf(dxf_path, sheets: list[Sheet], path) -> Path:
     return path
 
 
+def _page_backend(ax):
+    """ezdxf's matplotlib backend drawing on ``ax``, a page framed by explicit limits: the patches it
+    adds (the text's glyphs are most of them) join the axes as plain artists, without the update of
+    the data limits ``add_patch`` makes (a path-extent computation per patch), which no page reads."""
+    from ezdxf.addons.drawing.matplotlib import MatplotlibBackend
+
+    ax.add_patch = ax.add_artist
+    return MatplotlibBackend(ax)
+
+
 def sheet_png(dxf_path, sheet: Sheet, path, dpi: float = 100.0) -> Path:
     """One sheet as a PNG (to look at it), drawn as :func:`write_pdf` draws it."""
     import ezdxf
-    from ezdxf.addons.drawing.matplotlib import MatplotlibBackend
     from matplotlib.figure import Figure
 
     doc = ezdxf.readfile(dxf_path)
     fig = Figure()
     ax = fig.add_axes((0, 0, 1, 1))
-    _render(doc, MatplotlibBackend(ax))
+    _render(doc, _page_backend(ax))
     fig.set_size_inches(sheet.width_mm / 25.4, sheet.height_mm / 25.4)
     ax.set_aspect("auto")
     ax.set_xlim(sheet.origin[0], sheet.origin[0] + sheet.width_mm)

@@ -144,12 +144,15 @@ def _submit_build(out, figdir, design) -> _Build:
 def step_build(out, figdir, design=None) -> list[str]:
     """The report's build page: solve, build and write ``build.html`` and its files under ``out``
     (the package's drawings and BOM in ``out/build/``); returns the files written, relative to ``out``."""
-    from flapmech.report.figures import save
+    import shutil
 
     pkg = build_vehicle(design)
     out = Path(out)
     files = write_package(pkg, out / "build")
-    png = save(pkg.loads.plot(), figdir, "build-loads")
+    # the package's loads figure is the page's: copied, not drawn again
+    png = Path(figdir) / "build-loads.png"
+    for suffix in (".png", ".svg"):
+        shutil.copyfile(out / "build" / f"loads{suffix}", png.with_suffix(suffix))
     page = write_build_page(pkg, out, png, out / "build" / "parts.svg")
     rel = [str(Path(f).relative_to(out)) for f in files]
     return rel + [f"figures/{png.name}", f"figures/{png.stem}.svg", page.name, "build-summary.json"]
