@@ -12,14 +12,14 @@ Each step adds one section to the page (in the paper's reading order) and stores
 through :meth:`flapmech.report.html.Page.num`, so page and JSON cannot disagree; the steps are in
 :mod:`flapmech.report.sections`, :mod:`~flapmech.report.response`, :mod:`~flapmech.report.tables`,
 :mod:`~flapmech.report.aero_models` and :mod:`~flapmech.report.codesign`, the run they share in
-:mod:`flapmech.report.run`. The optimized designs are :func:`flapmech.optimize.paper_designs`
-(optimized once per process).
+:mod:`flapmech.report.run`. The optimized designs are those of :func:`flapmech.optimize.paper_designs`.
 
 The run is deterministic: no dates or timings in the files. On a machine with fork (Linux), the
 work that needs nothing from the other steps starts first in worker processes and runs while the
 steps write their sections: the co-design's starts (:func:`flapmech.report.codesign.submit_default_codesign`,
-one process a start) and the build page (:func:`step_build`, in one process); the files are the
-same as when every step runs in this process.
+one process a start), the paper's two optimizations (one process each, with the optimizer's own
+workers; the sections before the frequency response need neither) and the build page
+(:func:`step_build`, in one process); the files are the same as when every step runs in this process.
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ from flapmech.report.aero_models import step_aero_models
 from flapmech.report.codesign import step_codesign, submit_default_codesign
 from flapmech.report.html import Page, esc
 from flapmech.report.response import step_frequency_response
-from flapmech.report.run import Run, write_designs
+from flapmech.report.run import PAPER_OPERATING_POINTS, Run, write_designs
 from flapmech.report.sections import (step_aerodynamics, step_linkage, step_mission, step_momentum, step_motor,
                                       step_simulation)
 from flapmech.report.tables import step_design_table, step_discrepancies, step_paper_numbers
@@ -74,7 +74,11 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
     run = Run(out, figdir, page, design, progress)
     # independent of every section: started first, collected where the page needs them
     run.cache["codesign"] = submit_default_codesign()
-    build = _submit_build(out, figdir, design)
+    build = _InWorker(step_build, out, figdir, design)
+    # the paper's two optimizations, each in its own process (with its own workers for its starts),
+    # while the sections before the frequency response, which need neither, are written here
+    optimizing = {op: _InWorker(_optimized_design, op) for op in PAPER_OPERATING_POINTS}
+    run.cache["optimizing"] = optimizing
 
     steps = (("mission and mass budget", step_mission),
              ("aerodynamics (Fig. 5)", step_aerodynamics),
@@ -98,7 +102,8 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
         pending = run.cache.pop("codesign", None)
         if pending is not None:  # a step failed (or none needed it): stop its workers
             pending.cancel()
-        build.close()
+        for work in (build, *optimizing.values()):
+            work.close()
     run.say("writing files")
     page.store("meta.optimized_designs", sorted(run.optimized()))
     write_designs(run)
@@ -110,26 +115,27 @@ def reproduce(out="flapmech-report", progress: bool | None = None) -> Path:
     return report
 
 
-class _Build:
-    """The build page (:func:`step_build`) running in a forked process, or here when it is asked
-    for where fork is not available."""
+class _InWorker:
+    """``fn(*args)`` started now in a forked process and collected by :meth:`result`; run here when
+    it is asked for where fork is not available (or this is a pool's worker)."""
 
-    def __init__(self, out, figdir, design):
+    def __init__(self, fn, *args):
         import multiprocessing as mp
 
         from flapmech.explore.schedulers import ProcessBackend
 
-        self.args = (out, figdir, design)
+        self.fn, self.args = fn, args
         self.pool = self.future = None
         if not mp.current_process().daemon:
             try:
                 self.pool = ProcessBackend(1, start="fork")
-                self.future = self.pool.submit(self.args, fn=step_build)
+                self.future = self.pool.submit(args, fn=fn)
             except (ValueError, OSError):
                 self.close()
+                self.future = None
 
-    def result(self) -> list[str]:
-        return step_build(*self.args) if self.future is None else self.future.result()
+    def result(self):
+        return self.fn(*self.args) if self.future is None else self.future.result()
 
     def close(self) -> None:
         if self.pool is not None:
@@ -137,8 +143,12 @@ class _Build:
             self.pool = None
 
 
-def _submit_build(out, figdir, design) -> _Build:
-    return _Build(out, figdir, design)
+def _optimized_design(op: str):
+    """The default mission's design optimized at the motor's operating point ``op``
+    (:func:`flapmech.optimize.paper_designs` computes the same)."""
+    from flapmech.optimize import default_mission, optimize
+
+    return optimize(default_mission(), op).design
 
 
 def step_build(out, figdir, design=None) -> list[str]:

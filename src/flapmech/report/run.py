@@ -18,6 +18,8 @@ from flapmech.cli.progress import stage
 from flapmech.report.html import Page
 
 SIMULATION_CYCLES = 30
+#: The motor's operating points the paper optimizes a design at (Sec. IV-A), in the report's order.
+PAPER_OPERATING_POINTS = ("peak-power", "peak-efficiency")
 FREQUENCY_RESPONSE_HZ = np.linspace(5.0, 18.0, 53)  # 0.25 Hz apart: the continuation steps no farther
 
 
@@ -79,7 +81,9 @@ class Run:
 
             self.say("optimizing the designs at the motor's peak power and peak efficiency (the default "
                      "mission; 30-60 s)")
-            self.cache["optimized"] = paper_designs()
+            started = self.cache.pop("optimizing", None)  # {op: work started with the run (reproduce)}
+            self.cache["optimized"] = (paper_designs() if started is None else
+                                       {op: started[op].result() for op in PAPER_OPERATING_POINTS})
         return self.cache["optimized"]
 
     def vehicle_weight_N(self, design) -> float:
