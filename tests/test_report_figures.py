@@ -74,3 +74,22 @@ def test_sheets_pdf_and_png_are_ezdxfs_own_drawing(tmp_path, monkeypatch):
     monkeypatch.setattr(sheets_module, "_page_backend", MatplotlibBackend)
     assert ours == write_pdf(dxf, sheets, tmp_path / "ezdxf.pdf").read_bytes()
     assert our_png == sheet_png(dxf, sheets[0], tmp_path / "ezdxf.png", dpi=50).read_bytes()
+
+
+def test_the_dxf_is_the_same_in_every_process(tmp_path):
+    """The DXF's bytes do not depend on the string hash of the process that writes it."""
+    import os
+    import subprocess
+    import sys
+
+    code = ("import sys\nfrom flapmech.build.drawings import link_part\n"
+            "from flapmech.build.sheets import compose, write_dxf\n"
+            "s = compose([link_part('crank', 12.0, 1.0, 3.0)], vehicle='v', issue='abc')\n"
+            "write_dxf(s, sys.argv[1], vehicle='v', issue='abc')\n")
+    files = []
+    for seed in range(8):  # two of these seeds put two CLASS entries the other way round in ezdxf's own order
+        path = tmp_path / f"seed{seed}.dxf"
+        subprocess.run([sys.executable, "-c", code, str(path)], check=True,
+                       env={**os.environ, "PYTHONHASHSEED": str(seed)})
+        files.append(path.read_bytes())
+    assert all(f == files[0] for f in files)

@@ -243,6 +243,10 @@ def write_dxf(sheets: list[Sheet], path, *, vehicle: str, issue: str, notes=(),
     with _reproducible():
         doc = ezdxf.new("R2010", setup=True)
         _fill(doc, sheets, vehicle, issue, notes, tol)
+        # ezdxf writes a CLASS for each entity type in use in the order of a set of their names,
+        # which is the string hash's and differs between processes: in name order instead
+        in_use = doc.entitydb.dxf_types_in_use
+        doc.entitydb.dxf_types_in_use = lambda: sorted(in_use())
         path = Path(path)
         doc.saveas(path)
     return path
