@@ -5,9 +5,9 @@
 Prints the median wall and CPU time of ``--repeats`` builds (default 1) into a temporary
 directory against the 30 s target, with the load average. The numba kernels are loaded first, so
 the figure is the report itself. Machines are shared and noisy: wall time counts other jobs too,
-CPU time (this process and its worker processes: the co-design's starts, the optimizer's, the
-build page) does not; CPU time over the cores is the least wall time the work can take on this
-machine.
+CPU time (this process and its worker processes: the co-design's starts, the two optimizations,
+the build page) does not; CPU time over the cores is the least wall time the work can take on this
+machine. The CPU of this process alone (the sections and their figures) is printed beside it.
 """
 
 from __future__ import annotations
@@ -42,19 +42,21 @@ def main(argv=None) -> int:
 
     flapmech.steady_state(flapmech.default_design())  # numba: load (or compile) the kernels first
     load0 = os.getloadavg()[0]
-    walls, cpus = [], []
+    walls, cpus, mains = [], [], []
     for _ in range(args.repeats):
         with tempfile.TemporaryDirectory() as out:
-            t, c = time.perf_counter(), _cpu()
+            t, c, m = time.perf_counter(), _cpu(), time.process_time()
             with contextlib.redirect_stdout(io.StringIO()):
                 reproduce(Path(out))
             walls.append(time.perf_counter() - t)
             cpus.append(_cpu() - c)
+            mains.append(time.process_time() - m)
     wall, cpu = statistics.median(walls), statistics.median(cpus)
     print(f"flapmech reproduce: wall median {wall:.1f} s, cpu median {cpu:.1f} s over {args.repeats} run(s); "
           f"target <= {TARGET_S:.0f} s: {'met' if wall <= TARGET_S else 'NOT met'} "
           f"(ratio {wall / TARGET_S:.2f} of the target); cpu / {os.cpu_count()} cores {cpu / os.cpu_count():.1f} s "
-          f"({'met' if cpu / os.cpu_count() <= TARGET_S else 'NOT met'}); load average {load0:.1f} -> "
+          f"({'met' if cpu / os.cpu_count() <= TARGET_S else 'NOT met'}), of which this process "
+          f"{statistics.median(mains):.1f} s; load average {load0:.1f} -> "
           f"{os.getloadavg()[0]:.1f}")
     return 0
 
