@@ -561,17 +561,25 @@ def _why(p: Problem, a: Analysis, viol: dict, total, weight, power1, offset, dl,
     return name, text
 
 
-_PAPER_CACHE: dict[str, dict] = {}
+#: The motor's operating points the paper optimizes a design at (Sec. IV-A, Fig. 10), in its order.
+PAPER_OPERATING_POINTS = ("peak-power", "peak-efficiency")
+
+_PAPER_CACHE: dict[tuple[str, str], OptimizationResult] = {}
 
 
-def _paper_results(mission: Mission | None = None) -> dict:
+def paper_result(operating_point: str, mission: Mission | None = None) -> OptimizationResult:
+    """The design optimized at one of ``PAPER_OPERATING_POINTS`` (cached per mission and point)."""
     from flapmech.optimize.mission import mission_to_toml
 
     mission = default_mission() if mission is None else mission
-    key = mission_to_toml(mission)
+    key = (mission_to_toml(mission), operating_point)
     if key not in _PAPER_CACHE:
-        _PAPER_CACHE[key] = {op: optimize(mission, op) for op in ("peak-power", "peak-efficiency")}
+        _PAPER_CACHE[key] = optimize(mission, operating_point)
     return _PAPER_CACHE[key]
+
+
+def _paper_results(mission: Mission | None = None) -> dict:
+    return {op: paper_result(op, mission) for op in PAPER_OPERATING_POINTS}
 
 
 def paper_results(mission: Mission | None = None) -> dict:

@@ -30,11 +30,12 @@ from pathlib import Path
 
 from flapmech.build.package import build_vehicle, write_package
 from flapmech.build.page import write_build_page
+from flapmech.optimize.optimizer import PAPER_OPERATING_POINTS
 from flapmech.report.aero_models import step_aero_models
 from flapmech.report.codesign import step_codesign, submit_default_codesign
 from flapmech.report.html import Page, esc
 from flapmech.report.response import step_frequency_response
-from flapmech.report.run import PAPER_OPERATING_POINTS, Run, write_designs
+from flapmech.report.run import Run, write_designs
 from flapmech.report.sections import (step_aerodynamics, step_linkage, step_mission, step_momentum, step_motor,
                                       step_simulation)
 from flapmech.report.tables import step_design_table, step_discrepancies, step_paper_numbers
@@ -144,11 +145,11 @@ class _InWorker:
 
 
 def _optimized_design(op: str):
-    """The default mission's design optimized at the motor's operating point ``op``
-    (:func:`flapmech.optimize.paper_designs` computes the same)."""
-    from flapmech.optimize import default_mission, optimize
+    """The default mission's design optimized at the motor's operating point ``op``, as
+    :func:`flapmech.optimize.paper_designs` gives it."""
+    from flapmech.optimize.optimizer import paper_result
 
-    return optimize(default_mission(), op).design
+    return paper_result(op).design
 
 
 def step_build(out, figdir, design=None) -> list[str]:

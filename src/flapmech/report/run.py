@@ -18,8 +18,6 @@ from flapmech.cli.progress import stage
 from flapmech.report.html import Page
 
 SIMULATION_CYCLES = 30
-#: The motor's operating points the paper optimizes a design at (Sec. IV-A), in the report's order.
-PAPER_OPERATING_POINTS = ("peak-power", "peak-efficiency")
 FREQUENCY_RESPONSE_HZ = np.linspace(5.0, 18.0, 53)  # 0.25 Hz apart: the continuation steps no farther
 
 
@@ -77,7 +75,7 @@ class Run:
             if not self.paper:
                 self.cache["optimized"] = {}
                 return self.cache["optimized"]
-            from flapmech.optimize import paper_designs
+            from flapmech.optimize.optimizer import PAPER_OPERATING_POINTS, paper_designs
 
             self.say("optimizing the designs at the motor's peak power and peak efficiency (the default "
                      "mission; 30-60 s)")
