@@ -19,8 +19,9 @@ result (``StudyRun.points_wall_s``):
   are chosen so that it stays under 10 % of a task's compute (``fewest/most`` points per task).
 
 The serial run's CPU time a point (this process's, which grows less with the machine's load than
-the wall time does) with the processes' overhead gives what 2 processes do on 2 idle cores,
-2 / (CPU + 2 x overhead), printed beside the measured rate. Medians over ``--repeat`` runs;
+the wall time does; xarray imported beforehand, a one-off that no worker pays) with the processes'
+overhead gives what 2 processes do on 2 idle cores, 2 / (CPU + 2 x overhead), printed beside the
+measured rate. Medians over ``--repeat`` runs;
 ratios against the serial run of the same points in this process.
 
 A point's CPU time is then taken apart on ``--parts`` of the study's points in this process, each
@@ -29,7 +30,10 @@ design (beside its whole table validated, the reference way, timed alike), its o
 steady state's kernel (the compiled integrator's calls) and the rest of the steady state (Newton,
 the shooting map's set-up, the result), and the record (the whole point less the design, the
 oscillator and the steady state, each total the least of its timings); with the right-hand sides
-a point takes.
+a point takes. Beside it, what a study sees: each point timed once, in sequence (the first pass),
+and the mean of the 5 timings. A point's first solve costs what its repeats do (the solve keeps
+nothing between points that the next one could reuse); the least of 5 is below both by the spread
+of single timings on a loaded machine, so it is the parts' floor, not a study's cost.
 
 Targets: >= 500 points per second on 2 processes; on the LocalCluster the scheduler's share < 10 %
 of the compute; and the results identical across schedulers. On a shared machine the wall rates
@@ -104,6 +108,8 @@ def point_parts(study, n_points, repeat):
     keys, compute = list(study.keys), study.compute.normalized()
     f = compute["frequency_hz"]
     best = np.full((len(X), 7), np.inf)
+    first = np.zeros((len(X), 7))  # the first pass: each point timed once, after the one before it
+    total = np.zeros((len(X), 7))
     rhs = []
     clock = time.process_time
     simulate.integrate = timed_integrate
@@ -129,14 +135,19 @@ def point_parts(study, n_points, repeat):
                 parts = [took[whole_table_design], took[apply_changes], t3 - t2, k, t4 - t3 - k,
                          took[apply_changes] + t4 - t2, t5 - t4]
                 best[i] = np.minimum(best[i], parts)
+                total[i] += parts
                 if r == 0:
+                    first[i] = parts
                     rhs.append(ss.rhs_evaluations)
     finally:
         simulate.integrate = integrate
     ms = 1e3 * best.mean(axis=0)
     whole, design, osc, kern, rest, solved, point = ms
+    # what a study sees: every point once (its design, oscillator and steady state in the first pass)
+    once = 1e3 * first[:, 5].mean() + point - solved
+    mean = 1e3 * total[:, 5].mean() / repeat + point - solved
     return dict(whole_table=whole, design=design, oscillator=osc, kernel=kern, steady_rest=rest, point=point,
-                record=point - solved, rhs=float(np.median(rhs)))
+                record=point - solved, once=once, mean=mean, rhs=float(np.median(rhs)))
 
 
 def timed_run(study, scheduler, workers=None):
@@ -181,6 +192,9 @@ def main(argv=None):
                                     n1=n1, n2=n2))
         study = load_study(spec)
     flapmech.steady_state(study.base, 9.2)  # numba warm in this process
+    # the results' assembly imports xarray once a process (about 0.5 s of CPU): left in, it would add some
+    # 0.5 ms to the serial run's CPU a point, which no worker of the processes' runs pays
+    import xarray  # noqa: F401
     load = os.getloadavg()[0]
     tasks = f"at most {args.batch} points a task" if args.batch else "tasks sized by the run"
     print(f"{study.n_points} steady states ({args.strips} strips, 9.2 Hz), {tasks}; "
@@ -213,6 +227,9 @@ def main(argv=None):
               f"{pt['kernel']:.2f} ({pt['rhs']:.0f} right-hand sides, median), the rest of the steady state "
               f"{pt['steady_rest']:.2f}, record {pt['record']:.3f}; 500 points/s on 2 processes needs "
               f"<= {1e3 * 2 / TARGET_POINTS_PER_S - 2e3 * proc['overhead']:.2f} ms a point")
+        print(f"each point timed once, in sequence (what a study sees): {pt['once']:.2f} ms a point; the mean of its "
+              f"5 timings {pt['mean']:.2f} ms: the least of 5 is {pt['once'] - pt['point']:.2f} ms below the once "
+              f"figure, {pt['mean'] - pt['point']:.2f} ms below the mean")
     idle = 2 / (ref["cpu"] + 2 * proc["overhead"])
     print(f"serial: {1e3 * ref['cpu']:.2f} ms of CPU a point (it grows less with the load than the wall time); "
           f"2 processes on idle cores: 2 / ({1e3 * ref['cpu']:.2f} + 2 x {1e3 * proc['overhead']:.3f} ms) = "
