@@ -31,9 +31,9 @@ steady state's kernel (the compiled integrator's calls) and the rest of the stea
 the shooting map's set-up, the result), and the record (the whole point less the design, the
 oscillator and the steady state, each total the least of its timings); with the right-hand sides
 a point takes. Beside it, what a study sees: each point timed once, in sequence (the first pass),
-and the mean of the 5 timings. A point's first solve costs what its repeats do (the solve keeps
-nothing between points that the next one could reuse); the least of 5 is below both by the spread
-of single timings on a loaded machine, so it is the parts' floor, not a study's cost.
+and the mean of the 5 timings. A point's first solve costs what its repeats do (within about 1 %
+in CPU time); the least of 5 is below both by the spread of single timings on a loaded machine, so
+it is the parts' floor, not a study's cost.
 
 Targets: >= 500 points per second on 2 processes; on the LocalCluster the scheduler's share < 10 %
 of the compute; and the results identical across schedulers. On a shared machine the wall rates
