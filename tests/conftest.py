@@ -1,5 +1,7 @@
 """Fixtures every test file may ask for by name; shared plain functions are in tests/helpers.py."""
 
+import os
+
 import flapmech  # noqa: F401  first: it pins the CPU-dispatching libraries before numpy loads
 import matplotlib
 import pytest
@@ -29,6 +31,22 @@ def pytest_unconfigure(config):
         from portable_probe import stop
 
         stop(proc)
+
+
+@pytest.fixture(autouse=True)
+def _environment_kept():
+    """Every test leaves ``os.environ`` as it found it. dask.distributed's Nanny sets
+    ``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``MALLOC_TRIM_THRESHOLD_``
+    in the process that starts a LocalCluster, and every command a later test runs (the documents'
+    above all) inherits this process's environment: what they print would depend on which tests
+    ran before them in the same process."""
+    before = dict(os.environ)
+    yield
+    for key in set(os.environ) - set(before):
+        del os.environ[key]
+    for key, value in before.items():
+        if os.environ.get(key) != value:
+            os.environ[key] = value
 
 
 @pytest.fixture(scope="session")

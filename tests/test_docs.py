@@ -3,8 +3,12 @@ what it prints now (tests/rundocs.py). A stale number in either fails here."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import pytest
 import rundocs
+
+pytest_plugins = ("pytester",)
 
 
 @pytest.mark.parametrize("doc", rundocs.DOCUMENTS)
@@ -69,3 +73,24 @@ def test_flapmech_commands_run_in_their_folder_with_their_output_and_status(tmp_
     problems = rundocs.run_document(doc, workdir=tmp_path / "w").problems
     assert len(problems) == 1, problems
     assert "exited 2" in problems[0] and "missing.toml: file not found" in problems[0]
+
+
+def test_an_environment_variable_a_test_sets_is_gone_for_the_next_test(pytester):
+    """The documents' commands inherit the test process's environment (tests/rundocs.py), so a
+    variable one test leaves behind (dask.distributed's Nanny sets ``OMP_NUM_THREADS`` and
+    ``OPENBLAS_NUM_THREADS`` to 1 in the process that starts a LocalCluster) would change what a
+    later document prints. tests/conftest.py restores the environment after every test."""
+    pytester.makeconftest((Path(__file__).parent / "conftest.py").read_text())
+    pytester.makepyfile(test_leak="""
+        import os
+
+        def test_sets():
+            os.environ["FLAPMECH_LEAK_PROBE"] = "1"  # as a library does, behind monkeypatch's back
+            os.environ["PATH"] = "changed"
+            del os.environ["HOME"]
+
+        def test_sees():
+            assert "FLAPMECH_LEAK_PROBE" not in os.environ
+            assert os.environ["PATH"] != "changed" and "HOME" in os.environ
+    """)
+    pytester.runpytest_inprocess("-p", "no:cacheprovider", "-q").assert_outcomes(passed=2)
