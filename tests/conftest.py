@@ -37,7 +37,7 @@ def pytest_unconfigure(config):
 def _environment_kept():
     """Every test leaves ``os.environ`` as it found it. dask.distributed's Nanny sets
     ``OMP_NUM_THREADS``, ``OPENBLAS_NUM_THREADS``, ``MKL_NUM_THREADS`` and ``MALLOC_TRIM_THRESHOLD_``
-    in the process that starts a LocalCluster, and every command a later test runs (the documents'
+    (those unset) in the process that starts a LocalCluster, and every command a later test runs (the documents'
     above all) inherits this process's environment: what they print would depend on which tests
     ran before them in the same process."""
     before = dict(os.environ)

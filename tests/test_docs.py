@@ -77,7 +77,7 @@ def test_flapmech_commands_run_in_their_folder_with_their_output_and_status(tmp_
 
 def test_an_environment_variable_a_test_sets_is_gone_for_the_next_test(pytester):
     """The documents' commands inherit the test process's environment (tests/rundocs.py), so a
-    variable one test leaves behind (dask.distributed's Nanny sets ``OMP_NUM_THREADS`` and
+    variable one test leaves behind (dask.distributed's Nanny sets ``OMP_NUM_THREADS`` and, where unset,
     ``OPENBLAS_NUM_THREADS`` to 1 in the process that starts a LocalCluster) would change what a
     later document prints. tests/conftest.py restores the environment after every test."""
     pytester.makeconftest((Path(__file__).parent / "conftest.py").read_text())

@@ -71,8 +71,8 @@ print(json.dumps([threads, [float(v).hex() for v in res.x]]))
 def test_slsqp_takes_one_path_whatever_thread_count_the_environment_names():
     """OpenBLAS rounds SLSQP's subproblems otherwise on one thread than on two or more, and the
     optimizer's path through a flat optimum follows those bits. A machine's core count, a user's
-    ``OMP_NUM_THREADS`` and dask.distributed (which sets it to 1 in the process that starts a
-    LocalCluster) would each choose the thread count; after ``import flapmech`` OpenBLAS runs two,
+    ``OMP_NUM_THREADS`` and dask.distributed (which sets it to 1, where unset, in the process that
+    starts a LocalCluster) would each choose the thread count; after ``import flapmech`` OpenBLAS runs two,
     and the answer is the same bits under each."""
     clean = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS")}
 

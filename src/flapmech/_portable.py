@@ -13,8 +13,8 @@ result from one machine to another (which an optimizer's path then amplifies):
 - numpy's ufuncs (``exp``, ``log``, ``sin``, ...) take AVX-512 code paths where the CPU has them.
 
 And OpenBLAS starts as many threads as the machine has cores, or as ``OPENBLAS_NUM_THREADS`` /
-``OMP_NUM_THREADS`` say (dask.distributed sets both to 1 for its workers, in the process that
-starts them). On one thread scipy's SLSQP rounds otherwise than on two or more (2, 3, 4 and 8
+``OMP_NUM_THREADS`` say (dask.distributed sets each that is unset to 1, in the process that
+starts a LocalCluster, for its workers). On one thread scipy's SLSQP rounds otherwise than on two or more (2, 3, 4 and 8
 give the same bits): the tutorial's camera optimization then ends 1e-4 apart in chord, J_h and
 the springs, and its drive train's built weight at 256 mN instead of 254.1 mN.
 
