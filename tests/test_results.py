@@ -5,8 +5,10 @@ on one Axes and every panel on a sequence of them without pyplot's global state,
 Every class on :class:`flapmech.results.Result`, and every class of the package that draws itself,
 has a small real instance in :data:`FACTORIES`: a 3-cycle simulation, one steady state, a 5-point
 frequency response, the kp00 curves, a 1-start linkage synthesis, a 2x2 serial study, the coupled
-drive train's steady state (and what is built on it) and the optimizer's and the co-design's
-results for the default missions (both cached per process, shared with the report tests).
+drive train's steady state (and what is built on it), and the optimizer's and the co-design's
+results of short searches of the default mission (one start; three SLSQP iterations, 16
+candidates): the protocol asks for a real result, not the optimum, and the optima themselves
+(about a minute on one core) are checked by the optimizer's, co-design's and report's tests.
 """
 
 import dataclasses
@@ -80,8 +82,10 @@ FACTORIES = {
     "DoubleFourBar": lambda get, tmp: _import("flapmech.actuator.linkage.synthesize_double_fourbar")(30.0,
                                                                                                      n_starts=1),
     "StudyRun": lambda get, tmp: _study(tmp),
-    "OptimizationResult": lambda get, tmp: flapmech.optimize.paper_results()["peak-power"],
-    "CoDesignResult": lambda get, tmp: _import("flapmech.report.codesign.default_codesign")(),
+    "OptimizationResult": lambda get, tmp: flapmech.optimize.optimize(
+        flapmech.optimize.default_mission(), "peak-power", method=flapmech.optimize.Simultaneous(starts=1, max_iter=3)),
+    "CoDesignResult": lambda get, tmp: flapmech.optimize.codesign(flapmech.optimize.default_mission().replace(
+        actuator=dict(drive="coupled"), codesign=dict(power_source="supply", starts=1, max_evaluations=16))),
     "CodesignComparison": lambda get, tmp: _comparison(get),
     "DriveTrainSteadyState": lambda get, tmp: flapmech.drivetrain_steady_state(),
     "DriveTrainSweep": lambda get, tmp: _import("flapmech.solvers.drivetrain.drivetrain_continuation")(
