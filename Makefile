@@ -5,7 +5,7 @@ PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed-stamp
 OUT    ?= flapmech-report
 
-.PHONY: demo test test-parallel kernels bench install clean chromium
+.PHONY: demo test test-serial kernels bench install clean chromium
 
 install: $(STAMP)
 
@@ -33,13 +33,13 @@ kernels: $(STAMP)
 	$(VENV)/bin/flapmech drivetrain > /dev/null
 
 # The kernels are compiled first, in one process; every test and command then loads them from numba's
-# cache. One process: the tutorial's optimization, run beside the other tests on pytest-xdist workers,
-# has ended at another local optimum (`make test-parallel` runs it so, in about 9 minutes on 2 cores).
+# cache. On every core (pytest-xdist), a test file's tests on one worker so that its fixtures are built
+# once; `make test-serial` runs them all in one process.
 test: $(STAMP) chromium kernels
-	$(PY) -m pytest -q --durations=15
-
-test-parallel: $(STAMP) chromium kernels
 	$(PY) -m pytest -q -n auto --dist loadfile --durations=15
+
+test-serial: $(STAMP) chromium kernels
+	$(PY) -m pytest -q --durations=15
 
 # Every benchmark, each printing medians and ratios against its baseline or target (~4 minutes)
 bench: $(STAMP)
