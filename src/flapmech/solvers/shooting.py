@@ -213,10 +213,6 @@ def _scale(w):
     return np.array([1.0, 1.0, 1.0 / w, 1.0 / w])
 
 
-_EYE4 = np.eye(4)
-_EYE4.setflags(write=False)
-
-
 #: The flip's stiffening of the flapping at stroke reversal, k_flip = FLIP_STIFFNESS rho omega^2
 #: sum r^2 c^2 dr (N m/rad; the coefficient is dimensionless). The normal force of the flip (the
 #: (3/4) c psi_dot of Eq. 8 at radius r, against theta at theta = +-A) has the moment
@@ -448,7 +444,7 @@ def _solve(design, frequency_hz, method, initial, oscillator) -> SteadyState:
     sign = -1.0 if symmetric else 1.0
     D = _scale(w)
     D_rows, D_cols = D[:, None], D[None, :]
-    sign_eye = sign * _EYE4
+    sign_eye = sign * np.eye(4)
     n_transient = 0
     if initial is None:
         t_g, y_g = harmonic_guess(osc, flip=True)

@@ -19,8 +19,6 @@ from flapmech.results import Result, draw_panels
 _NO_ARRAY = np.zeros(0)
 _KINKS = np.array(KINKS, dtype=np.int64)
 _NO_KINKS = np.zeros(0, dtype=np.int64)
-_EYE4 = np.eye(4)
-_EYE4.setflags(write=False)
 
 
 @dataclass(frozen=True)
@@ -80,7 +78,7 @@ def run(osc: Oscillator, y0, t0: float, t1: float, t_out=None, *, s0: int | None
     a_int = atol * 1e-6
     atol_v = np.array([atol, atol, atol * w, atol * w, a_int, a_int, a_int, a_int])
     # without the variational equations the kernel only reads the monodromy's shape
-    Phi = _EYE4.copy() if monodromy else np.empty((4, 4))
+    Phi = np.eye(4) if monodromy else np.empty((4, 4))
     s = np.array([int(s0)], dtype=np.int64)
     P = (p, r, c, dr, _NO_ARRAY, _NO_ARRAY)
     kinks = _KINKS if p[AERO_ON] != 0.0 else _NO_KINKS
